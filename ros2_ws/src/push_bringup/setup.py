@@ -1,0 +1,23 @@
+from setuptools import find_packages, setup
+
+package_name = 'push_bringup'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='push maintainers',
+    maintainer_email='maintainers@push-unknown-objects.invalid',
+    description='Bringing the pushing graph up (launch file, wheel-install launcher), MCAP recording and replay, and the ros2 command for the wheel install.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+        ],
+    },
+)

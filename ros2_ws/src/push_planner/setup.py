@@ -1,0 +1,25 @@
+from setuptools import find_packages, setup
+
+package_name = 'push_planner'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='push maintainers',
+    maintainer_email='maintainers@push-unknown-objects.invalid',
+    description='CAP, FDE and PPE models, their training and evaluation, the 2-stage planner library, and the PPE and planner nodes.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'planner = push_planner.planner_node:main',
+            'ppe = push_planner.ppe_node:main',
+        ],
+    },
+)

@@ -1,0 +1,24 @@
+from setuptools import find_packages, setup
+
+package_name = 'push_sim'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='push maintainers',
+    maintainer_email='maintainers@push-unknown-objects.invalid',
+    description='PyBullet pushing world (table, overhead camera, cylinder pusher, polygon objects) and the sim node that serves it.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'sim = push_sim.sim_node:main',
+        ],
+    },
+)

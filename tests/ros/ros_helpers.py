@@ -1,0 +1,85 @@
+"""Helpers for tests that talk to real node processes over DDS."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+
+from push_bringup.executables import find_executable
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+class NodeProcess:
+    """A node started as its own process, the way `ros2 run` starts it."""
+
+    def __init__(self, package, executable, params=None, args=(), log_dir=None):
+        command = [str(find_executable(package, executable)), *args]
+        if params:
+            command += ['--ros-args'] + [a for k, v in params.items() for a in ('-p', f'{k}:={v}')]
+        self.name = f'{package}/{executable}'
+        log_dir = Path(log_dir or os.environ.get('PUSH_TEST_LOG_DIR', '/tmp'))
+        log_dir.mkdir(parents=True, exist_ok=True)
+        self.log_path = log_dir / f'{package}_{executable}_{os.getpid()}_{time.monotonic_ns()}.log'
+        self._log = open(self.log_path, 'w+')
+        self.process = subprocess.Popen(command, stdout=self._log, stderr=subprocess.STDOUT, env=os.environ.copy())
+
+    def log(self):
+        self._log.flush()
+        return self.log_path.read_text()
+
+    def wait_for_log(self, text, timeout=20.0):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if text in self.log():
+                return True
+            if self.process.poll() is not None:
+                break
+            time.sleep(0.05)
+        raise AssertionError(f'{self.name} did not log {text!r} in {timeout} s; log:\n{self.log()}')
+
+    def interrupt(self, timeout=10.0):
+        """Send SIGINT (Ctrl-C) and return the exit code."""
+        if self.process.poll() is None:
+            self.process.send_signal(signal.SIGINT)
+        try:
+            return self.process.wait(timeout)
+        finally:
+            self.close()
+
+    def close(self):
+        if self.process.poll() is None:
+            self.process.kill()
+            self.process.wait()
+        self._log.close()
+
+
+def python_process(script, *args, log_dir=None):
+    """Run a helper script of the tests with this interpreter as its own process."""
+    proc = NodeProcess.__new__(NodeProcess)
+    proc.name = Path(script).name
+    log_dir = Path(log_dir or '/tmp')
+    proc.log_path = log_dir / f'{proc.name}_{os.getpid()}_{time.monotonic_ns()}.log'
+    proc._log = open(proc.log_path, 'w+')
+    proc.process = subprocess.Popen([sys.executable, str(script), *args], stdout=proc._log,
+                                    stderr=subprocess.STDOUT, env=os.environ.copy())
+    return proc
+
+
+def spin_until(node, predicate, timeout=10.0):
+    """Spin `node` until predicate() is true; return whether it became true."""
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            executor.spin_once(timeout_sec=0.05)
+        return predicate()
+    finally:
+        executor.remove_node(node)

@@ -1,0 +1,40 @@
+"""Every node executable is found by the rules of `ros2 run`, starts, and stops on Ctrl-C."""
+import os
+from pathlib import Path
+
+import pytest
+
+from push_bringup.executables import ExecutableNotFound, find_executable, package_prefix
+from ros_helpers import NodeProcess
+
+# (package, executable, what the node logs once it is up)
+NODES = [
+    ('push_sim', 'sim', 'sim node up'),
+    ('push_perception', 'perception', 'perception node up'),
+    ('push_planner', 'planner', 'planner node up'),
+    ('push_planner', 'ppe', 'PPE node up'),
+]
+
+
+@pytest.mark.parametrize('package,executable,_', NODES)
+def test_found_as_ros2_run_finds_it(package, executable, _):
+    prefix = package_prefix(package)
+    assert (prefix / 'share/ament_index/resource_index/packages' / package).is_file()
+    assert (prefix / 'share' / package / 'package.xml').is_file()
+    path = find_executable(package, executable)
+    assert path.parent == prefix / 'lib' / package
+    assert os.access(path, os.X_OK)
+
+
+def test_unknown_package_and_executable_are_named_in_the_error():
+    with pytest.raises(ExecutableNotFound, match="Package 'no_such_pkg' not found"):
+        find_executable('no_such_pkg', 'x')
+    with pytest.raises(ExecutableNotFound, match="No executable 'nope' in package 'push_sim'"):
+        find_executable('push_sim', 'nope')
+
+
+@pytest.mark.parametrize('package,executable,ready', NODES)
+def test_starts_and_exits_0_on_sigint(tmp_path, package, executable, ready):
+    node = NodeProcess(package, executable, log_dir=tmp_path)
+    node.wait_for_log(ready, timeout=60)
+    assert node.interrupt() == 0, node.log()
