@@ -90,6 +90,8 @@ else
     cd ros2_ws
     export PATH="$venv/bin:$PATH"
     export CMAKE_PREFIX_PATH="$venv${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
+    # rosidl finds its type supports through the ament index of the venv.
+    export AMENT_PREFIX_PATH="$venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
     CXX="$cxx" "$vpy" -m colcon --log-base log build \
       --event-handlers console_direct- console_cohesion- console_stderr- summary+ status- \
       --cmake-args -DPython3_EXECUTABLE="$vpy" -DBUILD_TESTING=OFF -Wno-dev

@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ContactFeatures.msg"
   "msg/ObjectObservation.msg"
   "msg/Episode.msg"
+  "msg/ExecutedPush.msg"
   "action/ExecutePush.action"
   "action/PushToPose.action"
   "srv/ResetScene.srv"
