@@ -1,0 +1,107 @@
+"""Small planar-geometry primitives shared by the perception modules (numpy only)."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def wrap_angle(angle):
+    """Wrap angles (radians, scalar or array) to (-pi, pi]."""
+    wrapped = np.mod(np.asarray(angle, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
+    wrapped = np.where(wrapped == -np.pi, np.pi, wrapped)
+    return float(wrapped) if np.ndim(wrapped) == 0 else wrapped
+
+
+def rotation_matrix(theta: float) -> np.ndarray:
+    """2x2 counter-clockwise rotation by theta radians."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+def rigid_transform_matrix(dx: float, dy: float, dtheta: float, about_xy) -> np.ndarray:
+    """3x3 homogeneous matrix: rotate by dtheta about `about_xy`, then translate (dx, dy)."""
+    about = np.asarray(about_xy, dtype=float).reshape(2)
+    rotation = rotation_matrix(dtheta)
+    matrix = np.eye(3)
+    matrix[:2, :2] = rotation
+    matrix[:2, 2] = about - rotation @ about + np.array([dx, dy])
+    return matrix
+
+
+def signed_area(polygon: np.ndarray) -> float:
+    """Shoelace signed area of a (K, 2) polygon (positive when counter-clockwise)."""
+    x, y = polygon[:, 0], polygon[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def polygon_edges(polygon: np.ndarray):
+    """Edges of a closed (K, 2) polygon: start points (K, 2) and edge vectors (K, 2)."""
+    return polygon, np.roll(polygon, -1, axis=0) - polygon
+
+
+def resample_closed_polyline(polygon: np.ndarray, spacing: float) -> np.ndarray:
+    """Points spaced `spacing` apart (arc length) along a closed polygon's boundary.
+
+    Uniform arc-length sampling weights every part of the boundary equally, whatever
+    the vertex density of the polygon it came from.
+    """
+    starts, vectors = polygon_edges(polygon)
+    lengths = np.linalg.norm(vectors, axis=1)
+    cumulative = np.concatenate([[0.0], np.cumsum(lengths)])
+    perimeter = cumulative[-1]
+    count = max(int(np.ceil(perimeter / spacing)), 8)
+    s = np.arange(count) * (perimeter / count)
+    edge = np.clip(np.searchsorted(cumulative, s, side="right") - 1, 0, len(polygon) - 1)
+    fraction = (s - cumulative[edge]) / np.maximum(lengths[edge], 1e-15)
+    return starts[edge] + fraction[:, None] * vectors[edge]
+
+
+def closest_points_on_segments(points: np.ndarray, starts: np.ndarray, vectors: np.ndarray,
+                               max_elements: int = 1 << 20):
+    """For every point (..., 2), the closest point on the nearest of K segments.
+
+    Segments are starts[k] + t * vectors[k], t in [0, 1]. Returns (squared distance
+    (...), closest point (..., 2), segment index (...)). Broadcasts the points against
+    a chunk of segments at a time (one numpy pass per chunk, not per segment), keeping
+    temporaries under `max_elements`.
+    """
+    flat = points.reshape(-1, 2)
+    best = np.full(len(flat), np.inf)
+    closest = np.zeros_like(flat)
+    index = np.zeros(len(flat), dtype=int)
+    lengths_sq = np.maximum(np.einsum("ij,ij->i", vectors, vectors), 1e-30)
+    chunk = max(1, max_elements // max(len(flat), 1))
+    rows = np.arange(len(flat))
+    for first in range(0, len(starts), chunk):
+        start, vector = starts[first:first + chunk], vectors[first:first + chunk]
+        rel_x = flat[:, 0:1] - start[:, 0]
+        rel_y = flat[:, 1:2] - start[:, 1]
+        t = (rel_x * vector[:, 0] + rel_y * vector[:, 1]) / lengths_sq[first:first + chunk]
+        np.clip(t, 0.0, 1.0, out=t)
+        rel_x -= t * vector[:, 0]
+        rel_y -= t * vector[:, 1]
+        dist_sq = rel_x * rel_x + rel_y * rel_y
+        nearest = dist_sq.argmin(axis=1)
+        nearest_sq = dist_sq[rows, nearest]
+        better = nearest_sq < best
+        best[better] = nearest_sq[better]
+        index[better] = first + nearest[better]
+        closest[better] = start[nearest[better]] + t[rows, nearest][better, None] * vector[nearest[better]]
+    shape = points.shape[:-1]
+    return best.reshape(shape), closest.reshape(points.shape), index.reshape(shape)
+
+
+def squared_distance_to_segments(points: np.ndarray, starts: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """Squared distance from every point (..., 2) to the nearest of K segments."""
+    return closest_points_on_segments(points, starts, vectors)[0]
+
+
+def points_in_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """(N,) bool: which of (N, 2) points lie inside a (K, 2) polygon (even-odd crossing rule)."""
+    inside = np.zeros(len(points), bool)
+    x, y = points[:, 0], points[:, 1]
+    for (x0, y0), (x1, y1) in zip(polygon, np.roll(polygon, -1, axis=0)):
+        straddles = (y0 > y) != (y1 > y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x_cross = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
+        inside ^= straddles & (x < x_cross)
+    return inside

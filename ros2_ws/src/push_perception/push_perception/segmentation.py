@@ -1,0 +1,142 @@
+"""Object mask from a colour image: the object is the only saturated thing in view.
+
+The table is light grey and the pusher dark grey (both unsaturated), the object
+saturated orange/red (docs/contracts.md), so a saturation threshold separates them
+without any model of the object's shape. Every outcome that would make the VCOM wrong
+gets its own status instead of a mask: only `ObservationStatus.OK` carries a mask.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+from typing import Optional
+
+import cv2
+import numpy as np
+
+
+class ObservationStatus(IntEnum):
+    """Outcome of looking for the object; values equal push_msgs/ObjectObservation STATUS_*."""
+
+    OK = 0
+    BAD_IMAGE = 1
+    NO_OBJECT = 2
+    MULTIPLE_OBJECTS = 3
+    TOUCHES_BORDER = 4
+    NO_CAMERA_INFO = 5
+
+
+#: ROS image encodings accepted, with the OpenCV conversion of each to HSV.
+_HSV_CONVERSIONS = {
+    "rgb8": cv2.COLOR_RGB2HSV,
+    "bgr8": cv2.COLOR_BGR2HSV,
+    "rgba8": cv2.COLOR_RGB2HSV,  # alpha is dropped first
+    "bgra8": cv2.COLOR_BGR2HSV,
+}
+
+
+@dataclass(frozen=True)
+class Segmentation:
+    """Result of `segment_object`: a (H, W) bool mask when status is OK, else None."""
+
+    status: ObservationStatus
+    mask: Optional[np.ndarray]
+    message: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.status == ObservationStatus.OK
+
+
+@dataclass(frozen=True)
+class SegmentationParams:
+    """Thresholds of `segment_object` (OpenCV HSV scale: S and V in 0..255).
+
+    A pixel half covered by orange (255, 128, 0) and half by the light grey table has
+    S ~ 140; a quarter-covered one S ~ 75. The default saturation threshold thus keeps
+    pixels that are roughly at least 40 % object, close to the 50 % a crisp boundary
+    needs. Very dark pixels have meaningless hue and saturation, hence `min_value`.
+    """
+
+    min_saturation: int = 100
+    min_value: int = 40
+    #: Components smaller than this are noise (a 14 cm^2 object seen at 4.7 mm/pixel
+    #: still covers ~60 pixels).
+    min_object_pixels: int = 12
+
+    def __post_init__(self):
+        for name, low, high in (("min_saturation", 0, 255), ("min_value", 0, 255),
+                                ("min_object_pixels", 1, 10 ** 9)):
+            value = getattr(self, name)
+            if not low <= value <= high:
+                raise ValueError(f"{name} must be in [{low}, {high}], got {value}")
+
+
+def _check_image(rgb, encoding: str) -> Optional[str]:
+    """Return why `rgb` cannot be segmented, or None if it can."""
+    if encoding not in _HSV_CONVERSIONS:
+        return f"encoding must be one of {sorted(_HSV_CONVERSIONS)}, got {encoding!r}"
+    if not isinstance(rgb, np.ndarray):
+        return f"image must be a numpy array, got {type(rgb).__name__}"
+    if rgb.dtype != np.uint8:
+        return f"image dtype must be uint8, got {rgb.dtype}"
+    channels = 4 if encoding.endswith("a8") else 3
+    if rgb.ndim != 3 or rgb.shape[2] != channels:
+        return f"image shape must be (H, W, {channels}) for {encoding}, got {rgb.shape}"
+    if rgb.shape[0] < 3 or rgb.shape[1] < 3:
+        return f"image must be at least 3x3 pixels, got {rgb.shape[0]}x{rgb.shape[1]}"
+    return None
+
+
+def saturated_pixels(rgb: np.ndarray, encoding: str = "rgb8",
+                     params: SegmentationParams = SegmentationParams()) -> np.ndarray:
+    """(H, W) bool: pixels saturated and bright enough to be the object (no cleaning)."""
+    image = np.ascontiguousarray(rgb[..., :3])
+    hsv = cv2.cvtColor(image, _HSV_CONVERSIONS[encoding])
+    return (hsv[..., 1] >= params.min_saturation) & (hsv[..., 2] >= params.min_value)
+
+
+def _fill_holes(component: np.ndarray) -> np.ndarray:
+    """Fill the holes of one connected component (e.g. where the pusher hides the top face).
+
+    Our objects are extruded simple polygons, so a hole can only be an occlusion.
+    """
+    contours, _ = cv2.findContours(component.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    filled = np.zeros(component.shape, np.uint8)
+    cv2.drawContours(filled, contours, -1, 1, thickness=cv2.FILLED)
+    return filled.astype(bool) | component
+
+
+def segment_object(rgb, encoding: str = "rgb8",
+                   params: SegmentationParams = SegmentationParams()) -> Segmentation:
+    """Find the single object in a colour image.
+
+    `rgb` is an (H, W, 3) uint8 image (or (H, W, 4) for the rgba8/bgra8 encodings).
+    Cleaning is by component area and hole filling rather than a morphological
+    opening: at 128 px across the table a 1 cm wide part of an object is ~2 px wide
+    and an opening would erase it, biasing VCOM and contour.
+    """
+    problem = _check_image(rgb, encoding)
+    if problem is not None:
+        return Segmentation(ObservationStatus.BAD_IMAGE, None, problem)
+
+    candidates = saturated_pixels(rgb, encoding, params)
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(candidates.astype(np.uint8), connectivity=8)
+    areas = stats[1:, cv2.CC_STAT_AREA]
+    large = np.flatnonzero(areas >= params.min_object_pixels) + 1
+    if len(large) == 0:
+        return Segmentation(ObservationStatus.NO_OBJECT, None,
+                            f"no saturated region of at least {params.min_object_pixels} pixels")
+    if len(large) > 1:
+        sizes = sorted(areas[large - 1].tolist(), reverse=True)
+        return Segmentation(ObservationStatus.MULTIPLE_OBJECTS, None,
+                            f"{len(large)} saturated regions of {sizes} pixels; expected one object")
+
+    label = large[0]
+    left, top, width, height = stats[label, :4]
+    image_height, image_width = candidates.shape
+    if left == 0 or top == 0 or left + width == image_width or top + height == image_height:
+        return Segmentation(ObservationStatus.TOUCHES_BORDER, None,
+                            "the object touches the image border: it may be partly out of view")
+    mask = _fill_holes(labels == label)
+    return Segmentation(ObservationStatus.OK, mask, "")

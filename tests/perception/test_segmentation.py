@@ -1,0 +1,85 @@
+import numpy as np
+import pytest
+
+from push_perception.crops import polygon_mask
+from push_perception.segmentation import ObservationStatus, segment_object
+
+import synthetic
+
+SQUARE = 0.025 * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float)
+
+
+def _assert_rejected(result, status):
+    assert result.status == status, result.message
+    assert result.mask is None and not result.ok  # nothing downstream can compute a VCOM
+    assert result.message
+
+
+@pytest.mark.parametrize("image, field", [
+    (np.zeros((64, 64, 3), np.float32), "dtype"),
+    (np.zeros((64, 64), np.uint8), "shape"),
+    (np.zeros((64, 64, 4), np.uint8), "shape"),
+    (np.zeros((0, 0, 3), np.uint8), "at least"),
+    ([[1, 2, 3]], "numpy"),
+])
+def test_bad_images(image, field):
+    result = segment_object(image)
+    _assert_rejected(result, ObservationStatus.BAD_IMAGE)
+    assert field in result.message
+
+
+def test_unknown_encoding_is_a_bad_image():
+    result = segment_object(np.zeros((8, 8, 3), np.uint8), encoding="mono8")
+    _assert_rejected(result, ObservationStatus.BAD_IMAGE)
+    assert "encoding" in result.message
+
+
+def test_empty_table_has_no_object():
+    cam = synthetic.camera(128)
+    _assert_rejected(segment_object(synthetic.render(cam, [])), ObservationStatus.NO_OBJECT)
+
+
+def test_pusher_alone_is_not_an_object():
+    cam = synthetic.camera(128)
+    _assert_rejected(segment_object(synthetic.render(cam, [], pusher_xy=(0.05, 0.0))), ObservationStatus.NO_OBJECT)
+
+
+def test_two_objects():
+    cam = synthetic.camera(128)
+    image = synthetic.render(cam, [SQUARE + [-0.1, 0.0], SQUARE + [0.1, 0.05]])
+    _assert_rejected(segment_object(image), ObservationStatus.MULTIPLE_OBJECTS)
+
+
+@pytest.mark.parametrize("offset", [(0.29, 0.0), (0.0, -0.29), (-0.3, 0.3)])
+def test_object_touching_the_border(offset):
+    cam = synthetic.camera(128)
+    _assert_rejected(segment_object(synthetic.render(cam, [SQUARE + offset])), ObservationStatus.TOUCHES_BORDER)
+
+
+@pytest.mark.parametrize("size", [128, 256])
+def test_clean_object_mask_is_the_rendered_top_face(size):
+    cam = synthetic.camera(size)
+    polygon = synthetic.rotate(SQUARE * [1.4, 0.8], 0.4) + [0.05, -0.08]
+    result = segment_object(synthetic.render(cam, [polygon]))
+    assert result.ok, result.message
+    assert result.mask.dtype == bool and result.mask.shape == (size, size)
+    assert synthetic.iou(result.mask, polygon_mask(polygon, cam)) > 0.99
+
+
+@pytest.mark.parametrize("pusher_offset", [(0.031, 0.0), (0.026, 0.01), (0.0, 0.0), (0.01, -0.01)])
+def test_pusher_next_to_or_over_the_object_barely_changes_the_mask(pusher_offset):
+    cam = synthetic.camera(128)
+    centre = np.array([0.02, 0.03])
+    clean = polygon_mask(SQUARE + centre, cam)
+    result = segment_object(synthetic.render(cam, [SQUARE + centre], pusher_xy=centre + pusher_offset))
+    assert result.ok, result.message
+    assert synthetic.iou(result.mask, clean) > 0.97
+
+
+def test_bgr_and_rgba_encodings():
+    cam = synthetic.camera(128)
+    rgb = synthetic.render(cam, [SQUARE])
+    reference = segment_object(rgb).mask
+    assert np.array_equal(segment_object(rgb[..., ::-1].copy(), encoding="bgr8").mask, reference)
+    rgba = np.concatenate([rgb, np.full(rgb.shape[:2] + (1,), 255, np.uint8)], axis=2)
+    assert np.array_equal(segment_object(rgba, encoding="rgba8").mask, reference)
