@@ -1,0 +1,1 @@
+"""CAP, FDE and PPE networks, their shared encoder, normalisation and checkpoints."""

@@ -1,0 +1,47 @@
+"""Train FDE: MSE of the normalised pose change (dx, dy, dyaw). Paper defaults: Adam, batch 200, lr 1e-4.
+
+    python -m push_planner.training.train_fde --data DIR --out fde.pt [--pcom-source vcom]
+
+`--pcom-source vcom` trains the "PCOM assumed at VCOM" baseline (pcom_rel = 0), for the
+paper's Fig. 10 comparison with a model that was trained the way it is evaluated.
+"""
+from __future__ import annotations
+
+from torch.nn import functional as F
+from torch.utils.data import TensorDataset
+
+from push_planner.metrics import fde_pcom_vs_vcom
+from push_planner.models.fde import ForwardDynamicsEstimator
+from push_planner.models.inputs import FDE_FIELDS, PCOM_SOURCES, fde_batch, fit_normalizer
+from push_planner.training.data import load_split_transitions
+from push_planner.training.loop import TrainConfig, TrainResult, common_parser, config_from_args, train_and_save
+
+
+def fde_loss(model: ForwardDynamicsEstimator, batch):
+    x, target = batch
+    return F.mse_loss(model(x), target)
+
+
+def train_fde(data_dir, out, config: TrainConfig | None = None, *, val_fraction: float = 0.1,
+              model_config: dict | None = None, pcom_source: str = "pcom", crop_fn=None) -> TrainResult:
+    config = config or TrainConfig(batch_size=200, lr=1e-4)
+    train, val, dataset_info = load_split_transitions(data_dir, val_fraction, config.seed, crop_fn)
+    normalizer = fit_normalizer(train, FDE_FIELDS)
+    model = ForwardDynamicsEstimator(**(model_config or {}))
+    return train_and_save(model, normalizer, TensorDataset(*fde_batch(train, normalizer, pcom_source=pcom_source)),
+                          TensorDataset(*fde_batch(val, normalizer, pcom_source=pcom_source)), fde_loss, config, out,
+                          dataset_info=dataset_info, extra={"pcom_source": pcom_source}, description="FDE",
+                          final_metrics=lambda best: fde_pcom_vs_vcom(best, normalizer, val))
+
+
+def main(argv=None) -> TrainResult:
+    parser = common_parser("Train the Forward Dynamics Estimator (FDE).", batch_size=200, lr=1e-4)
+    parser.add_argument("--pcom-source", choices=PCOM_SOURCES, default="pcom",
+                        help="PCOM input: ground truth, or VCOM (pcom_rel = 0) for the baseline")
+    args = parser.parse_args(argv)
+    return train_fde(args.data, args.out, config_from_args(args), val_fraction=args.val_fraction,
+                     pcom_source=args.pcom_source)
+
+
+if __name__ == "__main__":
+    main()

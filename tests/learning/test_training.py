@@ -1,0 +1,51 @@
+"""Stage level: the three CLIs train on the stand-in dataset, PPE reuses CAP's frozen encoder,
+the checkpoints carry held-out metrics in physical units."""
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+
+from conftest import SMALL_ENCODER
+
+from push_planner.metrics import fde_pcom_vs_vcom
+from push_planner.models.checkpoint import load_model
+from push_planner.training import train_cap, train_fde, train_ppe
+from push_planner.training.loop import TrainConfig
+
+COMMON = ["--epochs", "2", "--max-steps", "6", "--threads", "1", "--val-fraction", "0.25", "--no-progress"]
+
+
+def test_cap_then_ppe_then_fde(dataset_dir, transitions, tmp_path):
+    cap_path, ppe_path, fde_path = tmp_path / "cap.pt", tmp_path / "ppe.pt", tmp_path / "fde.pt"
+    train_cap.train_cap(dataset_dir, cap_path, TrainConfig(epochs=2, max_steps=4, batch_size=32, progress=False),
+                        val_fraction=0.25, model_config={"encoder": SMALL_ENCODER, "num_components": 4})
+    cap, _, cap_info = load_model(cap_path)
+    assert math.isfinite(cap_info["metrics"]["validation"]["nll_normalised"])
+    assert cap_info["dataset_info"]["val_sequences"] == 10
+
+    result = train_ppe.main(["--data", str(dataset_dir), "--cap", str(cap_path), "--out", str(ppe_path), *COMMON])
+    assert result.steps >= 1
+    ppe, _, ppe_info = load_model(ppe_path)
+    by_step = ppe_info["metrics"]["validation"]["pcom_mm_by_interaction"]
+    assert len(by_step) <= 8 and all(math.isfinite(v) for v in by_step[:3])
+    for (name, a), b in zip(cap.encoder.state_dict().items(), ppe.encoder.state_dict().values()):
+        assert torch.equal(a, b), name  # the CAP encoder, unchanged by PPE training
+
+    train_fde.main(["--data", str(dataset_dir), "--out", str(fde_path), *COMMON])
+    fde, normalizer, fde_info = load_model(fde_path)
+    assert fde_info["metrics"]["train_config"]["batch_size"] == 200  # paper default
+    errors = fde_pcom_vs_vcom(fde, normalizer, transitions)
+    assert set(errors) == {"pcom", "vcom"} and errors["pcom"]["position_mm_mean"] > 0
+
+
+def test_early_stopping_and_argument_errors(dataset_dir, tmp_path):
+    # min_delta so large that only the first epoch counts as an improvement: stop after 1 + patience.
+    config = TrainConfig(epochs=50, patience=2, batch_size=200, min_delta=1e3, progress=False)
+    result = train_fde.train_fde(dataset_dir, tmp_path / "f.pt", config)
+    assert result.stopped_early and result.epochs_run == 3 and result.best_epoch == 0
+    with pytest.raises(ValueError, match="patience"):
+        TrainConfig(patience=0)
+    with pytest.raises(SystemExit):
+        train_ppe.main(["--data", str(dataset_dir), "--out", str(tmp_path / "p.pt")])  # --cap is required
