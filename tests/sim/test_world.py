@@ -231,10 +231,24 @@ def test_camera_model_conventions(world):
     intr = world.camera_intrinsics()
     n = world.config.image_size
     assert intr["width"] == intr["height"] == n
-    # Image top = +y edge, columns along +x, optical axis at the image centre.
+    # Image top = +y edge, columns along +x; the optical axis where TinyRenderer puts it.
     uv = _project(world, [(0, 0, 0), (0.3, 0, 0), (0, 0.3, 0)])
-    np.testing.assert_allclose(uv[0], [(n - 1) / 2] * 2)
+    np.testing.assert_allclose(uv[0], [n / 2, n / 2 - 1])
     assert uv[1, 0] > uv[0, 0] and uv[2, 1] < uv[0, 1]
+
+
+@pytest.mark.parametrize("pose", [(0.0, 0.0, 0.0), (0.2, -0.15, 1.0), (-0.22, 0.2, -2.0)])
+def test_rendered_centroid_matches_the_projected_centroid_to_a_fraction_of_a_pixel(pose):
+    # Sub-pixel agreement of K with the renderer: a half-pixel convention error (the
+    # symmetric (n-1)/2 centre) shows up here as a 0.5 px offset.
+    with PushWorld() as w:
+        w.reset("object5", pose=pose)
+        img = w.render().astype(int)
+        orange = (img[..., 0] - img[..., 2]) > 100
+        rows, cols = np.nonzero(orange)
+        centroid_px = np.array([cols.mean(), rows.mean()])
+        top = np.array([[pose[0], pose[1], w.config.object_thickness]])
+        np.testing.assert_allclose(centroid_px, _project(w, top)[0], atol=0.3)
 
 
 def test_fast_table_render_equals_full_render():

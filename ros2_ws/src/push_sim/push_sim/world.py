@@ -480,10 +480,13 @@ class PushWorld:
         self._view = pb.computeViewMatrix([0, 0, h], [0, 0, 0], [0, 1, 0])
         self._proj = pb.computeProjectionMatrixFOV(fov, 1.0, h - 1.0, h + 1.0)
         f = n * h / cfg.view_size
-        # Pixel centres at integer coordinates (ROS/OpenCV convention): the optical
-        # axis passes through the middle of the image, at (n - 1) / 2.
-        c0 = (n - 1) / 2.0
-        self._K = np.array([[f, 0.0, c0], [0.0, f, c0], [0.0, 0.0, 1.0]])
+        # K in the ROS/OpenCV convention (pixel centres at integer coordinates), fitted
+        # to where TinyRenderer actually draws: it samples column u at u (not u + 0.5)
+        # of its [0, n) raster and flips rows, so the optical axis falls at column n/2
+        # and row n/2 - 1. The symmetric (n - 1)/2 put every perceived VCOM half a
+        # pixel (1.9 mm at 160 px) off in +x and +y; measured with
+        # push_planner.evaluation.perception_accuracy.
+        self._K = np.array([[f, 0.0, n / 2.0], [0.0, f, n / 2.0 - 1.0], [0.0, 0.0, 1.0]])
 
     def camera_intrinsics(self) -> dict:
         """dict(width, height, K) of the pinhole camera (K 3x3, pixels)."""
