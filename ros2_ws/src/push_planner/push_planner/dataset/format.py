@@ -47,7 +47,7 @@ MIN_PUSHES, MAX_PUSHES = 3, 8
 STATE_FIELDS = {
     "vcom": ((2,), np.float64),          # visual centre of mass, table frame (m)
     "area": ((), np.float64),            # mask area (m^2)
-    "tracked_yaw": ((), np.float64),     # yaw tracked by perception (rad)
+    "tracked_yaw": ((), np.float64),     # yaw tracked by perception (rad); NaN = not tracked
     "gt_pose": ((3,), np.float64),       # ground truth x, y, yaw of the geometric frame
 }
 PUSH_FIELDS = {
@@ -65,6 +65,8 @@ SEQUENCE_FIELDS = {
     "friction": ((), np.float64),
     "seed": ((), np.int64),
 }
+# Fields a collector may leave unmeasured (NaN); every other float must be finite.
+MAY_BE_NAN = {"tracked_yaw"}
 REQUIRED_METADATA = ("image_shape", "camera", "simulator", "seed", "code_version")
 
 
@@ -120,7 +122,8 @@ class Sequence:
                 if array.shape != (leading, *shape):
                     raise ValueError(f"Sequence.{name}: shape {array.shape}, "
                                      f"expected {(leading, *shape)}")
-                if dtype is not np.bool_ and not np.all(np.isfinite(array)):
+                if (dtype is not np.bool_ and name not in MAY_BE_NAN
+                        and not np.all(np.isfinite(array))):
                     raise ValueError(f"Sequence.{name}: contains NaN or inf")
                 values[name] = array.astype(dtype)
         for name, (shape, dtype) in SEQUENCE_FIELDS.items():
@@ -180,11 +183,13 @@ def _check_metadata(metadata: Mapping) -> dict:
             or not all(isinstance(v, int) and v > 0 for v in shape)):
         raise ValueError(f"metadata.image_shape: {shape!r}, expected [height, width] positive ints")
     camera = metadata["camera"]
-    if not isinstance(camera, Mapping) or not {"metres_per_pixel", "origin_xy"} <= set(camera):
-        raise ValueError("metadata.camera: expected a dict with 'metres_per_pixel' (> 0) and "
-                         "'origin_xy' (table x, y of the centre of pixel row 0, column 0)")
-    if not float(camera["metres_per_pixel"]) > 0:
-        raise ValueError(f"metadata.camera.metres_per_pixel: {camera['metres_per_pixel']}, must be > 0")
+    camera_keys = {"K", "width", "height", "position", "quaternion_xyzw"}
+    if not isinstance(camera, Mapping) or not camera_keys <= set(camera):
+        raise ValueError("metadata.camera: expected the pinhole camera the masks were seen "
+                         f"with, a dict with keys {sorted(camera_keys)} (K row-major 3x3 in "
+                         "pixels, optical-frame pose in `table`)")
+    if np.asarray(camera["K"], dtype=float).shape != (3, 3):
+        raise ValueError(f"metadata.camera.K: expected a 3x3 matrix, got {camera['K']!r}")
     if not isinstance(metadata["simulator"], Mapping):
         raise ValueError("metadata.simulator: expected a dict of simulator parameters")
     plain = json.loads(json.dumps(dict(metadata)))  # rejects non-JSON values early

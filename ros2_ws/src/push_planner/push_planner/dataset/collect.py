@@ -1,0 +1,249 @@
+"""Collect the pushing dataset as in paper §IV: random training shapes, random pushes.
+
+A sequence: a random training shape with random scale, aspect ratio and PCOM is placed
+at a random pose; then 3..8 random 2.5 cm pushes, each of which touches the object and
+changes its pose, are executed. Every state is recorded as perception sees it (mask
+from the rendered image, VCOM, area) together with the ground truth (pose, PCOM), and
+every push with its contact point and normal computed from the perceived contour.
+
+Parallel over processes, resumable (sequence i is drawn from the seed (seed, i), so a
+restarted run continues exactly where the last complete shard ended), with a progress
+bar and a dataset card.
+
+    python -m push_planner.dataset.collect --out data/paper --sequences 57000
+"""
+import argparse
+import dataclasses
+import math
+import multiprocessing
+import os
+import sys
+import time
+
+import numpy as np
+from tqdm import tqdm
+
+from push_perception.camera import CameraModel
+from push_perception.contacts import contact_features
+from push_perception.features import compute_features
+from push_perception.segmentation import segment_object
+from push_planner.dataset.card import write_dataset_card
+from push_planner.dataset.format import MAX_PUSHES, MIN_PUSHES, DatasetWriter, Sequence
+from push_planner.version import code_version
+from push_sim import scenes, shapes
+from push_sim.world import PushWorld, WorldConfig
+
+PAPER_SEQUENCES = 57_000
+
+
+@dataclasses.dataclass(frozen=True)
+class CollectionConfig:
+    """How scenes and pushes are drawn. Defaults follow paper §IV where it says."""
+
+    push_length: float = 0.025          # m (paper: 2.5 cm)
+    scale_range: tuple = (0.8, 1.25)    # random object size
+    aspect_range: tuple = (0.75, 1.33)  # random ratio of its dimensions (log-uniform)
+    position_range: float = 0.25        # m: initial VCOM in [-r, r]^2 (sequences end at the edge)
+    approach_angle: float = math.radians(60)   # push direction within this of the inward normal
+    gap_range: tuple = (0.001, 0.012)   # m between pusher disc and contour at the start
+    min_pose_change: tuple = (5e-4, math.radians(0.3))  # (m, rad): below both, "no change"
+    max_tries_per_push: int = 30
+    max_tries_per_sequence: int = 10
+
+
+def camera_of(world):
+    """The perception camera model of a world's overhead camera."""
+    intrinsics = world.camera_intrinsics()
+    position, quaternion = world.camera_pose()
+    return CameraModel(intrinsics['K'], intrinsics['width'], intrinsics['height'], position, quaternion)
+
+
+def perceive(world_image, camera, plane_z):
+    """(mask, features) of an image, or None if perception does not see exactly one object."""
+    segmentation = segment_object(world_image)
+    if not segmentation.ok:
+        return None
+    return segmentation.mask, compute_features(segmentation.mask, camera, plane_z)
+
+
+def sample_push(contour, rng, config, table_half):
+    """A random push of `config.push_length` that the perceived contour says will touch.
+
+    A contact point is drawn uniformly along the contour; the push runs toward the
+    object within `approach_angle` of the inward normal there, starting a random gap
+    before the contour. Uniform contact points cover pushes near corners and edges
+    (which rotate) as well as pushes through the middle (which translate).
+    """
+    closed = np.vstack([contour, contour[:1]])
+    edges = np.diff(closed, axis=0)
+    lengths = np.hypot(edges[:, 0], edges[:, 1])
+    cumulative = np.concatenate([[0.0], np.cumsum(lengths)])
+    where = rng.uniform(0, cumulative[-1])
+    edge = min(int(np.searchsorted(cumulative, where, side='right')) - 1, len(edges) - 1)
+    point = closed[edge] + edges[edge] * (where - cumulative[edge]) / max(lengths[edge], 1e-12)
+    outward = np.array([edges[edge, 1], -edges[edge, 0]]) / max(lengths[edge], 1e-12)  # CCW contour
+    angle = math.atan2(-outward[1], -outward[0]) + rng.uniform(-config.approach_angle, config.approach_angle)
+    direction = np.array([math.cos(angle), math.sin(angle)])
+    gap = rng.uniform(*config.gap_range)
+    start = point - direction * (gap + 0.005 + 0.002)   # pusher radius + margin + gap
+    end = start + direction * config.push_length
+    if np.any(np.abs(start) > table_half) or np.any(np.abs(end) > table_half):
+        return None
+    contact = contact_features(contour, start[None], end[None])
+    if not contact.in_contact[0] or contact.overlapping_start[0]:
+        return None
+    return start, end, contact
+
+
+def pose_changed(before, after, thresholds):
+    moved = math.hypot(after[0] - before[0], after[1] - before[1])
+    turned = abs(math.remainder(after[2] - before[2], 2 * math.pi))
+    return moved >= thresholds[0] or turned >= thresholds[1]
+
+
+def collect_sequence(world, camera, rng, config=CollectionConfig(), seed=0):
+    """One sequence, or None if the scene could not be perceived or pushed enough."""
+    cfg = world.config
+    plane_z = cfg.object_thickness
+    table_half = cfg.table_size / 2
+    name = str(rng.choice(sorted(shapes.TRAINING_SHAPES)))
+    scale = float(rng.uniform(*config.scale_range))
+    aspect = float(math.exp(rng.uniform(*np.log(config.aspect_range))))
+    polygon = shapes.scaled(shapes.get_shape(name), scale, aspect)
+    pose = scenes.random_pose(polygon, rng, position_range=config.position_range)
+    pcom = scenes.random_pcom_offset(polygon, rng)
+    world.reset(name, scale=scale, aspect=aspect, pose=pose, pcom_offset=pcom)
+    seen = perceive(world.render(), camera, plane_z)
+    if seen is None:
+        return None
+    target_pushes = int(rng.integers(MIN_PUSHES, MAX_PUSHES + 1))
+    states, pushes = [(seen, world.object_pose())], []
+    while len(pushes) < target_pushes:
+        (mask, features), gt_before = states[-1]
+        outcome = None
+        for _ in range(config.max_tries_per_push):
+            drawn = sample_push(features.contour, rng, config, table_half)
+            if drawn is None:
+                continue
+            start, end, contact = drawn
+            try:
+                outcome = world.push(start, end)
+            except ValueError:      # e.g. the true outline is a pixel closer than perceived
+                continue
+            if outcome.touched:     # a push that missed left the scene as it was: redraw
+                break
+        if outcome is None or not outcome.touched or outcome.fell_off:
+            break
+        if not pose_changed(gt_before, outcome.pose, config.min_pose_change):
+            break                   # only pushes that change the pose are recorded
+        after = perceive(outcome.image, camera, plane_z)
+        if after is None:
+            break
+        pushes.append((start, end, contact))
+        states.append((after, outcome.pose))
+    if len(pushes) < MIN_PUSHES:
+        return None
+    return Sequence(
+        mask=np.stack([m for (m, _), _ in states]),
+        vcom=np.stack([f.vcom for (_, f), _ in states]),
+        area=np.array([f.area for (_, f), _ in states]),
+        tracked_yaw=np.full(len(states), np.nan),   # not tracked during collection
+        gt_pose=np.array([p for _, p in states]),
+        action=np.array([np.concatenate([s, e]) for s, e, _ in pushes]),
+        contact_point=np.array([c.point[0] for _, _, c in pushes]),
+        normal=np.array([c.normal[0] for _, _, c in pushes]),
+        in_contact=np.array([bool(c.in_contact[0]) for _, _, c in pushes]),
+        travel_before_contact=np.array([float(c.travel_before_contact[0]) for _, _, c in pushes]),
+        shape_name=name, scale=scale, aspect=aspect, pcom_offset=np.array(pcom),
+        friction=float(world.spawn.friction), seed=int(seed))
+
+
+# ----------------------------------------------------------------- processes
+_worker = {}
+
+
+def _init_worker(world_config, config, base_seed):
+    _worker['world'] = PushWorld(world_config)
+    _worker['camera'] = camera_of(_worker['world'])
+    _worker['config'] = config
+    _worker['seed'] = base_seed
+
+
+def sequence_for_index(index):
+    """Sequence `index` of the dataset: deterministic given the base seed."""
+    rng = np.random.default_rng([_worker['seed'], index])
+    for _ in range(_worker['config'].max_tries_per_sequence):
+        sequence = collect_sequence(_worker['world'], _worker['camera'], rng, _worker['config'],
+                                    seed=index)
+        if sequence is not None:
+            return index, sequence
+    return index, None
+
+
+def collect(out, sequences, seed=0, processes=None, world_config=None, config=CollectionConfig(),
+            shard_size=1000, progress=True):
+    """Collect `sequences` sequences into `out` (resuming what is already there)."""
+    world_config = world_config or WorldConfig()
+    probe = PushWorld(world_config)
+    camera = camera_of(probe)
+    probe.close()
+    metadata = {
+        'image_shape': [camera.height, camera.width],
+        'camera': {'K': camera.K.tolist(), 'width': camera.width, 'height': camera.height,
+                   'position': camera.position.tolist(), 'quaternion_xyzw': camera.quaternion_xyzw.tolist()},
+        'simulator': {k: (list(v) if isinstance(v, tuple) else v)
+                      for k, v in dataclasses.asdict(world_config).items()},
+        'collection': {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(config).items()},
+        'seed': int(seed),
+        'code_version': code_version(),
+    }
+    writer = DatasetWriter(out, metadata, shard_size=shard_size)
+    done = writer.num_sequences
+    if done >= sequences:
+        writer.close()
+        return writer
+    processes = processes or os.cpu_count() or 1
+    started = time.monotonic()
+    failures = 0
+    bar = tqdm(total=sequences, initial=done, unit='seq', desc='collecting', disable=not progress,
+               dynamic_ncols=True)
+    with multiprocessing.get_context('fork').Pool(
+            processes, initializer=_init_worker, initargs=(world_config, config, seed)) as pool:
+        for _, sequence in pool.imap(sequence_for_index, range(done, sequences), chunksize=8):
+            if sequence is None:
+                failures += 1
+            else:
+                writer.append(sequence)
+            bar.update(1)
+    bar.close()
+    writer.close()
+    elapsed = time.monotonic() - started
+    new = sequences - done
+    if progress:
+        print(f'collected {new - failures} sequences in {elapsed:.1f} s '
+              f'({new / max(elapsed, 1e-9):.1f} seq/s with {processes} processes; {failures} failed)')
+    return writer
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument('--out', required=True, help='dataset directory (created or resumed)')
+    parser.add_argument('--sequences', type=int, default=PAPER_SEQUENCES,
+                        help='total number of sequence slots (paper: 57000)')
+    parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--processes', type=int, default=None, help='default: all cores')
+    parser.add_argument('--image-size', type=int, default=WorldConfig().image_size)
+    parser.add_argument('--shard-size', type=int, default=1000)
+    args = parser.parse_args(argv)
+    if args.sequences < 1:
+        parser.error('--sequences must be >= 1')
+    writer = collect(args.out, args.sequences, seed=args.seed, processes=args.processes,
+                     world_config=WorldConfig(image_size=args.image_size), shard_size=args.shard_size)
+    card = write_dataset_card(args.out)
+    print(f'dataset card: {card}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
