@@ -1,18 +1,200 @@
-"""Perception node: object observations and contact features from camera images."""
+"""Perception node: object observations and contact features from camera images.
+
+Subscribes
+  /camera/image_raw     sensor_msgs/Image (rgb8, bgr8, rgba8 or bgra8)
+  /camera/camera_info   sensor_msgs/CameraInfo (transient local)
+  /camera/pose          geometry_msgs/PoseStamped, optical frame in `table` (transient local)
+  /sim/episode          push_msgs/Episode: a new id restarts the tracker
+  /push/executed        push_msgs/ExecutedPush
+Publishes
+  /perception/observation  push_msgs/ObjectObservation, stamp copied from the image
+  /perception/contact      push_msgs/ContactFeatures of each executed push against the
+                           contour seen before it (stamp of that image)
+
+Only images, camera info and the camera pose are used: exactly what a real camera
+would give. Bad input never stops the node: it is reported in the observation's status
+and logged.
+"""
+from collections import OrderedDict
+
+import numpy as np
 import rclpy
+from geometry_msgs.msg import Point32, PoseStamped
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import CameraInfo, Image
+
+from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectObservation
+from push_perception.camera import CameraModel
+from push_perception.contacts import PUSHER_RADIUS, contact_features
+from push_perception.observation import Perceiver
+from push_perception.segmentation import ObservationStatus
+
+TABLE_FRAME = 'table'
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+CHANNELS = {'rgb8': 3, 'bgr8': 3, 'rgba8': 4, 'bgra8': 4}
+
+
+def stamp_key(stamp):
+    return stamp.sec, stamp.nanosec
+
+
+def image_array(msg):
+    """(H, W, C) uint8 view of an Image, or (None, reason) if it cannot be one."""
+    channels = CHANNELS.get(msg.encoding)
+    if channels is None:
+        return None, f"encoding '{msg.encoding}' is not supported (use one of {sorted(CHANNELS)})"
+    if msg.width == 0 or msg.height == 0:
+        return None, f'empty image ({msg.width}x{msg.height})'
+    if msg.step < msg.width * channels or len(msg.data) < msg.step * msg.height:
+        return None, (f'image data of {len(msg.data)} bytes (step {msg.step}) is too short for '
+                      f'{msg.width}x{msg.height} {msg.encoding}')
+    rows = np.frombuffer(bytes(msg.data), dtype=np.uint8)[:msg.step * msg.height].reshape(msg.height, msg.step)
+    return rows[:, :msg.width * channels].reshape(msg.height, msg.width, channels), ''
 
 
 class PerceptionNode(Node):
 
     def __init__(self):
         super().__init__('perception')
-        self.declare_parameter(
-            'plane_height', 0.02,
-            ParameterDescriptor(description='[m] height of the object top face the mask is projected to'))
+        self.declare_parameter('plane_height', 0.02, ParameterDescriptor(
+            description='[m] height above the table of the object top face the mask is projected to'))
+        self.declare_parameter('max_step_rotation_deg', 45.0, ParameterDescriptor(
+            description='[deg] largest rotation between two images the tracker resolves'))
+        self.declare_parameter('pusher_radius', PUSHER_RADIUS, ParameterDescriptor(
+            description='[m] radius of the pusher disc for contact features'))
+        self.declare_parameter('history', 50, ParameterDescriptor(
+            description='number of recent observations kept to match executed pushes'))
+        self.plane_z = float(self.get_parameter('plane_height').value)
+        self.pusher_radius = float(self.get_parameter('pusher_radius').value)
+        self.camera_info = None
+        self.camera_pose = None
+        self.perceiver = None
+        self.episode = 0
+        self.recent = OrderedDict()      # image stamp -> (ObjectObservation msg, contour)
+        self.last_image = None
+
+        self.observation_pub = self.create_publisher(ObjectObservation, '/perception/observation', RELIABLE)
+        self.contact_pub = self.create_publisher(ContactFeatures, '/perception/contact', RELIABLE)
+        # Created before the image subscription: when both are ready at once the
+        # executor serves them in creation order, so a reset is seen before its image.
+        self.create_subscription(Episode, '/sim/episode', self.on_episode, LATCHED)
+        self.create_subscription(CameraInfo, '/camera/camera_info', self.on_camera_info, LATCHED)
+        self.create_subscription(PoseStamped, '/camera/pose', self.on_camera_pose, LATCHED)
+        self.create_subscription(Image, '/camera/image_raw', self.on_image,
+                                 QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE))
+        self.create_subscription(ExecutedPush, '/push/executed', self.on_executed_push, RELIABLE)
         self.get_logger().info('perception node up')
+
+    # ------------------------------------------------------------ camera
+    def on_camera_info(self, msg):
+        self.camera_info = msg
+        self.rebuild_camera()
+
+    def on_camera_pose(self, msg):
+        self.camera_pose = msg
+        self.rebuild_camera()
+
+    def rebuild_camera(self):
+        if self.camera_info is None or self.camera_pose is None:
+            return
+        p, q = self.camera_pose.pose.position, self.camera_pose.pose.orientation
+        try:
+            camera = CameraModel.from_camera_info(self.camera_info.k, self.camera_info.width,
+                                                  self.camera_info.height, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w))
+        except ValueError as error:
+            self.get_logger().error(f'unusable camera info: {error}')
+            self.perceiver = None
+            return
+        self.perceiver = Perceiver(camera, self.plane_z,
+                                   np.deg2rad(self.get_parameter('max_step_rotation_deg').value))
+        self.recent.clear()
+
+    # ----------------------------------------------------------- episodes
+    def on_episode(self, msg):
+        if msg.id == self.episode:
+            return
+        self.episode = msg.id
+        self.recent.clear()
+        if self.perceiver is not None:
+            self.perceiver.new_episode()
+        self.get_logger().info(f'episode {msg.id} ({msg.shape}): tracker reset')
+        # The episode's first image carries the reset stamp; if it overtook this
+        # message, observe it again as the start of the new track.
+        if self.last_image is not None and stamp_key(self.last_image.header.stamp) >= stamp_key(msg.header.stamp):
+            self.on_image(self.last_image)
+
+    # ------------------------------------------------------------- images
+    def on_image(self, msg):
+        self.last_image = msg
+        key = stamp_key(msg.header.stamp)
+        if key in self.recent:           # the sim re-sends the last frame: same scene
+            self.observation_pub.publish(self.recent[key][0])
+            return
+        observation = ObjectObservation()
+        observation.header.stamp, observation.header.frame_id = msg.header.stamp, TABLE_FRAME
+        observation.episode = self.episode
+        contour = None
+        if self.perceiver is None:
+            observation.status = ObservationStatus.NO_CAMERA_INFO
+            observation.message = 'no camera info and camera pose received yet'
+        else:
+            image, problem = image_array(msg)
+            if image is None:
+                observation.status, observation.message = ObservationStatus.BAD_IMAGE, problem
+            else:
+                seen = self.perceiver.observe(image, msg.encoding)
+                observation.status, observation.message = int(seen.status), seen.message
+                if seen.ok:
+                    contour = seen.features.contour
+                    self.fill_observation(observation, seen, msg)
+        if observation.status != ObservationStatus.OK:
+            self.get_logger().warning(
+                f'image {key[0]}.{key[1]:09d}: {ObservationStatus(observation.status).name}: {observation.message}')
+        self.recent[key] = (observation, contour)
+        while len(self.recent) > self.get_parameter('history').value:
+            self.recent.popitem(last=False)
+        self.observation_pub.publish(observation)
+
+    def fill_observation(self, observation, seen, image_msg):
+        mask = Image()
+        mask.header = observation.header
+        mask.height, mask.width = seen.mask.shape
+        mask.encoding, mask.step = 'mono8', mask.width
+        mask.data = (seen.mask.astype(np.uint8) * 255).tobytes()
+        observation.mask = mask
+        observation.vcom.x, observation.vcom.y = (float(v) for v in seen.features.vcom)
+        observation.contour.points = [Point32(x=float(x), y=float(y)) for x, y in seen.features.contour]
+        observation.area = float(seen.features.area)
+        x, y, yaw = seen.pose
+        observation.pose.position.x, observation.pose.position.y = x, y
+        observation.pose.orientation.z, observation.pose.orientation.w = np.sin(yaw / 2), np.cos(yaw / 2)
+        observation.yaw = float(yaw)
+
+    # -------------------------------------------------------------- pushes
+    def on_executed_push(self, msg):
+        before = self.recent.get(stamp_key(msg.before_stamp))
+        if before is None or before[1] is None:
+            self.get_logger().warning(
+                f'executed push after image {msg.before_stamp.sec}.{msg.before_stamp.nanosec:09d}: '
+                'no good observation of that image, no contact features')
+            return
+        start = np.array([[msg.push.start.x, msg.push.start.y]])
+        end = np.array([[msg.push.end.x, msg.push.end.y]])
+        features = contact_features(before[1], start, end, self.pusher_radius)
+        contact = ContactFeatures()
+        contact.header.stamp, contact.header.frame_id = msg.before_stamp, TABLE_FRAME
+        contact.push = msg.push
+        contact.in_contact = bool(features.in_contact[0])
+        if contact.in_contact:
+            contact.contact_point.x, contact.contact_point.y = (float(v) for v in features.point[0])
+            contact.normal.x, contact.normal.y = (float(v) for v in features.normal[0])
+        contact.travel_before_contact = float(features.travel_before_contact[0])
+        self.contact_pub.publish(contact)
 
 
 def main(args=None):

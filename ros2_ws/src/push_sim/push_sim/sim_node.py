@@ -192,7 +192,9 @@ class SimNode(Node):
         """Run `reset` (a world.reset call); on success announce the new episode."""
         elapsed = self.world.sim_time
         spawn = reset()   # raises ValueError on bad input, leaving the old scene
-        self.clock_offset += elapsed
+        # One time step for the reset itself, so every scene has a stamp of its own
+        # even after an episode without pushes.
+        self.clock_offset += elapsed + self.world.config.time_step
         self.episode += 1
         self.episode_active = True
         self.publish_episode()

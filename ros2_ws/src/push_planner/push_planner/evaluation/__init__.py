@@ -1,0 +1,1 @@
+"""Evaluation commands: perception accuracy, model metrics, closed-loop experiments."""

@@ -1,0 +1,72 @@
+"""The perception node on the sim's images: observations match the ground truth, and
+every executed push gets its contact features."""
+import math
+
+import pytest
+import rclpy
+
+from push_msgs.msg import ContactFeatures, ObjectObservation
+from ros_helpers import NodeProcess, spin_until
+from sim_client import SimClient
+
+
+@pytest.fixture(scope='module')
+def graph(tmp_path_factory):
+    logs = tmp_path_factory.mktemp('perception')
+    sim = NodeProcess('push_sim', 'sim', params={'publish_rate': 0.0}, log_dir=logs)
+    perception = NodeProcess('push_perception', 'perception', log_dir=logs)
+    sim.wait_for_log('sim node up', 60)
+    perception.wait_for_log('perception node up', 60)
+    client = SimClient('perception_test_client')
+    observations, contacts = [], []
+    client.node.create_subscription(ObjectObservation, '/perception/observation', observations.append, 10)
+    client.node.create_subscription(ContactFeatures, '/perception/contact', contacts.append, 10)
+    assert client.wait_ready(), sim.log()
+    yield client, observations, contacts, perception
+    client.close()
+    assert perception.interrupt() == 0, perception.log()
+    assert sim.interrupt() == 0, sim.log()
+
+
+def observation_of(observations, stamp):
+    for msg in reversed(observations):
+        if (msg.header.stamp.sec, msg.header.stamp.nanosec) == (stamp.sec, stamp.nanosec):
+            return msg
+    return None
+
+
+def test_observation_of_a_reset_scene_matches_ground_truth(graph):
+    client, observations, _, _ = graph
+    reset = client.reset(shape='object2', x=0.1, y=-0.05, yaw=0.4)
+    assert reset.success, reset.message
+    assert spin_until(client.node, lambda: client.images and observation_of(
+        observations, client.images[-1].header.stamp) is not None, 15)
+    seen = observation_of(observations, client.images[-1].header.stamp)
+    assert seen.status == ObjectObservation.STATUS_OK, seen.message
+    assert seen.episode == reset.episode
+    pixel = 0.6 / client.images[-1].width
+    assert math.hypot(seen.vcom.x - 0.1, seen.vcom.y + 0.05) < pixel
+    assert abs(seen.area - reset.area) / reset.area < 0.05
+    assert seen.mask.encoding == 'mono8' and len(seen.contour.points) >= 3
+    assert seen.yaw == 0.0   # the first image of an episode is the tracker's reference
+
+
+def test_a_push_gives_contact_features_and_a_tracked_rotation(graph):
+    client, observations, contacts, perception = graph
+    assert client.reset(shape='object2', x=0.0, y=0.0, yaw=0.0).success
+    assert spin_until(client.node, lambda: client.poses, 10)
+    n_contacts = len(contacts)
+    # Push the left edge off-centre: the object turns.
+    result = client.push((-0.08, 0.015), (-0.03, 0.015))
+    assert result.success and result.touched, result.message
+    assert spin_until(client.node, lambda: len(contacts) > n_contacts
+                      and observation_of(observations, result.settled_stamp) is not None, 15), perception.log()
+    contact = contacts[-1]
+    assert contact.in_contact
+    assert contact.normal.x < -0.9          # the left face's outward normal points along -x
+    assert 0.0 < contact.travel_before_contact < 0.05
+    after = observation_of(observations, result.settled_stamp)
+    assert after.status == ObjectObservation.STATUS_OK
+    gt_yaw = 2 * math.atan2(client.poses[-1].pose.orientation.z, client.poses[-1].pose.orientation.w)
+    assert abs(gt_yaw) > math.radians(2), 'the test push should rotate the object'
+    assert abs(after.yaw - gt_yaw) < math.radians(2)
