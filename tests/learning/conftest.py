@@ -1,21 +1,26 @@
-"""Fixtures for the learning tests: a small STAND-IN synthetic dataset (see synthetic_data.py)."""
+"""Fixtures for the learning tests: a small dataset made by the REAL collector.
+
+`push_planner.dataset.collect.collect` runs PyBullet and perception exactly as the paper
+dataset does, only for `NUM_SLOTS` sequence slots (~1 s per 40 on one core), so every
+learning test sees the masks, camera metadata and push statistics the trainers will.
+"""
 from __future__ import annotations
 
-import sys
-import pathlib
+import dataclasses
 
 import pytest
 import torch
 
-sys.path.insert(0, str(pathlib.Path(__file__).parent))  # synthetic_data, beside this file
+from push_planner.dataset.collect import collect
+from push_planner.dataset.format import DatasetReader, DatasetWriter
+from push_planner.dataset.transitions import build_transitions, make_crop_fn
 
-from synthetic_data import write_synthetic_dataset  # noqa: E402
-
-from push_planner.dataset.format import DatasetReader  # noqa: E402
-from push_planner.dataset.transitions import build_transitions, make_simple_crop_fn  # noqa: E402
-
-NUM_SEQUENCES = 40
+NUM_SLOTS = 80          # sequence slots collected; a failed slot stores nothing
+COLLECT_SEED = 1
+COLLECT_SHARD_SIZE = 16  # several shards, so readers cross shard boundaries
 SMALL_ENCODER = {"feature_dim": 32, "channels": [8, 16, 16, 16]}
+# Keys the writer manages itself; drop them to start a new dataset from stored metadata.
+WRITER_KEYS = ("schema_version", "shard_size", "counts")
 
 
 @pytest.fixture(autouse=True)
@@ -25,12 +30,37 @@ def _one_thread():
 
 @pytest.fixture(scope="session")
 def dataset_dir(tmp_path_factory):
-    root = tmp_path_factory.mktemp("synthetic") / "data"
-    write_synthetic_dataset(root, NUM_SEQUENCES, seed=1, shard_size=16)
+    """A collected dataset, shared by the whole session: treat it as read-only."""
+    root = tmp_path_factory.mktemp("collected") / "data"
+    collect(root, sequences=NUM_SLOTS, seed=COLLECT_SEED, processes=1, shard_size=COLLECT_SHARD_SIZE,
+            progress=False)
     return root
 
 
 @pytest.fixture(scope="session")
-def transitions(dataset_dir):
-    reader = DatasetReader(dataset_dir)
-    return build_transitions(reader.load_all(), make_simple_crop_fn(reader.metadata))
+def reader(dataset_dir):
+    return DatasetReader(dataset_dir)
+
+
+@pytest.fixture(scope="session")
+def sequences(reader):
+    """Every stored sequence, in order (a list: tests may index and slice it)."""
+    return list(reader)
+
+
+@pytest.fixture
+def fresh_metadata(reader):
+    """The collected dataset's metadata, as given to `DatasetWriter` to start a new dataset."""
+    return {key: value for key, value in reader.metadata.items() if key not in WRITER_KEYS}
+
+
+@pytest.fixture(scope="session")
+def transitions(reader):
+    return build_transitions(reader.load_all(), make_crop_fn(reader.metadata))
+
+
+def write_sequences(root, sequences, metadata, shard_size) -> None:
+    """Write `sequences` (copies, so the session's list stays untouched) as a new dataset."""
+    with DatasetWriter(root, metadata, shard_size=shard_size) as writer:
+        for sequence in sequences:
+            writer.append(dataclasses.replace(sequence))

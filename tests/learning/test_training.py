@@ -1,5 +1,5 @@
-"""Stage level: the three CLIs train on the stand-in dataset, PPE reuses CAP's frozen encoder,
-the checkpoints carry held-out metrics in physical units."""
+"""Stage level: the three CLIs train on a collected dataset, PPE reuses CAP's frozen encoder,
+the checkpoints carry held-out metrics in physical units and the crop to rebuild at run time."""
 from __future__ import annotations
 
 import math
@@ -9,21 +9,30 @@ import torch
 
 from conftest import SMALL_ENCODER
 
+from push_planner.dataset.transitions import camera_from_metadata, crop_fn_for_camera, make_crop_fn
 from push_planner.metrics import fde_pcom_vs_vcom
 from push_planner.models.checkpoint import load_model
+from push_planner.training.data import load_split_transitions
 from push_planner.training import train_cap, train_fde, train_ppe
 from push_planner.training.loop import TrainConfig
 
 COMMON = ["--epochs", "2", "--max-steps", "6", "--threads", "1", "--val-fraction", "0.25", "--no-progress"]
 
 
-def test_cap_then_ppe_then_fde(dataset_dir, transitions, tmp_path):
+def test_cap_then_ppe_then_fde(dataset_dir, reader, transitions, tmp_path):
     cap_path, ppe_path, fde_path = tmp_path / "cap.pt", tmp_path / "ppe.pt", tmp_path / "fde.pt"
     train_cap.train_cap(dataset_dir, cap_path, TrainConfig(epochs=2, max_steps=4, batch_size=32, progress=False),
                         val_fraction=0.25, model_config={"encoder": SMALL_ENCODER, "num_components": 4})
     cap, _, cap_info = load_model(cap_path)
     assert math.isfinite(cap_info["metrics"]["validation"]["nll_normalised"])
-    assert cap_info["dataset_info"]["val_sequences"] == 10
+    assert cap_info["dataset_info"]["val_sequences"] == round(0.25 * len(reader))
+    assert cap_info["dataset_info"]["train_pushes"] + cap_info["dataset_info"]["val_pushes"] == len(transitions)
+    # The checkpoint alone (plus a camera) rebuilds the crop CAP was trained with.
+    crop_config = cap_info["dataset_info"]["crop"]
+    assert crop_config == make_crop_fn(reader.metadata).config
+    rebuilt = crop_fn_for_camera(camera_from_metadata(reader.metadata["camera"]), crop_config)
+    first = reader[0]
+    assert abs(rebuilt(first.mask[0], first.mask[1], first.vcom[0]) - transitions.crops_as_float(0)).max() <= 0.5 / 255 + 1e-6
 
     result = train_ppe.main(["--data", str(dataset_dir), "--cap", str(cap_path), "--out", str(ppe_path), *COMMON])
     assert result.steps >= 1
@@ -49,3 +58,5 @@ def test_early_stopping_and_argument_errors(dataset_dir, tmp_path):
         TrainConfig(patience=0)
     with pytest.raises(SystemExit):
         train_ppe.main(["--data", str(dataset_dir), "--out", str(tmp_path / "p.pt")])  # --cap is required
+    with pytest.raises(TypeError, match="MaskPairCrop"):  # a crop a checkpoint could not record
+        load_split_transitions(dataset_dir, 0.25, 0, crop_fn=lambda mask_t, mask_t1, centre: None)

@@ -87,6 +87,18 @@ def test_pose_is_geometric_frame_and_pcom_world(world):
     np.testing.assert_allclose(world.pcom_world(), expected, atol=1e-4)
 
 
+def test_object_tilt_is_zero_lying_flat_and_the_angle_off_the_table_otherwise(world):
+    world.reset("t_shape", pose=(0.05, 0.02, 0.4), pcom_offset=(0.01, -0.004))
+    assert world.object_tilt() < math.radians(0.1)
+    # Tip it by hand (30 deg about the table x axis) about its COM, as a glitch would.
+    client, body = world._client, world._object
+    position, orientation = client.getBasePositionAndOrientation(body)
+    tipped = client.multiplyTransforms([0, 0, 0], client.getQuaternionFromEuler([math.radians(30), 0, 0]),
+                                       [0, 0, 0], orientation)[1]
+    client.resetBasePositionAndOrientation(body, position, tipped)
+    assert world.object_tilt() == pytest.approx(math.radians(30), abs=1e-3)  # plus the settled ~0.01 deg
+
+
 def test_non_convex_spawns_and_pushes(world):
     for name in ("object4", "object6", "arrow"):
         assert len(shapes.convex_decomposition(shapes.get_shape(name))) > 1

@@ -332,13 +332,25 @@ class PushWorld:
         """(x, y, yaw) of the object's geometric frame in ``table``."""
         return tuple(self._geometric_pose3d()[i] for i in (0, 1, 3))
 
-    def _geometric_pose3d(self):
-        """(x, y, z, yaw) of the geometric frame (Bullet reports the COM frame)."""
+    def object_tilt(self) -> float:
+        """Angle (rad) between the object's up axis and the table's z: ~0 while it lies
+        flat; an object that tipped onto its side (~pi/2) no longer matches its 2D
+        outline, so its pose and mask mean nothing in the object's own terms."""
+        _, orn = self._geometric_frame()
+        up_z = self._client.getMatrixFromQuaternion(orn)[8]   # R[2, 2]
+        return float(math.acos(max(-1.0, min(1.0, up_z))))
+
+    def _geometric_frame(self):
+        """(position, quaternion) of the geometric frame (Bullet reports the COM frame)."""
         self._require_object()
         c = self._client
         com_pos, com_orn = c.getBasePositionAndOrientation(self._object)
         inv_pos, inv_orn = c.invertTransform(*self._inertial_offset)
-        pos, orn = c.multiplyTransforms(com_pos, com_orn, inv_pos, inv_orn)
+        return c.multiplyTransforms(com_pos, com_orn, inv_pos, inv_orn)
+
+    def _geometric_pose3d(self):
+        """(x, y, z, yaw) of the geometric frame."""
+        pos, orn = self._geometric_frame()
         return pos[0], pos[1], pos[2], _yaw_of(orn)
 
     def pcom_world(self) -> Tuple[float, float]:

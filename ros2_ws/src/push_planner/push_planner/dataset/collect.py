@@ -1,14 +1,15 @@
 """Collect the pushing dataset as in paper §IV: random training shapes, random pushes.
 
 A sequence: a random training shape with random scale, aspect ratio and PCOM is placed
-at a random pose; then 3..8 random 2.5 cm pushes, each of which touches the object and
-changes its pose, are executed. Every state is recorded as perception sees it (mask
-from the rendered image, VCOM, area) together with the ground truth (pose, PCOM), and
-every push with its contact point and normal computed from the perceived contour.
+at a random pose; then 3..8 random 2.5 cm pushes, each of which touches the object,
+changes its pose and leaves it lying flat, are executed. Every state is recorded as
+perception sees it (mask from the rendered image, VCOM, area) together with the ground
+truth (pose, PCOM), and every push with its contact point and normal computed from the
+perceived contour.
 
-Parallel over processes, resumable (sequence i is drawn from the seed (seed, i), so a
-restarted run continues exactly where the last complete shard ended), with a progress
-bar and a dataset card.
+Parallel over processes, resumable (sequence slot i is drawn from the seed (seed, i), so
+a restarted run continues exactly after the last sequence stored; see `next_slot`), with
+a progress bar and a dataset card.
 
     python -m push_planner.dataset.collect --out data/paper --sequences 57000
 """
@@ -25,10 +26,9 @@ from tqdm import tqdm
 
 from push_perception.camera import CameraModel
 from push_perception.contacts import contact_features
-from push_perception.features import compute_features
-from push_perception.segmentation import segment_object
+from push_perception.observation import Perceiver
 from push_planner.dataset.card import write_dataset_card
-from push_planner.dataset.format import MAX_PUSHES, MIN_PUSHES, DatasetWriter, Sequence
+from push_planner.dataset.format import MAX_PUSHES, MIN_PUSHES, DatasetReader, DatasetWriter, Sequence
 from push_planner.version import code_version
 from push_sim import scenes, shapes
 from push_sim.world import PushWorld, WorldConfig
@@ -47,6 +47,10 @@ class CollectionConfig:
     approach_angle: float = math.radians(60)   # push direction within this of the inward normal
     gap_range: tuple = (0.001, 0.012)   # m between pusher disc and contour at the start
     min_pose_change: tuple = (5e-4, math.radians(0.3))  # (m, rad): below both, "no change"
+    # rad: an object tilted more than this has tipped onto its side (PyBullet does that
+    # to ~2 % of scenes, at spawn or on a push; flat objects stay below 0.1 deg), so its
+    # mask no longer shows its outline: such a state is never recorded.
+    max_tilt: float = math.radians(10)
     max_tries_per_push: int = 30
     max_tries_per_sequence: int = 10
 
@@ -58,12 +62,15 @@ def camera_of(world):
     return CameraModel(intrinsics['K'], intrinsics['width'], intrinsics['height'], position, quaternion)
 
 
-def perceive(world_image, camera, plane_z):
+def perceiver_of(world, track=True):
+    """A Perceiver of a world's camera, projecting masks to the objects' top face."""
+    return Perceiver(camera_of(world), plane_z=world.config.object_thickness, track=track)
+
+
+def perceive(perceiver, image):
     """(mask, features) of an image, or None if perception does not see exactly one object."""
-    segmentation = segment_object(world_image)
-    if not segmentation.ok:
-        return None
-    return segmentation.mask, compute_features(segmentation.mask, camera, plane_z)
+    observation = perceiver.observe(image)
+    return (observation.mask, observation.features) if observation.ok else None
 
 
 def sample_push(contour, rng, config, table_half):
@@ -101,10 +108,13 @@ def pose_changed(before, after, thresholds):
     return moved >= thresholds[0] or turned >= thresholds[1]
 
 
-def collect_sequence(world, camera, rng, config=CollectionConfig(), seed=0):
-    """One sequence, or None if the scene could not be perceived or pushed enough."""
+def collect_sequence(world, perceiver, rng, config=CollectionConfig(), seed=0):
+    """One sequence, or None if the scene could not be perceived or pushed enough.
+
+    `perceiver` is a push_perception Perceiver without tracking (collection records
+    ground-truth poses; tracking would halve the throughput).
+    """
     cfg = world.config
-    plane_z = cfg.object_thickness
     table_half = cfg.table_size / 2
     name = str(rng.choice(sorted(shapes.TRAINING_SHAPES)))
     scale = float(rng.uniform(*config.scale_range))
@@ -113,7 +123,9 @@ def collect_sequence(world, camera, rng, config=CollectionConfig(), seed=0):
     pose = scenes.random_pose(polygon, rng, position_range=config.position_range)
     pcom = scenes.random_pcom_offset(polygon, rng)
     world.reset(name, scale=scale, aspect=aspect, pose=pose, pcom_offset=pcom)
-    seen = perceive(world.render(), camera, plane_z)
+    if world.object_tilt() > config.max_tilt:
+        return None                 # tipped over while settling: redraw the scene
+    seen = perceive(perceiver, world.render())
     if seen is None:
         return None
     target_pushes = int(rng.integers(MIN_PUSHES, MAX_PUSHES + 1))
@@ -134,9 +146,11 @@ def collect_sequence(world, camera, rng, config=CollectionConfig(), seed=0):
                 break
         if outcome is None or not outcome.touched or outcome.fell_off:
             break
+        if world.object_tilt() > config.max_tilt:
+            break                   # tipped onto its side: end the sequence before it
         if not pose_changed(gt_before, outcome.pose, config.min_pose_change):
             break                   # only pushes that change the pose are recorded
-        after = perceive(outcome.image, camera, plane_z)
+        after = perceive(perceiver, outcome.image)
         if after is None:
             break
         pushes.append((start, end, contact))
@@ -164,7 +178,7 @@ _worker = {}
 
 def _init_worker(world_config, config, base_seed):
     _worker['world'] = PushWorld(world_config)
-    _worker['camera'] = camera_of(_worker['world'])
+    _worker['perceiver'] = perceiver_of(_worker['world'], track=False)
     _worker['config'] = config
     _worker['seed'] = base_seed
 
@@ -173,16 +187,34 @@ def sequence_for_index(index):
     """Sequence `index` of the dataset: deterministic given the base seed."""
     rng = np.random.default_rng([_worker['seed'], index])
     for _ in range(_worker['config'].max_tries_per_sequence):
-        sequence = collect_sequence(_worker['world'], _worker['camera'], rng, _worker['config'],
+        sequence = collect_sequence(_worker['world'], _worker['perceiver'], rng, _worker['config'],
                                     seed=index)
         if sequence is not None:
             return index, sequence
     return index, None
 
 
+def next_slot(out, writer):
+    """The first sequence slot to collect when (re)opening `out`.
+
+    Not `writer.num_sequences`: a slot whose scene could not be pushed stores nothing,
+    so after a failure the count lags the slot index, and resuming from the count would
+    collect slots already done a second time. Each stored sequence records its slot
+    (`Sequence.seed`), so carry on after the last one stored; failed slots after it are
+    redrawn, and fail again, since a slot is deterministic.
+    """
+    if writer.num_sequences == 0:
+        return 0
+    return int(DatasetReader(out)[writer.num_sequences - 1].seed) + 1
+
+
 def collect(out, sequences, seed=0, processes=None, world_config=None, config=CollectionConfig(),
             shard_size=1000, progress=True):
-    """Collect `sequences` sequences into `out` (resuming what is already there)."""
+    """Collect sequence slots 0 .. `sequences` - 1 into `out`, resuming what is already there.
+
+    A slot that fails (see `sequence_for_index`) stores nothing, so `out` may end up with
+    slightly fewer than `sequences` sequences.
+    """
     world_config = world_config or WorldConfig()
     probe = PushWorld(world_config)
     camera = camera_of(probe)
@@ -198,7 +230,7 @@ def collect(out, sequences, seed=0, processes=None, world_config=None, config=Co
         'code_version': code_version(),
     }
     writer = DatasetWriter(out, metadata, shard_size=shard_size)
-    done = writer.num_sequences
+    done = next_slot(out, writer)
     if done >= sequences:
         writer.close()
         return writer

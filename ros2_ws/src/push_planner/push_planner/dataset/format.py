@@ -40,6 +40,9 @@ INDEX_FILE = "index.json"
 SHARD_PATTERN = re.compile(r"^shard_(\d{5})\.npz$")
 DEFAULT_SHARD_SIZE = 1000
 MIN_PUSHES, MAX_PUSHES = 3, 8
+# metadata.camera: the pinhole camera the masks were seen with (K 3x3 in pixels, image
+# size, optical-frame pose in `table`); `transitions.camera_from_metadata` reads it.
+CAMERA_KEYS = ("K", "width", "height", "position", "quaternion_xyzw")
 
 # name -> (level, trailing shape, dtype). One table drives validation, writing and
 # reading, so adding a field is a one-line change. "mask" is handled separately because
@@ -183,10 +186,9 @@ def _check_metadata(metadata: Mapping) -> dict:
             or not all(isinstance(v, int) and v > 0 for v in shape)):
         raise ValueError(f"metadata.image_shape: {shape!r}, expected [height, width] positive ints")
     camera = metadata["camera"]
-    camera_keys = {"K", "width", "height", "position", "quaternion_xyzw"}
-    if not isinstance(camera, Mapping) or not camera_keys <= set(camera):
+    if not isinstance(camera, Mapping) or not set(CAMERA_KEYS) <= set(camera):
         raise ValueError("metadata.camera: expected the pinhole camera the masks were seen "
-                         f"with, a dict with keys {sorted(camera_keys)} (K row-major 3x3 in "
+                         f"with, a dict with keys {list(CAMERA_KEYS)} (K row-major 3x3 in "
                          "pixels, optical-frame pose in `table`)")
     if np.asarray(camera["K"], dtype=float).shape != (3, 3):
         raise ValueError(f"metadata.camera.K: expected a 3x3 matrix, got {camera['K']!r}")

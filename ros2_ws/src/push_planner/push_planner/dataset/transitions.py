@@ -6,7 +6,10 @@ Conventions (shared/notes/learning-choices.md):
   the same numbers wherever the object is on the table. `vcom` is also kept absolute
   because the paper's FDE takes it as an input.
 * Crops: both masks of a pair (t and t + 1) are cut from the SAME window centred at
-  VCOM_t, so the displacement between them is visible to the encoder.
+  VCOM_t, so the displacement between them is visible to the encoder. `MaskPairCrop`
+  is the one crop function (training, planner and PPE node): `make_crop_fn(metadata)`
+  builds it for a dataset, `crop_fn_for_camera(camera, checkpoint_crop_config)` at run
+  time; a checkpoint records its `config` in dataset_info['crop'].
 * PCOM targets use ground truth: `pcom_rel = R(gt_yaw) @ pcom_offset + gt_xy - vcom`.
 
 Fields of a `TransitionSet` (N = number of pushes, one row per push t of a sequence):
@@ -31,16 +34,21 @@ step            (N,)       t, 0-based index of the push in its sequence
 from __future__ import annotations
 
 import dataclasses
-import functools
 from typing import Callable, Iterable, Mapping
 
 import numpy as np
 
-from push_planner.dataset.format import DatasetArrays, Sequence
+from push_perception.camera import DEFAULT_PLANE_Z, CameraModel
+from push_perception.crops import object_centred_crop
+from push_planner.dataset.format import CAMERA_KEYS, DatasetArrays, Sequence
 
-CROP_SIZE = 64
+CROP_WIDTH_M = 0.2  # m of table across a crop: the largest training object plus a push
+CROP_SIZE = 64      # px across a crop
 CROP_SCALE = 255.0  # stored crop value of a pixel fully covered by the object
 
+CROP_CONFIG_KEYS = ("width_m", "size", "plane_z")
+
+# (mask_t, mask_t1, centre_xy) -> (2, S, S) float32 in [0, 1]; `MaskPairCrop` is the one in use.
 CropFn = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 TRANSITION_FIELDS = ("crops", "action_rel", "contact_rel", "normal", "vcom", "dvcom", "area",
@@ -59,37 +67,96 @@ def rotate(yaw: np.ndarray, vectors: np.ndarray) -> np.ndarray:
     return np.stack([c * x - s * y, s * x + c * y], axis=-1)
 
 
-def simple_crop(mask_t: np.ndarray, mask_t1: np.ndarray, centre_xy, *, metres_per_pixel: float,
-                origin_xy, size: int = CROP_SIZE) -> np.ndarray:
-    """Test/default crop: a `size` x `size` window of both full-image masks at native resolution.
+def camera_from_metadata(camera: Mapping) -> CameraModel:
+    """The pinhole camera a dataset's masks were seen with, from its `metadata['camera']`.
 
-    This is the stand-in until perception's crop function is wired in; it assumes a
-    straight-down camera with a constant scale (metadata `camera`): pixel (row, col) has
-    its centre at table x = origin_x + col * mpp, y = origin_y - row * mpp (rows run
-    along -y, contracts.md). The window is centred on the pixel nearest `centre_xy`,
-    which lands at index (size // 2, size // 2); outside the image is zero.
-    Returns (2, size, size) float32 in {0, 1}.
+    That dict is {K (3x3 list, pixels), width, height, position, quaternion_xyzw} (the
+    camera's optical-frame pose in `table`), as the collector writes it and
+    `dataset.format` checks it; a ROS consumer builds the same `CameraModel` from
+    CameraInfo + /camera/pose instead.
     """
-    if mask_t.shape != mask_t1.shape or mask_t.ndim != 2:
-        raise ValueError(f"simple_crop: masks must be 2D and of one shape, got {mask_t.shape} and {mask_t1.shape}")
-    col = int(round((float(centre_xy[0]) - origin_xy[0]) / metres_per_pixel))
-    row = int(round((origin_xy[1] - float(centre_xy[1])) / metres_per_pixel))
-    top, left = row - size // 2, col - size // 2
-    out = np.zeros((2, size, size), dtype=np.float32)
-    height, width = mask_t.shape
-    r0, r1 = max(top, 0), min(top + size, height)
-    c0, c1 = max(left, 0), min(left + size, width)
-    if r0 < r1 and c0 < c1:
-        out[0, r0 - top:r1 - top, c0 - left:c1 - left] = mask_t[r0:r1, c0:c1]
-        out[1, r0 - top:r1 - top, c0 - left:c1 - left] = mask_t1[r0:r1, c0:c1]
-    return out
+    if not isinstance(camera, Mapping):
+        raise ValueError(f"camera: expected a dict, got {type(camera).__name__}")
+    missing = [key for key in CAMERA_KEYS if key not in camera]
+    if missing:
+        raise ValueError(f"camera: missing {missing}; expected the pinhole camera dict "
+                         f"{{{', '.join(CAMERA_KEYS)}}} (got keys {sorted(camera)})")
+    return CameraModel(np.asarray(camera["K"], dtype=float), camera["width"], camera["height"],
+                       np.asarray(camera["position"], dtype=float), np.asarray(camera["quaternion_xyzw"], dtype=float))
 
 
-def make_simple_crop_fn(metadata: Mapping, size: int = CROP_SIZE) -> CropFn:
-    """`simple_crop` bound to a dataset's camera metadata, as a `crop_fn`."""
-    camera = metadata["camera"]
-    return functools.partial(simple_crop, metres_per_pixel=float(camera["metres_per_pixel"]),
-                             origin_xy=tuple(float(v) for v in camera["origin_xy"]), size=size)
+@dataclasses.dataclass(frozen=True, eq=False)
+class MaskPairCrop:
+    """THE crop function: training, the planner and the PPE node all cut crops with it.
+
+    Called as `crop(mask_t, mask_t1, centre_xy)` with two full (H, W) camera masks and a
+    table point (VCOM_t); returns (2, size, size) float32 in [0, 1]: both masks resampled
+    into one axis-aligned `width_m`-metre window of plane z = `plane_z` (the objects' top
+    face, where the masks and VCOM live) centred there, by
+    `push_perception.crops.object_centred_crop`. Sharing the window keeps the
+    displacement between the masks visible to the encoder.
+
+    `config` (width_m, size, plane_z) is what a checkpoint records, so that
+    `crop_fn_for_camera(run_time_camera, config)` rebuilds the same crop at run time;
+    the camera itself is not stored because at run time it comes from CameraInfo.
+    """
+
+    camera: CameraModel
+    width_m: float = CROP_WIDTH_M
+    size: int = CROP_SIZE
+    plane_z: float = DEFAULT_PLANE_Z
+
+    def __post_init__(self):
+        if not isinstance(self.camera, CameraModel):
+            raise TypeError(f"camera: expected a push_perception.camera.CameraModel, got {type(self.camera).__name__}")
+        for name in ("width_m", "plane_z"):
+            if not np.isfinite(float(getattr(self, name))):
+                raise ValueError(f"{name}: must be a finite number of metres, got {getattr(self, name)!r}")
+        if not float(self.width_m) > 0:
+            raise ValueError(f"width_m: must be > 0 metres, got {self.width_m!r}")
+        if int(self.size) != self.size or int(self.size) < 1:
+            raise ValueError(f"size: must be a positive integer number of pixels, got {self.size!r}")
+        # Plain Python numbers, so `config` goes into a weights_only checkpoint as is.
+        object.__setattr__(self, "width_m", float(self.width_m))
+        object.__setattr__(self, "size", int(self.size))
+        object.__setattr__(self, "plane_z", float(self.plane_z))
+
+    @property
+    def config(self) -> dict:
+        """{width_m, size, plane_z}: everything but the camera (see the class docstring)."""
+        return {name: getattr(self, name) for name in CROP_CONFIG_KEYS}
+
+    def __call__(self, mask_t: np.ndarray, mask_t1: np.ndarray, centre_xy) -> np.ndarray:
+        return object_centred_crop([mask_t, mask_t1], self.camera, centre_xy, self.width_m, self.size,
+                                   self.plane_z)
+
+
+def crop_fn_for_camera(camera: CameraModel, crop_config: Mapping | None) -> MaskPairCrop:
+    """The crop a model was trained with, on `camera`: `crop_config` is the `crop` entry
+    of a checkpoint's dataset_info ({width_m, size, plane_z}, `MaskPairCrop.config`).
+
+    Training (`make_crop_fn`) and run time (planner, PPE node: camera from CameraInfo +
+    /camera/pose) both go through here, so there is one implementation of the crop.
+    """
+    if not isinstance(crop_config, Mapping):
+        raise ValueError(f"crop_config: expected a dict with keys {list(CROP_CONFIG_KEYS)} (a checkpoint's "
+                         f"dataset_info['crop']), got {crop_config!r}; was the checkpoint trained before crops "
+                         "were recorded?")
+    missing = [key for key in CROP_CONFIG_KEYS if key not in crop_config]
+    if missing:
+        raise ValueError(f"crop_config: missing {missing}; expected keys {list(CROP_CONFIG_KEYS)}, got {sorted(crop_config)}")
+    return MaskPairCrop(camera, **{key: crop_config[key] for key in CROP_CONFIG_KEYS})
+
+
+def make_crop_fn(metadata: Mapping, width_m: float = CROP_WIDTH_M, size: int = CROP_SIZE) -> MaskPairCrop:
+    """The training crop of a dataset: its camera, and plane z = the objects' top face
+    (`metadata['simulator']['object_thickness']`), since the masks are of that face."""
+    try:
+        camera, plane_z = metadata["camera"], metadata["simulator"]["object_thickness"]
+    except (KeyError, TypeError) as error:
+        raise ValueError(f"metadata: needs 'camera' and 'simulator.object_thickness' to build the crop; "
+                         f"missing {error}") from None
+    return crop_fn_for_camera(camera_from_metadata(camera), {"width_m": width_m, "size": size, "plane_z": plane_z})
 
 
 def pcom_relative_to_vcom(gt_pose: np.ndarray, pcom_offset: np.ndarray, vcom: np.ndarray) -> np.ndarray:

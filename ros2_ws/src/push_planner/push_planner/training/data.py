@@ -4,25 +4,31 @@ from __future__ import annotations
 import pathlib
 
 from push_planner.dataset.format import DatasetReader
-from push_planner.dataset.transitions import CropFn, TransitionSet, build_transitions, make_simple_crop_fn
+from push_planner.dataset.transitions import MaskPairCrop, TransitionSet, build_transitions, make_crop_fn
 
 
 def load_split_transitions(data_dir, val_fraction: float, seed: int,
-                           crop_fn: CropFn | None = None) -> tuple[TransitionSet, TransitionSet, dict]:
+                           crop_fn: MaskPairCrop | None = None) -> tuple[TransitionSet, TransitionSet, dict]:
     """(train, val, dataset_info) with whole sequences held out for validation.
 
-    crop_fn defaults to `simple_crop` on the dataset's camera metadata until perception's
-    crop function is wired in; pass the same function the planner and PPE node will use.
+    crop_fn defaults to `make_crop_fn(metadata)` (the dataset's camera, the standard
+    window). It must be a `MaskPairCrop`, not any callable: dataset_info['crop'] records
+    its config so the planner and the PPE node rebuild the same crop at run time with
+    `crop_fn_for_camera(camera, dataset_info['crop'])`.
     """
     reader = DatasetReader(data_dir)
+    if crop_fn is None:
+        crop_fn = make_crop_fn(reader.metadata)
+    elif not isinstance(crop_fn, MaskPairCrop):
+        raise TypeError(f"crop_fn: expected a MaskPairCrop (e.g. make_crop_fn(metadata, width_m=...)), got "
+                        f"{type(crop_fn).__name__}; a checkpoint must record the crop it was trained with")
     train_ids, val_ids = reader.split(val_fraction, seed)
     arrays = reader.load_all()
-    crop_fn = crop_fn or make_simple_crop_fn(reader.metadata)
     train = build_transitions(arrays, crop_fn, train_ids)
     val = build_transitions(arrays, crop_fn, val_ids)
     info = {"path": str(pathlib.Path(data_dir).resolve()), "dataset_code_version": reader.metadata.get("code_version"),
             "dataset_seed": reader.metadata.get("seed"), "counts": reader.metadata.get("counts", {}),
             "split_seed": seed, "val_fraction": val_fraction, "train_sequences": len(train_ids),
             "val_sequences": len(val_ids), "train_pushes": len(train), "val_pushes": len(val),
-            "crop_fn": getattr(getattr(crop_fn, "func", crop_fn), "__name__", type(crop_fn).__name__)}
+            "crop": crop_fn.config}
     return train, val, info

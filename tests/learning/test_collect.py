@@ -1,0 +1,131 @@
+"""The dataset collector (paper §IV): deterministic, resumable, and records only what the
+models should learn from: touching pushes that move a flat object, masks that match it."""
+from __future__ import annotations
+
+import json
+import math
+import re
+import shutil
+
+import numpy as np
+
+from conftest import COLLECT_SEED
+
+from push_perception.crops import polygon_mask
+from push_planner.dataset.card import CARD_FILE, write_dataset_card
+from push_planner.dataset.collect import CollectionConfig, collect, pose_changed
+from push_planner.dataset.format import INDEX_FILE, DatasetReader
+from push_planner.dataset.transitions import camera_from_metadata, rotate
+from push_sim import shapes
+
+# Pose changes below 1.5 cm and 8 deg count as "no change" and every slot gets one try,
+# so about a third of the slots store nothing: resuming must cope with the gaps.
+FLAKY = CollectionConfig(min_pose_change=(0.015, math.radians(8)), max_tries_per_sequence=1)
+
+
+def stored(root):
+    """Every array of a dataset (masks still bit-packed), for exact comparisons."""
+    return DatasetReader(root).load_all().fields
+
+
+def assert_same_data(a, b):
+    assert sorted(a) == sorted(b)
+    for name in a:
+        np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+
+
+def test_same_seed_same_data_whatever_the_processes_and_shards(reader, tmp_path):
+    # The session dataset: 1 process, 16 per shard. Again with 2 processes, 5 per shard.
+    collect(tmp_path / "again", sequences=12, seed=COLLECT_SEED, processes=2, shard_size=5, progress=False)
+    again = DatasetReader(tmp_path / "again")
+    assert len(again) >= 10
+    for i, sequence in enumerate(again):
+        original = reader[i]
+        assert sequence.seed == original.seed < 12
+        np.testing.assert_array_equal(sequence.mask, original.mask)
+        for name in ("vcom", "area", "gt_pose", "action", "contact_point", "normal", "pcom_offset"):
+            np.testing.assert_array_equal(getattr(sequence, name), getattr(original, name), err_msg=name)
+        assert (sequence.shape_name, sequence.scale, sequence.aspect) == (original.shape_name, original.scale,
+                                                                          original.aspect)
+
+    collect(tmp_path / "other", sequences=4, seed=COLLECT_SEED + 1, processes=1, progress=False)
+    other = DatasetReader(tmp_path / "other")
+    for sequence in other:
+        original = reader[sequence.seed]  # the session dataset stores every one of its first slots
+        assert original.seed == sequence.seed
+        assert sequence.scale != original.scale and not np.array_equal(sequence.gt_pose[0], original.gt_pose[0])
+
+
+def test_resume_gives_the_data_of_one_run(tmp_path):
+    one_go = tmp_path / "one_go"
+    collect(one_go, sequences=20, processes=1, shard_size=4, config=FLAKY, progress=False)
+    slots = DatasetReader(one_go).load_all().seed
+    assert 5 <= len(slots) <= 18, "FLAKY should make some, not all, slots fail"
+
+    resumed = tmp_path / "resumed"
+    collect(resumed, sequences=10, processes=1, shard_size=4, config=FLAKY, progress=False)
+    first = DatasetReader(resumed)
+    assert len(first) < 10 and first.load_all().seed.max() < 10
+    # A crash: the last shard never made it to disk (nor to the index).
+    index = json.loads((resumed / INDEX_FILE).read_text())
+    (resumed / index[-1]["file"]).unlink()
+    (resumed / INDEX_FILE).write_text(json.dumps(index[:-1]))
+    collect(resumed, sequences=15, processes=1, shard_size=4, config=FLAKY, progress=False)
+    collect(resumed, sequences=20, processes=1, shard_size=4, config=FLAKY, progress=False)
+    collect(resumed, sequences=20, processes=1, shard_size=4, config=FLAKY, progress=False)  # done: a no-op
+    result = stored(resumed)
+    assert np.all(np.diff(result["seed"]) > 0), "a slot was collected twice"
+    # Shard boundaries differ (the crash cut one short), so compare the concatenated arrays.
+    assert_same_data(result, stored(one_go))
+
+
+def test_every_push_touches_and_moves_the_object(reader, transitions):
+    config = CollectionConfig(**reader.metadata["collection"])
+    assert transitions.in_contact.all()
+    for sequence in reader:
+        action = sequence.action
+        np.testing.assert_allclose(np.hypot(*(action[:, 2:] - action[:, :2]).T), config.push_length)
+        assert np.all(sequence.travel_before_contact >= 0) and np.all(sequence.travel_before_contact < config.push_length)
+        for before, after in zip(sequence.gt_pose[:-1], sequence.gt_pose[1:]):
+            assert pose_changed(before, after, config.min_pose_change), (sequence.seed, before, after)
+
+
+def test_masks_and_vcom_match_the_ground_truth_pose(reader, sequences):
+    """Perception saw the object where it was: VCOM within 2 mm of the geometric frame's
+    origin (the area centroid), the mask is the true outline rasterised at the gt pose
+    (which also fails if the object tipped onto its side), and the area is right."""
+    camera = camera_from_metadata(reader.metadata["camera"])
+    plane_z = reader.metadata["simulator"]["object_thickness"]
+    for sequence in sequences:
+        outline = shapes.scaled(shapes.get_shape(sequence.shape_name), sequence.scale, sequence.aspect)
+        true_area = shapes.polygon_area(outline)
+        for pose, mask, vcom, area in zip(sequence.gt_pose, sequence.mask, sequence.vcom, sequence.area):
+            assert np.hypot(*(vcom - pose[:2])) < 2e-3, (sequence.seed, vcom, pose)
+            expected = polygon_mask(rotate(pose[2], outline) + pose[:2], camera, plane_z)
+            iou = (expected & mask).sum() / (expected | mask).sum()
+            assert iou > 0.9, (sequence.seed, iou)
+            assert abs(area / true_area - 1) < 0.1, (sequence.seed, area, true_area)
+
+
+def test_only_training_shapes_are_collected(sequences):
+    names = {sequence.shape_name for sequence in sequences}
+    assert names <= set(shapes.TRAINING_SHAPES) and not names & set(shapes.NOVEL_SHAPES)
+    assert len(names) >= 6  # 80 draws from 9 shapes: a mix, not one shape
+
+
+def test_dataset_card_counts(dataset_dir, reader, tmp_path):
+    root = tmp_path / "copy"
+    shutil.copytree(dataset_dir, root)  # the session dataset stays as collected
+    path = write_dataset_card(root)
+    assert path == root / CARD_FILE
+    text = path.read_text()
+    counts = reader.metadata["counts"]
+    assert f"- sequences: {counts['sequences']}, pushes: {counts['pushes']}" in text
+    assert f"- seed: {COLLECT_SEED}," in text
+    shape_rows = dict(re.findall(r"^\| (\w+) \| (\d+) \|$", text, flags=re.MULTILINE))
+    expected = {name: sum(s.shape_name == name for s in reader) for name in {s.shape_name for s in reader}}
+    assert {name: int(count) for name, count in shape_rows.items()} == expected
+    card = json.loads((root / "card.json").read_text())
+    assert card["sequences"] == counts["sequences"] and card["pushes"] == counts["pushes"]
+    assert sum(card["pushes_per_sequence"].values()) == counts["sequences"]
+    assert abs(card["push_length_mm"]["median"] - 25.0) < 1e-6
