@@ -6,21 +6,14 @@ learning test sees the masks, camera metadata and push statistics the trainers w
 """
 from __future__ import annotations
 
-import dataclasses
-
 import pytest
 import torch
 
 from push_planner.dataset.collect import collect
-from push_planner.dataset.format import DatasetReader, DatasetWriter
+from push_planner.dataset.format import DatasetReader
 from push_planner.dataset.transitions import build_transitions, make_crop_fn
 
-NUM_SLOTS = 80          # sequence slots collected; a failed slot stores nothing
-COLLECT_SEED = 1
-COLLECT_SHARD_SIZE = 16  # several shards, so readers cross shard boundaries
-SMALL_ENCODER = {"feature_dim": 32, "channels": [8, 16, 16, 16]}
-# Keys the writer manages itself; drop them to start a new dataset from stored metadata.
-WRITER_KEYS = ("schema_version", "shard_size", "counts")
+from learning_support import COLLECT_SEED, COLLECT_SHARD_SIZE, NUM_SLOTS, WRITER_KEYS
 
 
 @pytest.fixture(autouse=True)
@@ -58,9 +51,3 @@ def fresh_metadata(reader):
 def transitions(reader):
     return build_transitions(reader.load_all(), make_crop_fn(reader.metadata))
 
-
-def write_sequences(root, sequences, metadata, shard_size) -> None:
-    """Write `sequences` (copies, so the session's list stays untouched) as a new dataset."""
-    with DatasetWriter(root, metadata, shard_size=shard_size) as writer:
-        for sequence in sequences:
-            writer.append(dataclasses.replace(sequence))

@@ -4,7 +4,7 @@ from __future__ import annotations
 import pytest
 import torch
 
-from conftest import SMALL_ENCODER
+from learning_support import SMALL_ENCODER
 
 from push_planner.models.cap import CoarseActionPredictor
 from push_planner.models.checkpoint import load_checkpoint, load_model, save_checkpoint

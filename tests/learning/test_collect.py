@@ -9,7 +9,7 @@ import shutil
 
 import numpy as np
 
-from conftest import COLLECT_SEED
+from learning_support import COLLECT_SEED
 
 from push_perception.crops import polygon_mask
 from push_planner.dataset.card import CARD_FILE, write_dataset_card

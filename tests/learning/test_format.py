@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import write_sequences
+from learning_support import write_sequences
 
 from push_planner.dataset.format import (INDEX_FILE, METADATA_FILE, DatasetError, DatasetReader, DatasetWriter,
                                          PUSH_FIELDS, SEQUENCE_FIELDS, STATE_FIELDS)

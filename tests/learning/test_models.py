@@ -5,7 +5,7 @@ import pytest
 import torch
 from torch.nn import functional as F
 
-from conftest import SMALL_ENCODER
+from learning_support import SMALL_ENCODER
 
 from push_planner.models.cap import CoarseActionPredictor
 from push_planner.models.encoder import MaskEncoder

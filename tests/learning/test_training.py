@@ -7,7 +7,7 @@ import math
 import pytest
 import torch
 
-from conftest import SMALL_ENCODER
+from learning_support import SMALL_ENCODER
 
 from push_planner.dataset.transitions import camera_from_metadata, crop_fn_for_camera, make_crop_fn
 from push_planner.metrics import fde_pcom_vs_vcom

@@ -1,0 +1,24 @@
+"""Constants and helpers shared by the learning tests (conftest.py holds the fixtures).
+
+Test modules import from here, not from conftest: several test folders have a
+conftest.py, and only one module of that name can be imported.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+from push_planner.dataset.format import DatasetWriter
+
+NUM_SLOTS = 80          # sequence slots collected; a failed slot stores nothing
+COLLECT_SEED = 1
+COLLECT_SHARD_SIZE = 16  # several shards, so readers cross shard boundaries
+SMALL_ENCODER = {"feature_dim": 32, "channels": [8, 16, 16, 16]}
+# Keys the writer manages itself; drop them to start a new dataset from stored metadata.
+WRITER_KEYS = ("schema_version", "shard_size", "counts")
+
+
+def write_sequences(root, sequences, metadata, shard_size) -> None:
+    """Write `sequences` (copies, so the session's list stays untouched) as a new dataset."""
+    with DatasetWriter(root, metadata, shard_size=shard_size) as writer:
+        for sequence in sequences:
+            writer.append(dataclasses.replace(sequence))
