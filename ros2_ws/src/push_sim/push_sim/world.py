@@ -42,12 +42,16 @@ class WorldConfig:
     # Precision: the smallest novel object (14 cm^2) covers ~100 px at 160 (~64 at
     # 128); a 1.5 deg yaw change moves its far corners ~0.9 mm = 0.25 px, resolved only
     # by averaging over the ~40 boundary pixels it flips, so 128 px is marginal.
-    # 192 px already drops a core below 150 pushes/s (measured 147/s), so 160 px
-    # (~168 pushes/s/core) is the largest size that keeps the budget.
-    image_size: int = 160
+    # 192 px already drops a core below 150 pushes/s (measured 147/s), so ~3.8 mm
+    # per pixel is the finest resolution that keeps the budget.
+    # The view is 5 cm wider than the table on each side: the paper's targets reach
+    # +/-0.28 m, where a large object overhangs the table edge, and perception must
+    # still see all of it (an object cut by the image border has no valid VCOM).
+    # 184 px over 0.7 m keeps the pixel of 160 px over 0.6 m (3.8 mm).
+    image_size: int = 184
     table_size: float = 0.6            # m, square; x, y in [-0.3, 0.3]
     table_thickness: float = 0.05      # m
-    view_size: float = 0.6             # m of table the image spans (square)
+    view_size: float = 0.7             # m of the table plane the image spans (square)
     camera_height: float = 10.0        # m; far + narrow FOV ~ orthographic
     object_thickness: float = 0.02     # m; top face at z = thickness
     object_mass: float = 0.1           # kg
@@ -481,7 +485,7 @@ class PushWorld:
     # --------------------------------------------------------------------- camera
     def _setup_camera(self) -> None:
         cfg = self.config
-        self._paint_table = cfg.fast_table_render and cfg.view_size <= cfg.table_size
+        self._paint_table = cfg.fast_table_render
         # The table top faces the light: ambient + diffuse * cos(0).
         shade = self._LIGHT["lightAmbientCoeff"] + self._LIGHT["lightDiffuseCoeff"]
         self._table_rgb = np.round(np.clip(np.asarray(cfg.table_rgba[:3]) * shade, 0, 1)
@@ -499,6 +503,13 @@ class PushWorld:
         # pixel (1.9 mm at 160 px) off in +x and +y; measured with
         # push_planner.evaluation.perception_accuracy.
         self._K = np.array([[f, 0.0, n / 2.0], [0.0, f, n / 2.0 - 1.0], [0.0, 0.0, 1.0]])
+        # Pixels whose centre sees the table top (the rest see the renderer's white
+        # background): where render() paints the table in.
+        cols, rows = np.meshgrid(np.arange(n), np.arange(n))
+        x = (cols - self._K[0, 2]) * h / f
+        y = -(rows - self._K[1, 2]) * h / f
+        half = cfg.table_size / 2.0
+        self._table_pixels = (np.abs(x) <= half) & (np.abs(y) <= half)
 
     def camera_intrinsics(self) -> dict:
         """dict(width, height, K) of the pinhole camera (K 3x3, pixels)."""
@@ -522,10 +533,10 @@ class PushWorld:
         """RGB image (H, W, 3) uint8 from the overhead camera (TinyRenderer).
 
         TinyRenderer spends ~90% of a frame shading the two table triangles that fill
-        the whole image. When the view lies inside the table top (the default), every
-        pixel the renderer leaves empty (depth at the far plane) is table, so the table
-        is made invisible and those pixels are painted with its shaded colour
-        (identical result, tested; 128 px: 2.6 ms -> 0.35 ms).
+        most of the image. So the table is made invisible, and every pixel the renderer
+        leaves empty (depth at the far plane) whose centre sees the table top is painted
+        with the table's shaded colour, the others with the renderer's white background
+        (the same image up to pixels on the table edge, tested; 128 px: 2.6 ms -> 0.35 ms).
         """
         n = self.config.image_size
         _, _, rgba, depth, _ = self._client.getCameraImage(
@@ -533,5 +544,7 @@ class PushWorld:
             flags=pb.ER_NO_SEGMENTATION_MASK, **self._LIGHT)
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(n, n, 4)[:, :, :3].copy()
         if self._paint_table:
-            rgb[np.asarray(depth).reshape(n, n) >= 1.0] = self._table_rgb
+            empty = np.asarray(depth).reshape(n, n) >= 1.0
+            rgb[empty & self._table_pixels] = self._table_rgb
+            rgb[empty & ~self._table_pixels] = 255
         return rgb

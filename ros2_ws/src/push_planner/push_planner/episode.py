@@ -1,0 +1,194 @@
+"""One pushing episode: goal checks, stage 1, stage 2 (library, no rclpy).
+
+`run_episode` drives any `Environment`: the in-process world (evaluation) and the ROS
+graph (the planner node) both implement it, so the two paths run the same loop and
+make the same decisions from the same observations and seeds.
+"""
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+from typing import Callable, Optional
+
+import numpy as np
+import torch
+
+from push_planner.planner import Configuration, Decision, TwoStagePlanner, wrap_angle
+
+MAX_SAMPLES = 5000
+
+
+class Mode(enum.IntEnum):
+    """Values as in PushToPose.action."""
+
+    FULL = 0        # position and orientation (stage 1, then stage 2)
+    ROTATE = 1      # orientation only, in place (stage 2 only)
+    TRANSLATE = 2   # position, keeping the orientation (stage 2 only)
+
+
+class Stage(enum.IntEnum):
+    GREEDY = 1
+    CAP_FDE = 2
+
+
+@dataclasses.dataclass(frozen=True)
+class Goal:
+    """A target pose: absolute VCOM position, rotation relative to the start orientation."""
+
+    target_xy: tuple = (0.0, 0.0)
+    target_rotation: float = math.pi
+    mode: Mode = Mode.FULL
+    position_tolerance: float = 0.05
+    orientation_tolerance: float = math.radians(10)
+    max_steps: int = 20
+    num_samples: int = 50
+    configuration: Configuration = Configuration.PROPOSED
+
+    def validate(self, table_half_size=0.3):
+        """Raise ValueError naming the first bad field and its allowed range."""
+        values = [*self.target_xy, self.target_rotation, self.position_tolerance, self.orientation_tolerance]
+        if not all(math.isfinite(float(v)) for v in values):
+            raise ValueError('goal: target position, rotation and tolerances must be finite numbers (no NaN or inf)')
+        if self.mode != Mode.ROTATE and max(abs(self.target_xy[0]), abs(self.target_xy[1])) > table_half_size:
+            raise ValueError(f'target_position: ({self.target_xy[0]:.3f}, {self.target_xy[1]:.3f}) is off the '
+                             f'table; x and y must be in [-{table_half_size}, {table_half_size}] m')
+        if not -math.pi - 1e-9 <= self.target_rotation <= math.pi + 1e-9:
+            raise ValueError(f'target_rotation: {self.target_rotation} rad, allowed [-pi, pi]')
+        if self.position_tolerance <= 0:
+            raise ValueError(f'position_tolerance: {self.position_tolerance} m, must be > 0')
+        if self.orientation_tolerance <= 0:
+            raise ValueError(f'orientation_tolerance: {self.orientation_tolerance} rad, must be > 0')
+        if self.max_steps < 1:
+            raise ValueError(f'max_steps: {self.max_steps}, must be >= 1')
+        if not 1 <= self.num_samples <= MAX_SAMPLES:
+            raise ValueError(f'num_samples: {self.num_samples}, allowed 1..{MAX_SAMPLES}')
+        Mode(self.mode)
+        Configuration(self.configuration)
+
+
+@dataclasses.dataclass
+class StepRecord:
+    stage: Stage
+    step: int
+    start: tuple
+    end: tuple
+    position_error: float        # after the push, as perceived
+    orientation_error: float
+    pcom: tuple                  # the PCOM the push was planned with
+    decision: Optional[Decision] = None
+
+
+@dataclasses.dataclass
+class EpisodeResult:
+    success: bool                # within both tolerances, as perceived
+    stage1_steps: int
+    stage2_steps: int
+    position_error: float
+    orientation_error: float
+    message: str
+    steps: list
+
+
+class EpisodeAborted(RuntimeError):
+    """The environment cannot go on (object lost, executor failed, timeout, cancel)."""
+
+
+class Environment:
+    """What run_episode needs of the world. Observations are push_perception Observations."""
+
+    def observation(self):
+        """The current observation (status OK, or raise EpisodeAborted)."""
+        raise NotImplementedError
+
+    def execute(self, start, end):
+        """Execute a push; return the observation after it (or raise EpisodeAborted)."""
+        raise NotImplementedError
+
+    def estimated_pcom(self):
+        """PPE's PCOM estimate for the current state, table frame."""
+        raise NotImplementedError
+
+    def true_pcom(self):
+        """Ground-truth PCOM (only for Configuration.KNOWN_PCOM, in simulation)."""
+        raise NotImplementedError
+
+
+def pcom_for(configuration, environment, observation):
+    if configuration == Configuration.KNOWN_PCOM:
+        return np.asarray(environment.true_pcom(), dtype=float)
+    if configuration == Configuration.PCOM_IS_VCOM:
+        return np.asarray(observation.features.vcom, dtype=float)
+    return np.asarray(environment.estimated_pcom(), dtype=float)
+
+
+def errors(observation, target_xy, target_yaw, mode):
+    """(position error [m], orientation error [rad]) of an observation; ROTATE ignores position."""
+    position = 0.0 if mode == Mode.ROTATE else float(np.hypot(*(np.asarray(target_xy) - observation.features.vcom)))
+    return position, abs(wrap_angle(target_yaw - observation.pose[2]))
+
+
+def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, seed: int = 0,
+                on_step: Callable[[StepRecord], None] = None,
+                should_stop: Callable[[], Optional[str]] = None) -> EpisodeResult:
+    """Push the object to `goal`. `on_step` sees every executed step; `should_stop`
+    returning a message (e.g. 'cancelled') ends the episode with that message."""
+    goal.validate(planner.config.table_half_size)
+    generator = torch.Generator().manual_seed(int(seed))
+    observation = environment.observation()
+    target_yaw = observation.pose[2] + (0.0 if goal.mode == Mode.TRANSLATE else goal.target_rotation)
+    target_xy = (tuple(observation.features.vcom) if goal.mode == Mode.ROTATE else tuple(goal.target_xy))
+    steps, counts = [], {Stage.GREEDY: 0, Stage.CAP_FDE: 0}
+
+    def finish(success, message):
+        position, orientation = errors(observation, target_xy, target_yaw, goal.mode)
+        return EpisodeResult(success, counts[Stage.GREEDY], counts[Stage.CAP_FDE], position, orientation,
+                             message, steps)
+
+    def execute(stage, decision, pcom):
+        nonlocal observation
+        observation = environment.execute(decision.start, decision.end)
+        counts[stage] += 1
+        position, orientation = errors(observation, target_xy, target_yaw, goal.mode)
+        record = StepRecord(stage, counts[stage], tuple(decision.start), tuple(decision.end),
+                            position, orientation, tuple(pcom), decision)
+        steps.append(record)
+        if on_step is not None:
+            on_step(record)
+
+    def within_tolerance():
+        position, orientation = errors(observation, target_xy, target_yaw, goal.mode)
+        return position <= goal.position_tolerance and orientation <= goal.orientation_tolerance
+
+    try:
+        # Stage 1 (full pose only): greedy through PCOM until close to the target position.
+        if goal.mode == Mode.FULL:
+            while counts[Stage.GREEDY] < planner.config.stage1_max_steps:
+                remaining = errors(observation, target_xy, target_yaw, goal.mode)[0]
+                if remaining <= planner.config.stage1_switch_distance:
+                    break
+                stop = should_stop() if should_stop else None
+                if stop:
+                    return finish(False, stop)
+                pcom = pcom_for(goal.configuration, environment, observation)
+                decision = planner.greedy_push(observation.features.contour, pcom, target_xy, remaining)
+                if decision is None:
+                    break       # no greedy push starts on the table: stage 2 takes over
+                execute(Stage.GREEDY, decision, pcom)
+        # Stage 2: CAP + FDE through sub-goals.
+        while not within_tolerance():
+            if counts[Stage.CAP_FDE] >= goal.max_steps:
+                return finish(False, f'not within tolerance after {goal.max_steps} stage-2 pushes')
+            stop = should_stop() if should_stop else None
+            if stop:
+                return finish(False, stop)
+            pcom = pcom_for(goal.configuration, environment, observation)
+            decision = planner.choose_push(
+                observation.mask, observation.features, observation.pose[2], pcom, target_xy, target_yaw,
+                goal.num_samples, generator, use_fde=goal.configuration != Configuration.NO_FDE)
+            if decision is None:
+                return finish(False, f'none of the {goal.num_samples} sampled pushes can be executed')
+            execute(Stage.CAP_FDE, decision, pcom)
+    except EpisodeAborted as error:
+        return finish(False, f'aborted: {error}')
+    return finish(True, f'reached the goal in {counts[Stage.GREEDY]} + {counts[Stage.CAP_FDE]} pushes')

@@ -1,0 +1,155 @@
+"""The 2-stage planner (paper §III, §IV), as a library with no rclpy.
+
+Stage 1 (greedy): push through the PCOM estimate straight toward the target position.
+Stage 2 (CAP + FDE): make a sub-goal 2.5 cm and 17 degrees closer to the target, sample
+N pushes from CAP given the current and sub-goal masks and the PCOM, predict each with
+FDE, and choose the one whose predicted pose change is closest to the sub-goal's.
+
+Choosing compares a translation in metres with a rotation in radians; each error is
+divided by its sub-goal step (2.5 cm, 17 degrees), so a push that does the whole
+translation step is worth as much as one that does the whole rotation step.
+"""
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+
+import numpy as np
+import torch
+
+from push_perception.contacts import contact_features
+from push_perception.crops import transform_mask
+from push_planner.dataset.transitions import crop_fn_for_camera
+from push_planner.models.inputs import as_tensor, crops_tensor, fde_inputs
+
+
+class Configuration(enum.IntEnum):
+    """The paper's planner configurations (values as in PushToPose.action)."""
+
+    PROPOSED = 0        # PCOM from PPE
+    KNOWN_PCOM = 1      # test model 1: ground-truth PCOM
+    PCOM_IS_VCOM = 2    # test model 2: no PPE, PCOM at VCOM
+    NO_FDE = 3          # test model 3: a random candidate from CAP
+
+
+@dataclasses.dataclass(frozen=True)
+class PlannerConfig:
+    push_length: float = 0.025                      # m (paper: 2.5 cm)
+    subgoal_translation: float = 0.025              # m per stage-2 step (paper)
+    subgoal_rotation: float = math.radians(17)      # rad per stage-2 step (paper)
+    stage1_switch_distance: float = 0.03            # m: stage 1 hands over within this
+    stage1_max_steps: int = 40
+    stage1_gap: float = 0.005                       # m between pusher and object at a greedy start
+    # m: least gap between the pusher and the PERCEIVED contour at a push's start; the
+    # perceived outline is ~1 px from the true one, and a start on the object is refused.
+    start_clearance: float = 0.002
+    pusher_radius: float = 0.005                    # m
+    table_half_size: float = 0.3                    # m
+
+
+@dataclasses.dataclass
+class Decision:
+    """A chosen push and how it was chosen (candidates for visualisation)."""
+
+    start: np.ndarray
+    end: np.ndarray
+    subgoal: tuple                      # (dx, dy, dtheta) asked of this push
+    candidates: np.ndarray = None       # (N, 4) sampled actions, table frame
+    valid: np.ndarray = None            # (N,) executable and touching the object
+    predicted: np.ndarray = None        # (N, 3) FDE's predicted change
+    chosen: int = -1
+
+
+def wrap_angle(angle):
+    return math.remainder(angle, 2 * math.pi)
+
+
+def subgoal_change(vcom, yaw, target_xy, target_yaw, config):
+    """The pose change to the sub-goal: the target's, clipped to one step of each."""
+    delta = np.asarray(target_xy, dtype=float) - np.asarray(vcom, dtype=float)
+    distance = float(np.hypot(*delta))
+    if distance > config.subgoal_translation:
+        delta *= config.subgoal_translation / distance
+    turn = float(np.clip(wrap_angle(target_yaw - yaw), -config.subgoal_rotation, config.subgoal_rotation))
+    return float(delta[0]), float(delta[1]), turn
+
+
+class TwoStagePlanner:
+    """Picks pushes from perception's view of the object, a PCOM and a target."""
+
+    def __init__(self, bundle, camera, config: PlannerConfig = PlannerConfig()):
+        self.bundle = bundle
+        self.camera = camera
+        self.config = config
+        self.crop = crop_fn_for_camera(camera, bundle.crop_config)
+        self.plane_z = float(bundle.crop_config['plane_z'])
+
+    # ------------------------------------------------------------ stage 1
+    def on_table(self, points):
+        return bool(np.all(np.abs(np.asarray(points)) <= self.config.table_half_size))
+
+    def greedy_push(self, contour, pcom, target_xy, remaining):
+        """Push through `pcom` toward `target_xy`: start just before the contour on the
+        line through PCOM, travel at most the remaining distance. None if no such push
+        starts on the table (then the direction is turned by up to 40 degrees)."""
+        cfg = self.config
+        heading = math.atan2(target_xy[1] - pcom[1], target_xy[0] - pcom[0])
+        for turn in np.radians([0, 10, -10, 20, -20, 30, -30, 40, -40]):
+            direction = np.array([math.cos(heading + turn), math.sin(heading + turn)])
+            far = np.asarray(pcom, dtype=float) - direction * 0.25
+            contact = contact_features(contour, far[None], (far + direction * 0.5)[None], cfg.pusher_radius)
+            if not contact.in_contact[0]:
+                continue
+            start = far + direction * (contact.distance[0] - cfg.stage1_gap)
+            travel = min(cfg.push_length - cfg.stage1_gap, max(remaining, 0.002))
+            end = start + direction * (cfg.stage1_gap + travel)
+            if self.on_table([start, end]):
+                return Decision(start, end, (float(direction[0] * travel), float(direction[1] * travel), 0.0))
+        return None
+
+    # ------------------------------------------------------------ stage 2
+    @torch.no_grad()
+    def choose_push(self, mask, features, yaw, pcom, target_xy, target_yaw, num_samples,
+                    generator, use_fde=True):
+        """Stage-2 decision (see module docstring); None if no candidate is executable."""
+        cfg = self.config
+        vcom = np.asarray(features.vcom, dtype=float)
+        subgoal = subgoal_change(vcom, yaw, target_xy, target_yaw, cfg)
+        subgoal_mask = transform_mask(mask, self.camera, subgoal[0], subgoal[1], subgoal[2], vcom, self.plane_z)
+        crops = torch.as_tensor(self.crop(mask, subgoal_mask, vcom)[None])
+        pcom_rel = (np.asarray(pcom, dtype=float) - vcom)[None]
+        cap = self.bundle.cap
+        mixture = cap.model(crops_tensor(crops), cap.normalizer.normalize('pcom_rel', as_tensor(pcom_rel)))
+        sampled = mixture.sample(num_samples, generator=generator)[0]
+        action_rel = cap.normalizer.denormalize('action_rel', sampled).double().numpy()
+        actions = action_rel + np.tile(vcom, 2)
+        starts, ends = actions[:, :2], actions[:, 2:]
+        contact = contact_features(features.contour, starts, ends, cfg.pusher_radius)
+        lengths = np.linalg.norm(ends - starts, axis=1)
+        valid = (contact.in_contact & ~contact.overlapping_start & (lengths > 1e-3)
+                 & (contact.distance >= cfg.start_clearance)
+                 & np.all(np.abs(actions) <= cfg.table_half_size, axis=1))
+        decision = Decision(None, None, subgoal, actions, valid)
+        if not valid.any():
+            return None
+        if not use_fde:
+            index = int(np.flatnonzero(valid)[torch.randint(int(valid.sum()), (1,), generator=generator).item()])
+        else:
+            count = len(actions)
+            contact_point = np.where(valid[:, None], contact.point, vcom)
+            fde = self.bundle.fde
+            x = fde_inputs(fde.normalizer, action_rel=action_rel, contact_rel=contact_point - vcom,
+                           normal=np.where(valid[:, None], contact.normal, 0.0),
+                           vcom=np.broadcast_to(vcom, (count, 2)),
+                           pcom_rel=np.broadcast_to(pcom_rel, (count, 2)),
+                           area=np.full((count, 1), features.area))
+            predicted = fde.normalizer.denormalize('delta_pose', fde.model(x)).double().numpy()
+            scale = np.array([cfg.subgoal_translation, cfg.subgoal_translation, cfg.subgoal_rotation])
+            error = np.sum(((predicted - np.array(subgoal)) / scale) ** 2, axis=1)
+            error[~valid] = np.inf
+            index = int(np.argmin(error))
+            decision.predicted = predicted
+        decision.chosen = index
+        decision.start, decision.end = starts[index].copy(), ends[index].copy()
+        return decision

@@ -1,0 +1,58 @@
+"""The pushing world in-process, as an episode Environment (evaluation, tests).
+
+Drives push_sim's world and push_perception's Perceiver directly, and steps the PPE
+locally, exactly as the graph's sim, perception and ppe nodes do over DDS.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from push_perception.contacts import contact_features
+from push_planner.dataset.collect import perceiver_of
+from push_planner.episode import EpisodeAborted, Environment
+from push_planner.pcom_estimator import PcomEstimator
+
+
+class WorldEnvironment(Environment):
+
+    def __init__(self, world, bundle):
+        self.world = world
+        self.perceiver = perceiver_of(world)
+        self.estimator = PcomEstimator(bundle.ppe, self.perceiver.camera, bundle.crop_config)
+        self._observation = None
+
+    def start(self):
+        """Observe the freshly reset scene; call after world.reset."""
+        self.perceiver.new_episode()
+        self._observation = self.perceiver.observe(self.world.render())
+        if not self._observation.ok:
+            raise EpisodeAborted(f'perception: {self._observation.message}')
+        self.estimator.reset(self._observation.features.vcom)
+        return self._observation
+
+    def observation(self):
+        return self._observation
+
+    def execute(self, start, end):
+        before = self._observation
+        contact = contact_features(before.features.contour, np.asarray(start)[None], np.asarray(end)[None])
+        try:
+            outcome = self.world.push(start, end)
+        except ValueError as error:
+            raise EpisodeAborted(f'push rejected: {error}') from error
+        if outcome.fell_off:
+            raise EpisodeAborted('the object fell off the table')
+        after = self.perceiver.observe(outcome.image)
+        if not after.ok:
+            raise EpisodeAborted(f'perception after the push: {after.message}')
+        self.estimator.update(before.mask, after.mask, before.features.vcom, after.features.vcom,
+                              contact.point[0], contact.normal[0], np.concatenate([start, end]),
+                              in_contact=bool(contact.in_contact[0]))
+        self._observation = after
+        return after
+
+    def estimated_pcom(self):
+        return self.estimator.estimate
+
+    def true_pcom(self):
+        return np.asarray(self.world.pcom_world())
