@@ -9,6 +9,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/launch', ['launch/push_graph.launch.py']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -18,6 +19,9 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            # The wheel install's `ros2` (see push_bringup/ros2cli.py): installed to
+            # lib/push_bringup/, on PATH only through env.bash.
+            'ros2 = push_bringup.ros2cli:main',
         ],
     },
 )

@@ -1,3 +1,5 @@
+import glob
+
 from setuptools import find_packages, setup
 
 package_name = 'push_planner'
@@ -9,6 +11,8 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
+        # The shipped model weights and their model card.
+        ('share/' + package_name + '/weights', glob.glob('weights/*.pt') + glob.glob('weights/*.md')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

@@ -27,7 +27,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image
 
 from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectObservation
-from push_perception.camera import CameraModel
+from push_perception.messages import camera_from_messages, mask_to_image_fields
 from push_perception.contacts import PUSHER_RADIUS, contact_features
 from push_perception.observation import Perceiver
 from push_perception.segmentation import ObservationStatus
@@ -36,6 +36,8 @@ TABLE_FRAME = 'table'
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+OBSERVATION_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
 CHANNELS = {'rgb8': 3, 'bgr8': 3, 'rgba8': 4, 'bgra8': 4}
 
 
@@ -78,7 +80,9 @@ class PerceptionNode(Node):
         self.recent = OrderedDict()      # image stamp -> (ObjectObservation msg, contour)
         self.last_image = None
 
-        self.observation_pub = self.create_publisher(ObjectObservation, '/perception/observation', RELIABLE)
+        # Transient local: a node that starts (or restarts) mid-episode gets the latest
+        # observations instead of waiting for the next push.
+        self.observation_pub = self.create_publisher(ObjectObservation, '/perception/observation', OBSERVATION_QOS)
         self.contact_pub = self.create_publisher(ContactFeatures, '/perception/contact', RELIABLE)
         # Created before the image subscription: when both are ready at once the
         # executor serves them in creation order, so a reset is seen before its image.
@@ -102,10 +106,8 @@ class PerceptionNode(Node):
     def rebuild_camera(self):
         if self.camera_info is None or self.camera_pose is None:
             return
-        p, q = self.camera_pose.pose.position, self.camera_pose.pose.orientation
         try:
-            camera = CameraModel.from_camera_info(self.camera_info.k, self.camera_info.width,
-                                                  self.camera_info.height, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w))
+            camera = camera_from_messages(self.camera_info, self.camera_pose)
         except ValueError as error:
             self.get_logger().error(f'unusable camera info: {error}')
             self.perceiver = None
@@ -163,9 +165,7 @@ class PerceptionNode(Node):
     def fill_observation(self, observation, seen, image_msg):
         mask = Image()
         mask.header = observation.header
-        mask.height, mask.width = seen.mask.shape
-        mask.encoding, mask.step = 'mono8', mask.width
-        mask.data = (seen.mask.astype(np.uint8) * 255).tobytes()
+        mask.height, mask.width, mask.encoding, mask.step, mask.data = mask_to_image_fields(seen.mask)
         observation.mask = mask
         observation.vcom.x, observation.vcom.y = (float(v) for v in seen.features.vcom)
         observation.contour.points = [Point32(x=float(x), y=float(y)) for x, y in seen.features.contour]

@@ -47,9 +47,14 @@ class Goal:
 
     def validate(self, table_half_size=0.3):
         """Raise ValueError naming the first bad field and its allowed range."""
-        values = [*self.target_xy, self.target_rotation, self.position_tolerance, self.orientation_tolerance]
-        if not all(math.isfinite(float(v)) for v in values):
-            raise ValueError('goal: target position, rotation and tolerances must be finite numbers (no NaN or inf)')
+        if len(self.target_xy) != 2:
+            raise ValueError(f'target_position: {self.target_xy!r}, expected two numbers (x, y) in m')
+        for name, value in (('target_position', self.target_xy[0]), ('target_position', self.target_xy[1]),
+                            ('target_rotation', self.target_rotation),
+                            ('position_tolerance', self.position_tolerance),
+                            ('orientation_tolerance', self.orientation_tolerance)):
+            if not math.isfinite(float(value)):
+                raise ValueError(f'{name}: {value}, must be a finite number (no NaN or inf)')
         if self.mode != Mode.ROTATE and max(abs(self.target_xy[0]), abs(self.target_xy[1])) > table_half_size:
             raise ValueError(f'target_position: ({self.target_xy[0]:.3f}, {self.target_xy[1]:.3f}) is off the '
                              f'table; x and y must be in [-{table_half_size}, {table_half_size}] m')
@@ -94,6 +99,17 @@ class EpisodeAborted(RuntimeError):
     """The environment cannot go on (object lost, executor failed, timeout, cancel)."""
 
 
+class PushRejected(EpisodeAborted):
+    """The executor refused a push and nothing moved (e.g. its start touches the object)."""
+
+
+# A refused push is retried with its start moved back along the push by this much, at
+# most this often: the perceived contour cuts acute corners by a few millimetres, so a
+# start that clears the perceived outline can still touch the true one.
+BACK_OFF = 0.004
+MAX_BACK_OFFS = 3
+
+
 class Environment:
     """What run_episode needs of the world. Observations are push_perception Observations."""
 
@@ -135,7 +151,10 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
     returning a message (e.g. 'cancelled') ends the episode with that message."""
     goal.validate(planner.config.table_half_size)
     generator = torch.Generator().manual_seed(int(seed))
-    observation = environment.observation()
+    try:
+        observation = environment.observation()
+    except EpisodeAborted as error:
+        return EpisodeResult(False, 0, 0, math.nan, math.nan, f'aborted: {error}', [])
     target_yaw = observation.pose[2] + (0.0 if goal.mode == Mode.TRANSLATE else goal.target_rotation)
     target_xy = (tuple(observation.features.vcom) if goal.mode == Mode.ROTATE else tuple(goal.target_xy))
     steps, counts = [], {Stage.GREEDY: 0, Stage.CAP_FDE: 0}
@@ -147,7 +166,18 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
 
     def execute(stage, decision, pcom):
         nonlocal observation
-        observation = environment.execute(decision.start, decision.end)
+        start, end = np.asarray(decision.start, dtype=float), np.asarray(decision.end, dtype=float)
+        direction = (end - start) / max(float(np.linalg.norm(end - start)), 1e-9)
+        for attempt in range(MAX_BACK_OFFS + 1):
+            try:
+                observation = environment.execute(start, end)
+                break
+            except PushRejected:
+                backed_off = start - direction * BACK_OFF
+                if attempt == MAX_BACK_OFFS or not planner.on_table([backed_off]):
+                    raise
+                start = backed_off
+        decision.start = start
         counts[stage] += 1
         position, orientation = errors(observation, target_xy, target_yaw, goal.mode)
         record = StepRecord(stage, counts[stage], tuple(decision.start), tuple(decision.end),

@@ -20,6 +20,7 @@ import torch
 
 from push_perception.contacts import contact_features
 from push_perception.crops import transform_mask
+from push_perception.geometry import closest_points_on_segments, polygon_edges
 from push_planner.dataset.transitions import crop_fn_for_camera
 from push_planner.models.inputs import as_tensor, crops_tensor, fde_inputs
 
@@ -41,9 +42,10 @@ class PlannerConfig:
     stage1_switch_distance: float = 0.03            # m: stage 1 hands over within this
     stage1_max_steps: int = 40
     stage1_gap: float = 0.005                       # m between pusher and object at a greedy start
-    # m: least gap between the pusher and the PERCEIVED contour at a push's start; the
-    # perceived outline is ~1 px from the true one, and a start on the object is refused.
-    start_clearance: float = 0.002
+    # m: least gap between the pusher disc and the PERCEIVED contour at a push's start;
+    # the perceived outline can be ~1 px (3.8 mm) off the true one at a corner, and the
+    # executor refuses a start on the object.
+    start_clearance: float = 0.003
     pusher_radius: float = 0.005                    # m
     table_half_size: float = 0.3                    # m
 
@@ -75,6 +77,14 @@ def subgoal_change(vcom, yaw, target_xy, target_yaw, config):
     return float(delta[0]), float(delta[1]), turn
 
 
+def start_clearance(contour, starts, pusher_radius):
+    """(N,) gap between the pusher disc at each start and the contour, metres (negative
+    when the disc overlaps the outline). The gap itself, not the travel to the first
+    contact: a glancing push travels further than its gap before it touches."""
+    vertices, edges = polygon_edges(np.asarray(contour, dtype=float))
+    return np.sqrt(closest_points_on_segments(np.asarray(starts, dtype=float), vertices, edges)[0]) - pusher_radius
+
+
 class TwoStagePlanner:
     """Picks pushes from perception's view of the object, a PCOM and a target."""
 
@@ -104,6 +114,11 @@ class TwoStagePlanner:
             start = far + direction * (contact.distance[0] - cfg.stage1_gap)
             travel = min(cfg.push_length - cfg.stage1_gap, max(remaining, 0.002))
             end = start + direction * (cfg.stage1_gap + travel)
+            # Along a slanted face the disc comes closer than the gap along the line:
+            # start further back (the end stays, so the travel after contact does too).
+            shortfall = cfg.start_clearance - start_clearance(contour, start[None], cfg.pusher_radius)[0]
+            if shortfall > 0:
+                start = start - direction * shortfall / max(contact.normal[0] @ -direction, 0.2)
             if self.on_table([start, end]):
                 return Decision(start, end, (float(direction[0] * travel), float(direction[1] * travel), 0.0))
         return None
@@ -128,7 +143,7 @@ class TwoStagePlanner:
         contact = contact_features(features.contour, starts, ends, cfg.pusher_radius)
         lengths = np.linalg.norm(ends - starts, axis=1)
         valid = (contact.in_contact & ~contact.overlapping_start & (lengths > 1e-3)
-                 & (contact.distance >= cfg.start_clearance)
+                 & (start_clearance(features.contour, starts, cfg.pusher_radius) >= cfg.start_clearance)
                  & np.all(np.abs(actions) <= cfg.table_half_size, axis=1))
         decision = Decision(None, None, subgoal, actions, valid)
         if not valid.any():
@@ -141,13 +156,16 @@ class TwoStagePlanner:
             fde = self.bundle.fde
             x = fde_inputs(fde.normalizer, action_rel=action_rel, contact_rel=contact_point - vcom,
                            normal=np.where(valid[:, None], contact.normal, 0.0),
-                           vcom=np.broadcast_to(vcom, (count, 2)),
-                           pcom_rel=np.broadcast_to(pcom_rel, (count, 2)),
+                           vcom=np.tile(vcom, (count, 1)), pcom_rel=np.tile(pcom_rel, (count, 1)),
                            area=np.full((count, 1), features.area))
             predicted = fde.normalizer.denormalize('delta_pose', fde.model(x)).double().numpy()
             scale = np.array([cfg.subgoal_translation, cfg.subgoal_translation, cfg.subgoal_rotation])
             error = np.sum(((predicted - np.array(subgoal)) / scale) ** 2, axis=1)
-            error[~valid] = np.inf
+            # Never choose a push FDE expects to take the object's centre off the table.
+            off_table = np.any(np.abs(vcom + predicted[:, :2]) > cfg.table_half_size, axis=1)
+            error[~valid | off_table] = np.inf
+            if not np.isfinite(error).any():
+                return None
             index = int(np.argmin(error))
             decision.predicted = predicted
         decision.chosen = index

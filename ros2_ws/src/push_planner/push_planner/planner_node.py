@@ -1,25 +1,206 @@
-"""Planner node: serves the push_to_pose action with the 2-stage planner."""
+"""Planner node: serves the push_to_pose action with the 2-stage planner.
+
+Serves
+  /push_to_pose      push_msgs/action/PushToPose
+Uses
+  /execute_push      push_msgs/action/ExecutePush (the sim, or a robot driver)
+  /perception/observation, /pcom (and /sim/pcom for the known-PCOM test configuration)
+  /camera/camera_info, /camera/pose
+Publishes
+  /planner/markers   visualization_msgs/MarkerArray: CAP candidates, the chosen push,
+                     VCOM and PCOM of each step (table frame)
+
+The episode loop is push_planner.episode.run_episode, the same the in-process
+evaluation runs; this node only maps it onto actions and topics.
+"""
+import math
+
 import rclpy
-from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
+from geometry_msgs.msg import Point, PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import CameraInfo
+from visualization_msgs.msg import Marker, MarkerArray
+
+from push_msgs.action import PushToPose
+from push_perception.messages import camera_from_messages, mask_from_image
+from push_perception.registration import register_masks
+from push_planner.episode import EpisodeAborted, Goal, Mode, Stage, run_episode
+from push_planner.graph_environment import GraphEnvironment
+from push_planner.models.bundle import load_bundle
+from push_planner.planner import Configuration, PlannerConfig, TwoStagePlanner
+
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def goal_from_request(request, target_xy, target_rotation):
+    return Goal(target_xy=target_xy, target_rotation=target_rotation, mode=Mode(request.mode),
+                position_tolerance=request.position_tolerance, orientation_tolerance=request.orientation_tolerance,
+                max_steps=int(request.max_steps), num_samples=int(request.num_samples),
+                configuration=Configuration(request.configuration))
 
 
 class PlannerNode(Node):
 
     def __init__(self):
         super().__init__('planner')
-        self.declare_parameter(
-            'num_samples', 50,
-            ParameterDescriptor(description='default number of CAP action samples per stage-2 step'))
+        self.declare_parameter('weights_dir', '', ParameterDescriptor(
+            description='directory with cap.pt, fde.pt, ppe.pt; empty = the shipped weights'))
+        self.declare_parameter('push_timeout', 30.0, ParameterDescriptor(
+            description='[s] longest wait for execute_push to answer'))
+        self.declare_parameter('observation_timeout', 10.0, ParameterDescriptor(
+            description='[s] longest wait for the observation of a post-push image'))
+        self.declare_parameter('pcom_timeout', 10.0, ParameterDescriptor(
+            description='[s] longest wait for /pcom of a post-push image'))
+        self.declare_parameter('seed', 0, ParameterDescriptor(
+            description='seed of CAP sampling; goal k of this node uses seed + k'))
+        self.bundle = load_bundle(self.get_parameter('weights_dir').value or None)
+        self.plane_z = float(self.bundle.crop_config['plane_z'])
+        self.camera_info = self.camera_pose = None
+        self.camera = None
+        self.planner = None
+        self.goals_served = 0
+        self.table_half_size = PlannerConfig().table_half_size
+        group = ReentrantCallbackGroup()
+        self.create_subscription(CameraInfo, '/camera/camera_info', self.on_camera_info, LATCHED,
+                                 callback_group=group)
+        self.create_subscription(PoseStamped, '/camera/pose', self.on_camera_pose, LATCHED, callback_group=group)
+        self.marker_pub = self.create_publisher(MarkerArray, '/planner/markers', 10)
+        self.environment = GraphEnvironment(
+            self, lambda: self.camera, self.plane_z,
+            push_timeout=self.get_parameter('push_timeout').value,
+            observation_timeout=self.get_parameter('observation_timeout').value,
+            pcom_timeout=self.get_parameter('pcom_timeout').value)
+        self.server = ActionServer(
+            self, PushToPose, '/push_to_pose', execute_callback=self.execute,
+            goal_callback=lambda goal: GoalResponse.ACCEPT,
+            cancel_callback=lambda goal: CancelResponse.ACCEPT, callback_group=group)
         self.get_logger().info('planner node up')
+
+    # -------------------------------------------------------------- camera
+    def on_camera_info(self, msg):
+        self.camera_info = msg
+        self.rebuild_camera()
+
+    def on_camera_pose(self, msg):
+        self.camera_pose = msg
+        self.rebuild_camera()
+
+    def rebuild_camera(self):
+        if self.camera_info is not None and self.camera_pose is not None:
+            self.camera = camera_from_messages(self.camera_info, self.camera_pose)
+            self.planner = TwoStagePlanner(self.bundle, self.camera)
+
+    # --------------------------------------------------------------- goals
+    def resolve_target(self, request, observation):
+        """(target_xy, target_rotation) of a pose goal, or of a mask goal by registration."""
+        if request.goal_type == PushToPose.Goal.GOAL_MASK:
+            target_mask = mask_from_image(request.target_mask)
+            dx, dy, dtheta = register_masks(observation.mask, target_mask, self.camera,
+                                            max_rotation=math.pi, plane_z=self.plane_z)
+            vcom = observation.features.vcom
+            return (float(vcom[0] + dx), float(vcom[1] + dy)), float(dtheta)
+        if request.goal_type != PushToPose.Goal.GOAL_POSE:
+            raise ValueError(f'goal_type: {request.goal_type}, allowed GOAL_POSE (0) or GOAL_MASK (1)')
+        return (request.target_position.x, request.target_position.y), request.target_rotation
+
+    def execute(self, goal_handle):
+        request = goal_handle.request
+        result = PushToPose.Result()
+        seed = request.seed or self.get_parameter('seed').value + self.goals_served
+        self.goals_served += 1
+        try:
+            for name in ('mode', 'configuration'):
+                allowed = Mode if name == 'mode' else Configuration
+                if getattr(request, name) not in set(allowed):
+                    raise ValueError(f'{name}: {getattr(request, name)}, allowed {[int(v) for v in allowed]}')
+            self.environment.need_pcom = Configuration(request.configuration) in (
+                Configuration.PROPOSED, Configuration.NO_FDE)
+            if request.goal_type == PushToPose.Goal.GOAL_POSE:   # check what can be checked at once
+                goal_from_request(request, (request.target_position.x, request.target_position.y),
+                                  request.target_rotation).validate(self.table_half_size)
+            if self.planner is None:
+                raise EpisodeAborted('no camera info and camera pose received yet')
+            start = self.environment.start()
+            target_xy, rotation = self.resolve_target(request, start)
+            goal = goal_from_request(request, target_xy, rotation)
+            goal.validate(self.table_half_size)
+        except (ValueError, EpisodeAborted) as error:
+            result.message = f'goal rejected: {error}'
+            self.get_logger().warning(result.message)
+            goal_handle.abort()
+            return result
+
+        def on_step(record):
+            feedback = PushToPose.Feedback(stage=int(record.stage), step=record.step,
+                                           position_error=record.position_error,
+                                           orientation_error=record.orientation_error)
+            feedback.pcom.x, feedback.pcom.y = record.pcom
+            feedback.push.start.x, feedback.push.start.y = record.start
+            feedback.push.end.x, feedback.push.end.y = record.end
+            goal_handle.publish_feedback(feedback)
+            self.publish_markers(record)
+            self.get_logger().info(
+                f'{Stage(record.stage).name.lower()} step {record.step}: position error '
+                f'{record.position_error * 100:.1f} cm, orientation error {math.degrees(record.orientation_error):.1f} deg')
+
+        episode = run_episode(self.environment, self.planner, goal, seed=seed, on_step=on_step,
+                              should_stop=lambda: 'cancelled' if goal_handle.is_cancel_requested else None)
+        result.success = episode.success
+        result.stage1_steps, result.stage2_steps = episode.stage1_steps, episode.stage2_steps
+        result.final_position_error, result.final_orientation_error = episode.position_error, episode.orientation_error
+        result.message = episode.message
+        self.get_logger().info(f'goal finished: {episode.message}')
+        if goal_handle.is_cancel_requested:
+            goal_handle.canceled()
+        elif episode.success:
+            goal_handle.succeed()
+        else:
+            goal_handle.abort()
+        return result
+
+    # ------------------------------------------------------------- markers
+    def publish_markers(self, record):
+        stamp = self.get_clock().now().to_msg()
+        markers = MarkerArray()
+
+        def marker(ns, kind, rgba, scale):
+            m = Marker(ns=ns, id=0, type=kind, action=Marker.ADD)
+            m.header.frame_id, m.header.stamp = 'table', stamp
+            m.pose.orientation.w = 1.0
+            m.scale.x, m.scale.y, m.scale.z = scale
+            m.color.r, m.color.g, m.color.b, m.color.a = rgba
+            markers.markers.append(m)
+            return m
+
+        decision = record.decision
+        candidates = marker('candidates', Marker.LINE_LIST, (0.3, 0.5, 1.0, 0.5), (0.001, 0, 0))
+        if decision is not None and decision.candidates is not None:
+            for action in decision.candidates:
+                candidates.points += [Point(x=float(action[0]), y=float(action[1])),
+                                      Point(x=float(action[2]), y=float(action[3]))]
+        chosen = marker('chosen_push', Marker.ARROW, (0.0, 0.8, 0.0, 1.0), (0.004, 0.008, 0.01))
+        chosen.points = [Point(x=float(record.start[0]), y=float(record.start[1])),
+                         Point(x=float(record.end[0]), y=float(record.end[1]))]
+        vcom = self.environment.observation().features.vcom
+        for ns, xy, rgba in (('vcom', vcom, (1.0, 1.0, 0.0, 1.0)), ('pcom', record.pcom, (1.0, 0.0, 1.0, 1.0))):
+            dot = marker(ns, Marker.SPHERE, rgba, (0.008, 0.008, 0.008))
+            dot.pose.position.x, dot.pose.position.y = float(xy[0]), float(xy[1])
+        self.marker_pub.publish(markers)
 
 
 def main(args=None):
     rclpy.init(args=args)
     node = PlannerNode()
+    executor = MultiThreadedExecutor(num_threads=4)
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

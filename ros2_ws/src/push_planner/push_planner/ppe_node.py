@@ -1,23 +1,152 @@
 """PPE node: estimates the object's physical centre of mass (PCOM) from the pushes so far.
 
-It keeps the LSTM state of the current episode, steps it once per executed push and
-publishes /pcom. (The estimator itself arrives with the learning pipeline; this node
-declares its interface.)
+Subscribes
+  /perception/observation  push_msgs/ObjectObservation
+  /perception/contact      push_msgs/ContactFeatures (stamp of the image before the push)
+  /push/executed           push_msgs/ExecutedPush (stamps of the images before and after)
+  /sim/episode             push_msgs/Episode: a new id resets the LSTM
+  /camera/camera_info, /camera/pose   the camera model, for the mask crops
+Publishes
+  /pcom                    geometry_msgs/PointStamped in `table`: the VCOM at the first
+                           observation of an episode, then after each executed push the
+                           PPE estimate, stamped with the post-push image's stamp.
+
+It keeps the LSTM state of the episode and steps it once per executed push, when the
+observations before and after it and its contact features have all arrived.
 """
+from collections import OrderedDict
+
 import rclpy
+from geometry_msgs.msg import PointStamped, PoseStamped
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import CameraInfo
+
+from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectObservation
+from push_perception.messages import camera_from_messages, mask_from_image
+from push_planner.models.bundle import load_bundle
+from push_planner.pcom_estimator import PcomEstimator
+
+RELIABLE = QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE)
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+OBSERVATION_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+HISTORY = 50
+
+
+def stamp_key(stamp):
+    return stamp.sec, stamp.nanosec
 
 
 class PpeNode(Node):
 
     def __init__(self):
         super().__init__('ppe')
-        self.declare_parameter(
-            'checkpoint', '',
-            ParameterDescriptor(description='PPE checkpoint file; empty = the shipped weights'))
-        self.get_logger().info('PPE node up')
+        self.declare_parameter('checkpoint', '', ParameterDescriptor(
+            description='PPE checkpoint file; empty = the shipped weights'))
+        self.declare_parameter('cap_checkpoint', '', ParameterDescriptor(
+            description='CAP checkpoint whose crop settings the PPE encoder was trained with; empty = shipped'))
+        bundle = load_bundle(cap=self.get_parameter('cap_checkpoint').value or None,
+                             ppe=self.get_parameter('checkpoint').value or None)
+        self.ppe, self.crop_config = bundle.ppe, bundle.crop_config
+        self.estimator = None
+        self.camera_info = self.camera_pose = None
+        self.episode = None
+        self.observations = OrderedDict()   # stamp -> ObjectObservation (OK ones)
+        self.contacts = {}                  # stamp before the push -> ContactFeatures
+        self.pending = OrderedDict()        # stamp after the push -> ExecutedPush
+        self.started = False                # the episode's first observation is in
+
+        self.pcom_pub = self.create_publisher(PointStamped, '/pcom', RELIABLE)
+        self.create_subscription(Episode, '/sim/episode', self.on_episode, LATCHED)
+        self.create_subscription(CameraInfo, '/camera/camera_info', self.on_camera_info, LATCHED)
+        self.create_subscription(PoseStamped, '/camera/pose', self.on_camera_pose, LATCHED)
+        # Transient local: a PPE started after a reset still gets the episode's observation.
+        self.create_subscription(ObjectObservation, '/perception/observation', self.on_observation,
+                                 OBSERVATION_QOS)
+        self.create_subscription(ContactFeatures, '/perception/contact', self.on_contact, RELIABLE)
+        self.create_subscription(ExecutedPush, '/push/executed', self.on_executed, RELIABLE)
+        self.get_logger().info(f'PPE node up ({bundle.ppe.info["path"]})')
+
+    def on_camera_info(self, msg):
+        self.camera_info = msg
+        self.rebuild_estimator()
+
+    def on_camera_pose(self, msg):
+        self.camera_pose = msg
+        self.rebuild_estimator()
+
+    def rebuild_estimator(self):
+        if self.camera_info is not None and self.camera_pose is not None:
+            camera = camera_from_messages(self.camera_info, self.camera_pose)
+            self.estimator = PcomEstimator(self.ppe, camera, self.crop_config)
+            self.started = False
+            self.step_ready_pushes()
+
+    def on_episode(self, msg):
+        if msg.id != self.episode:
+            self.episode = msg.id
+            self.observations.clear()
+            self.contacts.clear()
+            self.pending.clear()
+            self.started = False
+            self.get_logger().info(f'episode {msg.id}: PPE state reset')
+
+    def on_observation(self, msg):
+        if msg.status != ObjectObservation.STATUS_OK or msg.episode != self.episode:
+            return
+        key = stamp_key(msg.header.stamp)
+        if key in self.observations:
+            return                      # a re-sent frame of a scene already seen
+        self.observations[key] = msg
+        while len(self.observations) > HISTORY:
+            self.observations.popitem(last=False)
+        self.step_ready_pushes()
+
+    def on_contact(self, msg):
+        self.contacts[stamp_key(msg.header.stamp)] = msg
+        self.step_ready_pushes()
+
+    def on_executed(self, msg):
+        if msg.episode == self.episode:
+            self.pending[stamp_key(msg.header.stamp)] = msg
+            self.step_ready_pushes()
+
+    def step_ready_pushes(self):
+        """Start the episode at its first observation, then step the LSTM for each
+        pending push (in order) whose inputs have all arrived."""
+        if self.estimator is None or not self.observations:
+            return
+        if not self.started:
+            first = next(iter(self.observations.values()))
+            self.started = True
+            self.estimator.reset((first.vcom.x, first.vcom.y))
+            self.publish(first.header.stamp)
+        while self.pending:
+            after_key, push = next(iter(self.pending.items()))
+            before_key = stamp_key(push.before_stamp)
+            before, after = self.observations.get(before_key), self.observations.get(after_key)
+            contact = self.contacts.get(before_key)
+            if before is None or after is None or contact is None:
+                return
+            del self.pending[after_key]
+            self.contacts.pop(before_key, None)
+            self.estimator.update(
+                mask_from_image(before.mask), mask_from_image(after.mask),
+                (before.vcom.x, before.vcom.y), (after.vcom.x, after.vcom.y),
+                (contact.contact_point.x, contact.contact_point.y), (contact.normal.x, contact.normal.y),
+                (push.push.start.x, push.push.start.y, push.push.end.x, push.push.end.y),
+                in_contact=contact.in_contact)
+            self.publish(after.header.stamp)
+
+    def publish(self, stamp):
+        msg = PointStamped()
+        msg.header.stamp, msg.header.frame_id = stamp, 'table'
+        msg.point.x, msg.point.y = (float(v) for v in self.estimator.estimate)
+        self.pcom_pub.publish(msg)
 
 
 def main(args=None):

@@ -9,7 +9,7 @@ import numpy as np
 
 from push_perception.contacts import contact_features
 from push_planner.dataset.collect import perceiver_of
-from push_planner.episode import EpisodeAborted, Environment
+from push_planner.episode import EpisodeAborted, Environment, PushRejected
 from push_planner.pcom_estimator import PcomEstimator
 
 
@@ -39,7 +39,7 @@ class WorldEnvironment(Environment):
         try:
             outcome = self.world.push(start, end)
         except ValueError as error:
-            raise EpisodeAborted(f'push rejected: {error}') from error
+            raise PushRejected(f'push rejected: {error}') from error
         if outcome.fell_off:
             raise EpisodeAborted('the object fell off the table')
         after = self.perceiver.observe(outcome.image)

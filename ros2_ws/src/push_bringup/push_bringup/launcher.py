@@ -1,0 +1,131 @@
+"""Bring the node graph up on the wheel install (which has no `launch`).
+
+Starts each node of push_bringup.graph as its own process, found by the rules of
+`ros2 run`, with the same parameters as the launch file; prefixes every output line
+with the node's name; on Ctrl-C (or SIGTERM) stops them all with SIGINT, then SIGTERM,
+then SIGKILL, waiting a bounded time at each step.
+
+    python -m push_bringup.launcher [--param node.name:=value ...]
+"""
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+from push_bringup.executables import find_executable
+from push_bringup.graph import graph_nodes
+
+
+def parameter_arguments(parameters):
+    return [a for name, value in parameters.items() for a in ('-p', f'{name}:={value}')]
+
+
+class Launcher:
+    """The graph's processes; a context manager that always stops them."""
+
+    def __init__(self, nodes, output=sys.stdout, env=None):
+        self.nodes = nodes
+        self.output = output
+        self.env = dict(env or os.environ)
+        self.env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+        self.env['PYTHONUNBUFFERED'] = '1'
+        self.processes = []
+        self._lock = threading.Lock()
+
+    def start(self):
+        width = max(len(n.name) for n in self.nodes)
+        for spec in self.nodes:
+            command = [str(find_executable(spec.package, spec.executable)), '--ros-args', '-r', f'__node:={spec.name}',
+                       *parameter_arguments(spec.parameters)]
+            process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=self.env,
+                                       text=True, bufsize=1)
+            self.processes.append((spec, process))
+            threading.Thread(target=self._relay, args=(f'[{spec.name:<{width}}] ', process), daemon=True).start()
+        return self
+
+    def _relay(self, prefix, process):
+        for line in process.stdout:
+            with self._lock:
+                self.output.write(prefix + line)
+                self.output.flush()
+
+    def failed(self):
+        """(spec, exit code) of the first node that has exited, or None."""
+        for spec, process in self.processes:
+            if process.poll() is not None:
+                return spec, process.returncode
+        return None
+
+    def stop(self, timeout=10.0):
+        """SIGINT all, then SIGTERM, then SIGKILL; returns {node name: exit code}."""
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            alive = [p for _, p in self.processes if p.poll() is None]
+            if not alive:
+                break
+            for process in alive:
+                process.send_signal(sig)
+            deadline = time.monotonic() + timeout
+            for process in alive:
+                try:
+                    process.wait(max(0.0, deadline - time.monotonic()))
+                except subprocess.TimeoutExpired:
+                    pass
+        return {spec.name: process.returncode for spec, process in self.processes}
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc):
+        self.stop()
+
+
+def parse_overrides(items):
+    """['sim.image_size:=160', ...] -> {'sim': {'image_size': '160'}}."""
+    overrides = {}
+    for item in items:
+        name, sep, value = item.partition(':=')
+        node, dot, parameter = name.partition('.')
+        if not sep or not dot or not parameter:
+            raise ValueError(f"--param {item!r}: expected NODE.PARAMETER:=VALUE, e.g. sim.image_size:=160")
+        overrides.setdefault(node, {})[parameter] = value
+    return overrides
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--param', action='append', default=[], metavar='NODE.NAME:=VALUE',
+                        help='override a node parameter (repeatable)')
+    args = parser.parse_args(argv)
+    try:
+        overrides = parse_overrides(args.param)
+    except ValueError as error:
+        parser.error(str(error))
+    nodes = graph_nodes(overrides.get('sim'), overrides.get('planner'), overrides.get('ppe'),
+                        overrides.get('perception'))
+    unknown = set(overrides) - {n.name for n in nodes}
+    if unknown:
+        parser.error(f'--param: unknown node(s) {sorted(unknown)}; nodes are {[n.name for n in nodes]}')
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    launcher = Launcher(nodes).start()
+    failed = None
+    try:
+        while not stop.is_set():
+            failed = launcher.failed()
+            if failed:
+                print(f'[launcher] node {failed[0].name} exited with code {failed[1]}; stopping the graph',
+                      file=sys.stderr)
+                break
+            stop.wait(0.2)
+    finally:
+        codes = launcher.stop()
+    print(f'[launcher] stopped: ' + ', '.join(f'{name} -> {code}' for name, code in codes.items()))
+    return 0 if failed is None and all(code == 0 for code in codes.values()) else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,172 @@
+"""Play an MCAP bag back onto topics, as `ros2 bag play` does, without rosbag2.
+
+`BagPlayer` is the library: given an rclpy node and a bag (a `.mcap` file or a bag
+directory), it creates one publisher per recorded topic, of the recorded type and with
+the QoS the recorded publishers offered (`offered_qos_profiles`, see `qos_yaml`), so
+transient-local topics latch again for late subscribers. It then publishes each
+message's CDR bytes as they are (rclpy publishers accept serialised bytes), paced on the
+log times of the bag: message k goes out at (log_time_k - log_time_0) / rate after the
+start.
+
+Errors name the file (and the type): a file that is not MCAP, a truncated file (a
+killed recording: refused unless allow_truncated, then played up to its last complete
+chunk), a type that is not installed here.
+
+CLI (also `ros2 bag play` of the project's ros2 command):
+
+    python -m push_bringup.player runs/episode1
+    python -m push_bringup.player run.mcap --rate 2 --topics /camera/image_raw --remap /camera/image_raw:=/replay/image
+"""
+import argparse
+import signal
+import sys
+import threading
+import time
+
+import rclpy
+from rclpy.signals import SignalHandlerOptions
+
+from push_bringup import qos_yaml
+from push_bringup.bag_reader import BagError, BagReader, TruncatedBag
+from push_bringup.message_definitions import UnknownMessageType, import_message_type
+
+
+def parse_remaps(remaps):
+    """{from: to} of 'from:=to' strings."""
+    mapping = {}
+    for remap in remaps or ():
+        source, sep, target = remap.partition(':=')
+        if not sep or not source or not target:
+            raise ValueError(f"remap '{remap}': expected FROM:=TO")
+        mapping[source] = target
+    return mapping
+
+
+class BagPlayer:
+    """Publishes a bag's messages on `node` with their original timing (scaled by `rate`).
+
+    topics: play only these recorded topics; remap: {recorded topic: topic to publish on};
+    allow_truncated: play a killed recording up to its last complete chunk.
+    """
+
+    def __init__(self, node, bag, rate=1.0, topics=None, remap=None, allow_truncated=False):
+        if not rate > 0:
+            raise ValueError(f'rate: must be > 0, got {rate}')
+        self.node, self.rate = node, float(rate)
+        self.reader = BagReader(bag, allow_truncated=allow_truncated)
+        self.remap = dict(remap or {})
+        channels = self.reader.channels
+        recorded = {channel.topic for channel in channels.values()}
+        missing = sorted(set(topics or ()) - recorded)
+        if missing:
+            node.get_logger().warning(f"{self.reader.path}: no topic {', '.join(missing)} in the bag")
+        self.topics = sorted(recorded if topics is None else recorded & set(topics))
+        self.publishers = {}       # recorded topic -> publisher
+        self.published = 0
+        for channel in channels.values():
+            if channel.topic in self.topics and channel.topic not in self.publishers:
+                self.publishers[channel.topic] = self._publisher(channel)
+
+    def _publisher(self, channel):
+        schema = self.reader.schemas.get(channel.schema_id)
+        if channel.message_encoding != 'cdr' or schema is None:
+            raise BagError(f'{self.reader.path}: topic {channel.topic} is not ROS 2 CDR '
+                           f'(message encoding {channel.message_encoding!r})')
+        try:
+            message_class = import_message_type(schema.name)
+        except UnknownMessageType as error:
+            raise BagError(f'{self.reader.path}: topic {channel.topic}: {error}') from None
+        try:
+            offers = qos_yaml.profiles_from_yaml(channel.metadata.get('offered_qos_profiles', ''))
+        except qos_yaml.QosYamlError as error:
+            raise BagError(f'{self.reader.path}: topic {channel.topic}: {error}') from None
+        qos, warning = qos_yaml.playback_qos(offers)
+        if warning:
+            self.node.get_logger().warning(f'{channel.topic}: {warning}')
+        return self.node.create_publisher(message_class, self.remap.get(channel.topic, channel.topic), qos)
+
+    def play(self, stop=None):
+        """Publish every selected message on time; return how many went out.
+
+        stop: a threading.Event that ends playback early when set."""
+        stop = stop or threading.Event()
+        start = time.monotonic()
+        first = None
+        for channel, message in self.reader.messages(self.topics):
+            if first is None:
+                first = message.log_time
+            delay = start + (message.log_time - first) / 1e9 / self.rate - time.monotonic()
+            if delay > 0 and stop.wait(delay):
+                break
+            if stop.is_set():
+                break
+            self.publishers[channel.topic].publish(message.data)
+            self.published += 1
+        return self.published
+
+    def close(self):
+        for publisher in self.publishers.values():
+            self.node.destroy_publisher(publisher)
+        self.reader.close()
+
+
+# -------------------------------------------------------------------- CLI
+def add_arguments(parser):
+    """The options of `ros2 bag play` this player supports."""
+    parser.add_argument('bag', help='a .mcap file or a bag directory')
+    parser.add_argument('-r', '--rate', type=float, default=1.0, help='playback speed factor (default 1)')
+    parser.add_argument('--topics', nargs='+', help='play only these topics')
+    parser.add_argument('-m', '--remap', nargs='+', default=[], metavar='FROM:=TO',
+                        help='publish a recorded topic under another name')
+    parser.add_argument('-d', '--delay', type=float, default=0.0,
+                        help='seconds to wait before playing, e.g. for subscribers to connect')
+    parser.add_argument('--allow-truncated', action='store_true',
+                        help='play a file without summary (a killed recording) up to its last complete chunk')
+
+
+def run(args):
+    """Play the bag; return the exit code (1 with a one-line message on a bad bag)."""
+    try:
+        remap = parse_remaps(args.remap)
+        if not args.rate > 0:
+            raise ValueError(f'--rate: must be > 0, got {args.rate}')
+    except ValueError as error:
+        print(f'error: {error}', file=sys.stderr)
+        return 2
+    stop = threading.Event()
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
+    node = rclpy.create_node('rosbag2_player')
+    player = None
+    try:
+        player = BagPlayer(node, args.bag, rate=args.rate, topics=args.topics, remap=remap,
+                           allow_truncated=args.allow_truncated)
+        node.get_logger().info(f'Playing {player.reader.path} ({len(player.topics)} topics) at rate {args.rate}')
+        if args.delay > 0:
+            stop.wait(args.delay)
+        count = player.play(stop)
+        node.get_logger().info(f'Played {count} messages')
+        return 0
+    except TruncatedBag as error:
+        print(f'error: {error} (--allow-truncated plays it)', file=sys.stderr)
+        return 1
+    except BagError as error:
+        print(f'error: {error}', file=sys.stderr)
+        return 1
+    finally:
+        if player is not None:
+            player.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog='player', description='Play an MCAP bag back (ros2 bag play).')
+    add_arguments(parser)
+    return run(parser.parse_args(argv))
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,308 @@
+"""Record topics to MCAP in the form rosbag2 (jazzy) writes, without rosbag2.
+
+`BagRecorder` is the library: given an rclpy node it discovers topics periodically,
+subscribes to each selected one with `raw=True` (the CDR bytes, never deserialised) and
+writes with `mcap.writer.Writer`:
+
+- header profile `ros2`; one Schema per type (`pkg/msg/Type`, encoding `ros2msg`, the
+  text of `message_definitions.message_definition`); one Channel per topic (encoding
+  `cdr`, metadata `offered_qos_profiles` and `topic_type_hash` of its publishers);
+- each Message with log time = receive time and publish time = the publisher's source
+  timestamp (nanoseconds since the epoch), sequence 0;
+- zstd chunks with message indexes, statistics and summary (the writer's defaults), and
+  the bag metadata in a Metadata record `rosbag2` / `serialized_metadata`, written at
+  open and again at close.
+
+Crash safety: the chunk in progress is closed and the file flushed every
+`flush_period` seconds (and whenever a chunk reaches `chunk_size`), so a recorder killed
+with SIGKILL leaves a file that `bag_reader.BagReader` (or mcap's stream reader, see
+there) reads up to the last flush. SIGINT and SIGTERM finalise the file (summary, footer).
+
+Output: a path ending in `.mcap` is written as that single file (which `ros2 bag info`
+and `ros2 bag play` accept); any other path becomes a rosbag2 bag directory,
+`<path>/<name>_0.mcap` plus `metadata.yaml`, as `ros2 bag record -o <path>` makes.
+
+CLI (also `ros2 bag record` of the project's ros2 command):
+
+    python -m push_bringup.recorder -a -o runs/episode1
+    python -m push_bringup.recorder /camera/image_raw /push/executed -o run.mcap
+    python -m push_bringup.recorder -e '^/sim/' -o sim_only
+"""
+import argparse
+import re
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+
+import rclpy
+from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
+
+from push_bringup import bag_metadata, qos_yaml
+from push_bringup.bag_metadata import TopicSummary
+from push_bringup.message_definitions import (UnknownMessageType, import_message_type,
+                                              message_definition)
+
+DEFAULT_CHUNK_SIZE = 1024 * 1024
+DEFAULT_FLUSH_PERIOD = 1.0
+DEFAULT_DISCOVERY_PERIOD = 0.5
+# Subscription depth: deep enough that a burst (an image per push plus re-sends) is not
+# dropped while the writer compresses a chunk.
+DEFAULT_DEPTH = 100
+COMPRESSIONS = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4, 'none': CompressionType.NONE}
+
+
+def is_hidden(topic):
+    """A topic with a name token starting with '_' (e.g. /x/_action/status) is hidden."""
+    return any(token.startswith('_') for token in topic.split('/'))
+
+
+def bag_paths(output):
+    """(mcap file, metadata.yaml or None) for an output path (see the module docstring)."""
+    output = Path(output)
+    if output.suffix == '.mcap':
+        return output, None
+    return output / f'{output.name}_0.mcap', output / 'metadata.yaml'
+
+
+class BagRecorder:
+    """Records the selected topics of the graph `node` sees to one MCAP file.
+
+    topics: exact topic names to record; regex: record the topics it matches (re.search);
+    neither: record all topics. Hidden topics only when listed or include_hidden.
+    exclude_regex: topics it matches are never recorded.
+    """
+
+    def __init__(self, node, output, topics=None, regex=None, exclude_regex=None,
+                 include_hidden=False, chunk_size=DEFAULT_CHUNK_SIZE, compression='zstd',
+                 flush_period=DEFAULT_FLUSH_PERIOD, discovery_period=DEFAULT_DISCOVERY_PERIOD,
+                 depth=DEFAULT_DEPTH):
+        self.node = node
+        self.path, self.metadata_path = bag_paths(output)
+        self.topic_names = None if topics is None else {t if t.startswith('/') else '/' + t for t in topics}
+        self.regex = re.compile(regex) if regex else None
+        self.exclude_regex = re.compile(exclude_regex) if exclude_regex else None
+        self.include_hidden = include_hidden
+        if compression not in COMPRESSIONS:
+            raise ValueError(f"compression: must be one of {', '.join(COMPRESSIONS)}, got {compression!r}")
+        self.compression = COMPRESSIONS[compression]
+        self.chunk_size, self.flush_period = int(chunk_size), float(flush_period)
+        self.discovery_period, self.depth = float(discovery_period), int(depth)
+        self.topics = {}            # topic name -> TopicSummary
+        self.message_count = 0
+        self.start_ns = self.end_ns = None
+        self._channels = {}         # topic name -> channel id
+        self._schemas = {}          # type name -> schema id
+        self._subscriptions = []
+        self._skipped = set()       # topics warned about once
+        self._timers = []
+        self._lock = threading.Lock()   # the writer is shared by callbacks and close()
+        self._writer = self._file = None
+        self.closed = False
+
+    # ---------------------------------------------------------------- lifecycle
+    def start(self):
+        """Open the file, write header and metadata, subscribe to what is there now."""
+        target = self.path if self.metadata_path is None else self.path.parent
+        if target.exists():
+            raise FileExistsError(f"output '{target}' already exists")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = open(self.path, 'wb')
+        self._writer = Writer(self._file, chunk_size=self.chunk_size, compression=self.compression)
+        self._writer.start(profile='ros2', library=f'push_bringup recorder; {LIBRARY_IDENTIFIER}')
+        self._write_metadata()
+        self._file.flush()
+        self.discover()
+        self._timers = [self.node.create_timer(self.discovery_period, self.discover),
+                        self.node.create_timer(self.flush_period, self.flush)]
+        return self
+
+    def close(self):
+        """Finalise the file: last chunk, metadata again, summary and footer. Idempotent."""
+        with self._lock:
+            if self.closed or self._writer is None:
+                self.closed = True
+                return
+            self.closed = True
+            for timer in self._timers:
+                self.node.destroy_timer(timer)
+            for subscription in self._subscriptions:
+                self.node.destroy_subscription(subscription)
+            self._write_metadata()
+            self._writer.finish()
+            self._file.close()
+            if self.metadata_path is not None:
+                self.metadata_path.write_text(self._metadata_yaml())
+
+    def flush(self):
+        """Close the chunk in progress and push the file to the OS (crash safety)."""
+        with self._lock:
+            if not self.closed and self._writer is not None:
+                self._writer.flush()
+
+    # ---------------------------------------------------------------- discovery
+    def wanted(self, topic):
+        if self.exclude_regex and self.exclude_regex.search(topic):
+            return False
+        if self.topic_names is not None and topic in self.topic_names:
+            return True
+        if self.topic_names is not None and self.regex is None:
+            return False
+        if is_hidden(topic) and not self.include_hidden:
+            return False
+        return self.regex is None or bool(self.regex.search(topic))
+
+    def discover(self):
+        """Subscribe to every selected topic that has publishers and is not recorded yet."""
+        if self.closed:
+            return
+        for topic, types in self.node.get_topic_names_and_types():
+            if topic in self._channels or topic in self._skipped or not self.wanted(topic):
+                continue
+            if len(types) != 1:
+                self._skip(topic, f'it has {len(types)} types ({", ".join(types)})')
+                continue
+            publishers = self.node.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue    # only subscribers so far: the offered QoS is not known yet
+            try:
+                self._subscribe(topic, types[0], publishers)
+            except UnknownMessageType as error:
+                self._skip(topic, str(error))
+
+    def _skip(self, topic, reason):
+        self._skipped.add(topic)
+        self.node.get_logger().warning(f"not recording topic '{topic}': {reason}")
+
+    def _subscribe(self, topic, type_name, publishers):
+        message_class = import_message_type(type_name)
+        offers = [info.qos_profile for info in publishers]
+        offered = qos_yaml.profiles_to_yaml(offers)
+        hashes = [str(info.topic_type_hash) for info in publishers]
+        type_hash = next((h for h in hashes if h.startswith('RIHS01_')), '')
+        with self._lock:
+            if self.closed:
+                return
+            schema_id = self._schemas.get(type_name)
+            if schema_id is None:
+                try:
+                    definition = message_definition(type_name)
+                except UnknownMessageType as error:
+                    # As rosbag2 does: record the bytes, leave the definition empty.
+                    self.node.get_logger().warning(f'{error}; its schema is left empty')
+                    definition = ''
+                schema_id = self._writer.register_schema(type_name, 'ros2msg', definition.encode())
+                self._schemas[type_name] = schema_id
+            metadata = {'offered_qos_profiles': offered}
+            if type_hash:
+                metadata['topic_type_hash'] = type_hash
+            channel_id = self._writer.register_channel(topic, 'cdr', schema_id, metadata)
+            self._channels[topic] = channel_id
+            self.topics[topic] = TopicSummary(name=topic, type=type_name, offered_qos_profiles=offered,
+                                              type_description_hash=type_hash)
+
+        def on_message(data, info, channel_id=channel_id, topic=topic):
+            self._write(channel_id, topic, data, info)
+
+        self._subscriptions.append(self.node.create_subscription(
+            message_class, topic, on_message, qos_yaml.request_for_offers(offers, self.depth), raw=True))
+        self.node.get_logger().info(f"Subscribed to topic '{topic}'")
+
+    # ---------------------------------------------------------------- writing
+    def _write(self, channel_id, topic, data, info):
+        # The rmw's receive time is the moment the message arrived, not when the executor
+        # got to it; both are nanoseconds since the epoch (the system clock).
+        received = info.get('received_timestamp') or time.time_ns()
+        published = info.get('source_timestamp') or received
+        with self._lock:
+            if self.closed:
+                return
+            self._writer.add_message(channel_id, log_time=received, data=bytes(data),
+                                     publish_time=published, sequence=0)
+            self.topics[topic].message_count += 1
+            self.message_count += 1
+            self.start_ns = received if self.start_ns is None else min(self.start_ns, received)
+            self.end_ns = received if self.end_ns is None else max(self.end_ns, received)
+
+    def _metadata_yaml(self):
+        return bag_metadata.metadata_yaml(
+            self.path.name, list(self.topics.values()), self.start_ns or 0, self.end_ns or 0,
+            self.message_count)
+
+    def _write_metadata(self):
+        self._writer.add_metadata(bag_metadata.MCAP_METADATA_NAME,
+                                  {bag_metadata.MCAP_METADATA_KEY: self._metadata_yaml()})
+
+
+# -------------------------------------------------------------------- CLI
+def add_arguments(parser):
+    """The options of `ros2 bag record` this recorder supports."""
+    parser.add_argument('topics', nargs='*', help='topics to record')
+    parser.add_argument('-a', '--all', action='store_true', help='record all topics')
+    parser.add_argument('-e', '--regex', help='record the topics matching this regular expression')
+    parser.add_argument('-x', '--exclude-regex', help='never record topics matching this regular expression')
+    parser.add_argument('--include-hidden-topics', action='store_true',
+                        help='also record hidden topics (e.g. action internals)')
+    parser.add_argument('-o', '--output', help='bag directory, or a file ending in .mcap '
+                        '(default: rosbag2_YYYY_MM_DD-HH_MM_SS)')
+    parser.add_argument('-s', '--storage', default='mcap', choices=['mcap'], help='storage id')
+    parser.add_argument('--compression', default='zstd', choices=sorted(COMPRESSIONS),
+                        help='chunk compression (default zstd)')
+    parser.add_argument('--chunk-size', type=int, default=DEFAULT_CHUNK_SIZE,
+                        help='bytes per chunk before it is written (default 1 MiB)')
+    parser.add_argument('--flush-period', type=float, default=DEFAULT_FLUSH_PERIOD,
+                        help='seconds between flushes: what a crash can lose at most (default 1)')
+    parser.add_argument('-p', '--polling-interval', type=float, default=DEFAULT_DISCOVERY_PERIOD,
+                        help='seconds between looks for new topics (default 0.5)')
+
+
+def run(args):
+    """Record until SIGINT or SIGTERM; return the exit code."""
+    if not (args.all or args.topics or args.regex):
+        print('error: give topics to record, -a/--all or -e/--regex', file=sys.stderr)
+        return 2
+    output = args.output or time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
+    stop = threading.Event()
+    # rclpy's own handler would shut the context down under our feet; we stop the loop
+    # ourselves so the file is finalised on Ctrl-C and on `kill` alike.
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
+    node = rclpy.create_node('rosbag2_recorder')
+    recorder = BagRecorder(node, output, topics=None if args.all else (args.topics or None),
+                           regex=args.regex, exclude_regex=args.exclude_regex,
+                           include_hidden=args.include_hidden_topics, chunk_size=args.chunk_size,
+                           compression=args.compression, flush_period=args.flush_period,
+                           discovery_period=args.polling_interval)
+    try:
+        try:
+            recorder.start()
+        except (FileExistsError, OSError) as error:
+            print(f'error: {error}', file=sys.stderr)
+            return 1
+        node.get_logger().info(f'Recording to {recorder.path}...')
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.1)
+        recorder.close()
+        node.get_logger().info(f'Recording stopped: {recorder.message_count} messages in {recorder.path}')
+        return 0
+    finally:
+        recorder.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog='recorder', description='Record topics to an MCAP bag (rosbag2 form).')
+    add_arguments(parser)
+    return run(parser.parse_args(argv))
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,201 @@
+"""How long one stage-2 decision (TwoStagePlanner.choose_push) takes, on one core.
+
+Builds a real scene (PyBullet world, rendered image, perception of a novel shape), then
+times choose_push at each sample count N (median and p90 over `--repeats` calls after a
+warm-up), and a breakdown of where the time goes: sub-goal mask + crop, CAP forward +
+sampling, contact features + validity, FDE. The breakdown re-runs the same library calls
+stage by stage and checks that it picks the same push as choose_push. Target: <= 10 ms
+at N = 50.
+
+    python -m push_planner.evaluation.benchmark_decision [--weights DIR] [--samples 50 500] [--repeats 50]
+
+Without --weights it uses the shipped weights; where there are none yet it trains
+throwaway models of the default architectures for a few steps on a small collected
+dataset (same compute as trained ones; the timings are valid, the pushes are not).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import pathlib
+import sys
+import tempfile
+import time
+
+import numpy as np
+import torch
+
+from push_perception.contacts import contact_features
+from push_perception.crops import transform_mask
+from push_planner.models.bundle import load_bundle
+from push_planner.models.inputs import as_tensor, crops_tensor, fde_inputs
+from push_planner.planner import TwoStagePlanner, start_clearance, subgoal_change
+from push_planner.world_environment import WorldEnvironment
+from push_sim.world import PushWorld
+
+TARGET_MS = 10.0
+TARGET_SAMPLES = 50
+STAGES = ('subgoal mask + crop', 'CAP forward + sampling', 'contact features', 'FDE + choice')
+# The scene: a novel shape off-centre and turned, PCOM off the VCOM, a target far enough
+# that both sub-goal steps are clipped (the common case in stage 2).
+SCENE = {'pose': (0.02, -0.03, 0.4), 'pcom_offset': (0.004, -0.003)}
+TARGET_XY, TARGET_ROTATION = (0.15, 0.10), math.pi
+
+
+def throwaway_weights(directory, slots=40, seed=0):
+    """Default-architecture CAP, PPE and FDE, trained for two steps on `slots` collected
+    sequences: right for timing, useless for pushing."""
+    from push_planner.dataset.collect import collect
+    from push_planner.training.loop import TrainConfig
+    from push_planner.training.train_cap import train_cap
+    from push_planner.training.train_fde import train_fde
+    from push_planner.training.train_ppe import train_ppe
+    directory = pathlib.Path(directory)
+    collect(directory / 'data', sequences=slots, seed=seed, processes=1, progress=False)
+    config = TrainConfig(epochs=1, max_steps=2, batch_size=32, progress=False)
+    train_cap(directory / 'data', directory / 'cap.pt', config, val_fraction=0.2)
+    train_ppe(directory / 'data', directory / 'cap.pt', directory / 'ppe.pt', config, val_fraction=0.2)
+    train_fde(directory / 'data', directory / 'fde.pt', config, val_fraction=0.2)
+    return directory
+
+
+def build_scene(bundle, shape):
+    """(planner, observation, pcom) of a real rendered and perceived scene."""
+    world = PushWorld()
+    environment = WorldEnvironment(world, bundle)
+    world.reset(shape, **SCENE)
+    observation = environment.start()
+    pcom = np.asarray(observation.features.vcom) + np.array([0.004, -0.003])
+    return world, TwoStagePlanner(bundle, environment.perceiver.camera), observation, pcom
+
+
+def decide(planner, observation, pcom, num_samples, seed):
+    yaw = observation.pose[2]
+    return planner.choose_push(observation.mask, observation.features, yaw, pcom, TARGET_XY, yaw + TARGET_ROTATION,
+                               num_samples, torch.Generator().manual_seed(seed))
+
+
+@torch.no_grad()
+def staged_decision(planner, observation, pcom, num_samples, seed):
+    """choose_push's work split into its four stages: (chosen index, seconds per stage)."""
+    cfg, bundle, features = planner.config, planner.bundle, observation.features
+    generator = torch.Generator().manual_seed(seed)
+    yaw = observation.pose[2]
+    clock = [time.perf_counter()]
+    vcom = np.asarray(features.vcom, dtype=float)
+    subgoal = subgoal_change(vcom, yaw, TARGET_XY, yaw + TARGET_ROTATION, cfg)
+    subgoal_mask = transform_mask(observation.mask, planner.camera, *subgoal, vcom, planner.plane_z)
+    crops = torch.as_tensor(planner.crop(observation.mask, subgoal_mask, vcom)[None])
+    clock.append(time.perf_counter())
+    pcom_rel = (np.asarray(pcom, dtype=float) - vcom)[None]
+    cap = bundle.cap
+    mixture = cap.model(crops_tensor(crops), cap.normalizer.normalize('pcom_rel', as_tensor(pcom_rel)))
+    sampled = mixture.sample(num_samples, generator=generator)[0]
+    action_rel = cap.normalizer.denormalize('action_rel', sampled).double().numpy()
+    clock.append(time.perf_counter())
+    actions = action_rel + np.tile(vcom, 2)
+    starts, ends = actions[:, :2], actions[:, 2:]
+    contact = contact_features(features.contour, starts, ends, cfg.pusher_radius)
+    lengths = np.linalg.norm(ends - starts, axis=1)
+    valid = (contact.in_contact & ~contact.overlapping_start & (lengths > 1e-3)
+             & (start_clearance(features.contour, starts, cfg.pusher_radius) >= cfg.start_clearance)
+             & np.all(np.abs(actions) <= cfg.table_half_size, axis=1))
+    clock.append(time.perf_counter())
+    count = len(actions)
+    fde = bundle.fde
+    x = fde_inputs(fde.normalizer, action_rel=action_rel,
+                   contact_rel=np.where(valid[:, None], contact.point, vcom) - vcom,
+                   normal=np.where(valid[:, None], contact.normal, 0.0), vcom=np.tile(vcom, (count, 1)),
+                   pcom_rel=np.tile(pcom_rel, (count, 1)), area=np.full((count, 1), features.area))
+    predicted = fde.normalizer.denormalize('delta_pose', fde.model(x)).double().numpy()
+    scale = np.array([cfg.subgoal_translation, cfg.subgoal_translation, cfg.subgoal_rotation])
+    error = np.sum(((predicted - np.array(subgoal)) / scale) ** 2, axis=1)
+    error[~valid] = np.inf
+    chosen = int(np.argmin(error)) if valid.any() else -1
+    clock.append(time.perf_counter())
+    return chosen, np.diff(clock)
+
+
+def time_calls(function, repeats, warmup):
+    for seed in range(warmup):
+        function(seed)
+    seconds = []
+    for seed in range(repeats):
+        started = time.perf_counter()
+        function(warmup + seed)
+        seconds.append(time.perf_counter() - started)
+    return np.asarray(seconds)
+
+
+def benchmark(planner, observation, pcom, samples, repeats, warmup):
+    """{N: {'median_ms', 'p90_ms', 'stages_ms' {stage: median}, 'valid', 'same_choice'}}."""
+    results = {}
+    for n in samples:
+        total = time_calls(lambda seed: decide(planner, observation, pcom, n, seed), repeats, warmup)
+        staged = [staged_decision(planner, observation, pcom, n, seed) for seed in range(warmup + repeats)][warmup:]
+        stage_ms = np.median(np.array([seconds for _, seconds in staged]), axis=0) * 1e3
+        checks = [decide(planner, observation, pcom, n, seed) for seed in range(warmup, warmup + min(repeats, 5))]
+        same = all((d.chosen if d else -1) == staged[i][0] for i, d in enumerate(checks))
+        results[n] = {'median_ms': float(np.median(total) * 1e3), 'p90_ms': float(np.percentile(total, 90) * 1e3),
+                      'stages_ms': dict(zip(STAGES, map(float, stage_ms))),
+                      'valid_fraction': float(np.mean([d.valid.mean() for d in checks if d is not None])),
+                      'same_choice': same}
+    return results
+
+
+def format_table(results, header):
+    widths = [max(len(s), 8) for s in STAGES]
+    lines = [header, f'{"N":>5} {"median ms":>10} {"p90 ms":>8} | '
+             + ' '.join(f'{s:>{w}}' for s, w in zip(STAGES, widths)) + f' | {"valid":>5}']
+    for n, row in results.items():
+        stages = ' '.join(f'{row["stages_ms"][s]:>{w}.2f}' for s, w in zip(STAGES, widths))
+        lines.append(f'{n:>5} {row["median_ms"]:>10.2f} {row["p90_ms"]:>8.2f} | {stages} | '
+                     f'{row["valid_fraction"]:>5.2f}')
+    lines.append('(stage columns: median ms of each part, measured on a staged copy of choose_push'
+                 + ('' if all(r['same_choice'] for r in results.values()) else
+                    '; WARNING: the staged copy chose differently from choose_push, update it') + ')')
+    if TARGET_SAMPLES in results:
+        median = results[TARGET_SAMPLES]['median_ms']
+        lines.append(f'target <= {TARGET_MS:.0f} ms at N={TARGET_SAMPLES}: '
+                     f'{"met" if median <= TARGET_MS else "MISSED"} ({median:.2f} ms median)')
+    return '\n'.join(lines)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument('--weights', default=None,
+                        help='directory with cap.pt, fde.pt, ppe.pt (default: shipped, else throwaway models)')
+    parser.add_argument('--samples', type=int, nargs='+', default=[50, 500], help='CAP sample counts N')
+    parser.add_argument('--repeats', type=int, default=50, help='timed calls per N')
+    parser.add_argument('--warmup', type=int, default=5, help='untimed calls per N first')
+    parser.add_argument('--shape', default='object3', help='novel shape of the scene')
+    args = parser.parse_args(argv)
+    if args.repeats < 1 or args.warmup < 0 or any(n < 1 for n in args.samples):
+        parser.error('--repeats and --samples must be >= 1, --warmup >= 0')
+    torch.set_num_threads(1)
+    with tempfile.TemporaryDirectory() as scratch:
+        try:
+            bundle, source = load_bundle(args.weights), args.weights or 'shipped'
+        except FileNotFoundError:
+            if args.weights:
+                raise
+            print('no shipped weights: training throwaway default-architecture models (timing only)...',
+                  file=sys.stderr)
+            bundle, source = load_bundle(throwaway_weights(scratch)), 'throwaway default-architecture models'
+        world, planner, observation, pcom = build_scene(bundle, args.shape)
+        results = benchmark(planner, observation, pcom, args.samples, args.repeats, args.warmup)
+        world.close()
+    encoder = bundle.cap.info['model_config']['encoder']
+    header = (f'choose_push, one core (torch threads {torch.get_num_threads()}), {args.shape} '
+              f'({len(observation.features.contour)}-vertex contour), {args.repeats} repeats after '
+              f'{args.warmup} warm-up; weights: {source}; CAP encoder {encoder.get("arch")} '
+              f'{encoder.get("channels")} -> {encoder.get("feature_dim")}; load {os.getloadavg()[0]:.1f}')
+    print(format_table(results, header))
+    return results
+
+
+if __name__ == '__main__':
+    main()
+    sys.exit(0)

@@ -1,0 +1,182 @@
+"""The ROS graph as an episode Environment: pushes through the execute_push action,
+observations from perception, PCOM from the PPE node.
+
+Every wait is bounded: a push, the post-push observation and the post-push /pcom must
+arrive within their timeouts, else the episode is aborted with a message naming what
+did not come. The node must spin in another thread (a MultiThreadedExecutor) while
+run_episode blocks in the action's execute callback.
+"""
+from __future__ import annotations
+
+import threading
+import time
+
+import rclpy
+from rclpy.action import ActionClient
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from geometry_msgs.msg import PointStamped
+
+from push_msgs.action import ExecutePush
+from push_msgs.msg import Episode, ObjectObservation, Push
+from push_perception.messages import observation_from_message
+from push_planner.episode import EpisodeAborted, Environment, PushRejected
+
+RELIABLE = QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE)
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def stamp_key(stamp):
+    return stamp.sec, stamp.nanosec
+
+
+class StampedLatest:
+    """Messages by stamp, with a wait for a given stamp (thread-safe)."""
+
+    def __init__(self, keep=50):
+        self.keep = keep
+        self.messages = {}
+        self.order = []
+        self.condition = threading.Condition()
+
+    def add(self, msg):
+        key = stamp_key(msg.header.stamp)
+        with self.condition:
+            if key not in self.messages:
+                self.order.append(key)
+                if len(self.order) > self.keep:
+                    self.messages.pop(self.order.pop(0), None)
+            self.messages[key] = msg
+            self.condition.notify_all()
+
+    def latest(self):
+        with self.condition:
+            return self.messages[self.order[-1]] if self.order else None
+
+    def wait_for(self, key, timeout):
+        deadline = time.monotonic() + timeout
+        with self.condition:
+            while key not in self.messages:
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    return None
+                self.condition.wait(remaining)
+            return self.messages[key]
+
+
+class GraphEnvironment(Environment):
+    """Talks to the sim (or a robot driver), perception and the PPE node."""
+
+    def __init__(self, node, camera_source, plane_z, push_timeout=30.0, observation_timeout=10.0,
+                 pcom_timeout=10.0, need_pcom=True):
+        """`camera_source()` returns the current push_perception CameraModel (or None)."""
+        self.node = node
+        self.camera_source = camera_source
+        self.plane_z = plane_z
+        self.push_timeout, self.observation_timeout, self.pcom_timeout = push_timeout, observation_timeout, pcom_timeout
+        self.need_pcom = need_pcom
+        group = ReentrantCallbackGroup()
+        self.observations = StampedLatest()
+        self.pcoms = StampedLatest()
+        self.true_pcoms = StampedLatest()
+        node.create_subscription(ObjectObservation, '/perception/observation', self.observations.add,
+                                 QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                                            durability=DurabilityPolicy.TRANSIENT_LOCAL), callback_group=group)
+        node.create_subscription(PointStamped, '/pcom', self.pcoms.add, RELIABLE, callback_group=group)
+        node.create_subscription(PointStamped, '/sim/pcom', self.true_pcoms.add, RELIABLE, callback_group=group)
+        self.episode = None
+        node.create_subscription(Episode, '/sim/episode', self.on_episode, LATCHED, callback_group=group)
+        # The action client lives on a node of its own, spun only by the thread that
+        # sends the goal: rclpy's ActionClient drops a goal response that arrives (on an
+        # executor thread) before send_goal_async has registered its future.
+        self.client_node = rclpy.create_node(f'{node.get_name()}_push_client', context=node.context)
+        self.client_executor = SingleThreadedExecutor(context=node.context)
+        self.client_executor.add_node(self.client_node)
+        self.push_client = ActionClient(self.client_node, ExecutePush, '/execute_push')
+        self.current = None          # (ObjectObservation msg, library Observation)
+
+    def on_episode(self, msg):
+        self.episode = msg
+
+    # ------------------------------------------------------------ helpers
+    def _wait_future(self, future, timeout, what):
+        self.client_executor.spin_until_future_complete(future, timeout_sec=timeout)
+        if not future.done():
+            raise EpisodeAborted(f'no answer from {what} within {timeout:.0f} s')
+        return future.result()
+
+    def _observation_at(self, key, what):
+        msg = self.observations.wait_for(key, self.observation_timeout)
+        if msg is None:
+            raise EpisodeAborted(f'no observation of the image {key[0]}.{key[1]:09d} {what} within '
+                                 f'{self.observation_timeout:.0f} s (is perception running?)')
+        if msg.status != ObjectObservation.STATUS_OK:
+            raise EpisodeAborted(f'perception {what}: {msg.message}')
+        camera = self.camera_source()
+        if camera is None:
+            raise EpisodeAborted('no camera info and camera pose received')
+        return msg, observation_from_message(msg, camera, self.plane_z)
+
+    def _pcom_at(self, key):
+        if self.need_pcom and self.pcoms.wait_for(key, self.pcom_timeout) is None:
+            raise EpisodeAborted(f'no /pcom for the image {key[0]}.{key[1]:09d} within '
+                                 f'{self.pcom_timeout:.0f} s (is the PPE node running?)')
+
+    # ---------------------------------------------------------- Environment
+    def start(self, timeout=None):
+        """Take the latest observation of the current episode as the start (waits for one)."""
+        deadline = time.monotonic() + (timeout or self.observation_timeout)
+        while time.monotonic() < deadline:
+            latest = self.observations.latest()
+            if self.episode is not None and not self.episode.active:
+                raise EpisodeAborted(f'the episode has ended: {self.episode.message}; reset the scene first')
+            if (latest is not None and latest.status == ObjectObservation.STATUS_OK
+                    and (self.episode is None or latest.episode == self.episode.id)):
+                key = stamp_key(latest.header.stamp)
+                self.current = self._observation_at(key, 'at the start')
+                self._pcom_at(key)
+                return self.current[1]
+            time.sleep(0.02)
+        raise EpisodeAborted('no good observation of the object to start from (is perception running?)')
+
+    def observation(self):
+        return self.current[1]
+
+    def execute(self, start, end):
+        deadline = time.monotonic() + self.push_timeout
+        while not self.push_client.server_is_ready() and time.monotonic() < deadline:
+            self.client_executor.spin_once(timeout_sec=0.05)
+        if not self.push_client.server_is_ready():
+            raise EpisodeAborted('the execute_push action server is not available')
+        goal = ExecutePush.Goal(push=Push())
+        goal.push.start.x, goal.push.start.y = float(start[0]), float(start[1])
+        goal.push.end.x, goal.push.end.y = float(end[0]), float(end[1])
+        handle = self._wait_future(self.push_client.send_goal_async(goal), self.push_timeout, 'execute_push')
+        if not handle.accepted:
+            raise EpisodeAborted('execute_push rejected the push')
+        result = self._wait_future(handle.get_result_async(), self.push_timeout, 'execute_push').result
+        if not result.success:
+            raise PushRejected(f'execute_push: {result.message}')
+        if result.fell_off:
+            raise EpisodeAborted('the object fell off the table')
+        key = stamp_key(result.settled_stamp)
+        self.current = self._observation_at(key, 'after the push')
+        self._pcom_at(key)
+        return self.current[1]
+
+    def current_stamp(self):
+        return self.current[0].header.stamp
+
+    def estimated_pcom(self):
+        msg = self.pcoms.wait_for(stamp_key(self.current[0].header.stamp), self.pcom_timeout)
+        if msg is None:
+            raise EpisodeAborted('no /pcom for the current observation')
+        return msg.point.x, msg.point.y
+
+    def true_pcom(self):
+        msg = self.true_pcoms.wait_for(stamp_key(self.current[0].header.stamp), self.pcom_timeout)
+        if msg is None:
+            raise EpisodeAborted('no ground-truth /sim/pcom (KNOWN_PCOM needs the simulator)')
+        return msg.point.x, msg.point.y

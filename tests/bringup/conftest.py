@@ -1,0 +1,86 @@
+"""Fixtures for the recording, replay and ros2-command tests.
+
+One sim node (`push_sim sim`, 10 Hz images) serves the session; two recorders run
+beside each other while a reset and a push happen: one stopped with SIGTERM (a
+finalised bag), one killed with SIGKILL (a file without summary).
+"""
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+# The helpers of the ROS tests (NodeProcess, spin_until, SimClient) serve these tests too.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
+
+from ros_helpers import NodeProcess  # noqa: E402
+
+SIM_PARAMS = {'image_size': 64, 'publish_rate': 10.0}
+
+
+def ros2(*args, log_dir):
+    """The project's `ros2` command (the installed console script) as a process."""
+    return NodeProcess('push_bringup', 'ros2', args=[str(a) for a in args], log_dir=log_dir)
+
+
+@pytest.fixture(scope='session')
+def bringup_logs(tmp_path_factory):
+    return tmp_path_factory.mktemp('bringup_logs')
+
+
+@pytest.fixture(scope='session')
+def sim(bringup_logs):
+    node = NodeProcess('push_sim', 'sim', params=SIM_PARAMS, log_dir=bringup_logs)
+    node.wait_for_log('sim node up', timeout=60)
+    yield node
+    assert node.interrupt() == 0, node.log()
+
+
+class Recordings:
+    """The two recordings of the session and what happened while they ran."""
+
+    def __init__(self, finalised, killed, killed_log):
+        self.finalised = finalised          # bag directory, stopped with SIGTERM
+        self.killed = killed                # .mcap file, recorder killed with SIGKILL
+        self.killed_log = killed_log
+
+
+@pytest.fixture(scope='session')
+def recordings(sim, tmp_path_factory, bringup_logs):
+    from sim_client import SimClient
+    out = tmp_path_factory.mktemp('bags')
+    finalised = ros2('bag', 'record', '-a', '-o', out / 'run', log_dir=bringup_logs)
+    killed = ros2('bag', 'record', '/camera/image_raw', '/camera/camera_info', '--flush-period', '0.3',
+                  '-o', out / 'killed.mcap', log_dir=bringup_logs)
+    client = SimClient('bringup_test_client')
+    try:
+        for recorder in (finalised, killed):
+            recorder.wait_for_log("Subscribed to topic '/camera/image_raw'", timeout=30)
+        assert client.wait_ready(), sim.log()
+        assert client.reset(shape='object3', x=0.0, y=0.0, yaw=0.0).success
+        assert client.push((-0.08, 0.0), (-0.005, 0.0)).success
+        time.sleep(2.0)
+    finally:
+        client.close()
+    killed.process.send_signal(signal.SIGKILL)
+    killed.process.wait(10)
+    finalised.process.send_signal(signal.SIGTERM)
+    assert finalised.process.wait(20) == 0, finalised.log()
+    log = killed.log()
+    finalised.close()
+    killed.close()
+    return Recordings(out / 'run', out / 'killed.mcap', log)
+
+
+@pytest.fixture
+def ros_node():
+    """An rclpy node of the test process in a context of its own."""
+    import rclpy
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node(f'bringup_test_{os.getpid()}_{time.monotonic_ns()}', context=context)
+    yield node
+    node.destroy_node()
+    rclpy.shutdown(context=context)

@@ -1,0 +1,73 @@
+"""A recorded bag played back: original timing, rate factor, topic filter, remap, latching."""
+import statistics
+import time
+
+import pytest
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import CameraInfo, Image
+from geometry_msgs.msg import PoseStamped
+
+from conftest import ros2
+from push_bringup.bag_reader import BagReader
+from ros_helpers import spin_until
+
+RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+REMAP = ['--remap', '/camera/image_raw:=/replay/image', '/camera/camera_info:=/replay/camera_info',
+         '/camera/pose:=/replay/pose']
+
+
+@pytest.fixture(scope='module')
+def recorded(recordings):
+    with BagReader(recordings.finalised) as reader:
+        logs = {}
+        for channel, message in reader.messages():
+            logs.setdefault(channel.topic, []).append(message.log_time)
+    return recordings.finalised, logs
+
+
+def play(bag, node, bringup_logs, *options, late_latched=False):
+    """Play `bag` (the images and camera info, remapped) and collect what arrives."""
+    arrived, poses, late = [], [], []
+    node.create_subscription(Image, '/replay/image',
+                             lambda m, info: arrived.append(info['received_timestamp']), RELIABLE)
+    node.create_subscription(PoseStamped, '/replay/pose', poses.append, LATCHED)
+    process = ros2('bag', 'play', bag, '--topics', '/camera/image_raw', '/camera/camera_info',
+                   *REMAP, '--delay', '1.5', *options, log_dir=bringup_logs)
+    try:
+        if late_latched:
+            # Join once the camera info of the bag is long published: it must latch.
+            assert spin_until(node, lambda: len(arrived) >= 10, 20), process.log()
+            node.create_subscription(CameraInfo, '/replay/camera_info', late.append, LATCHED)
+        assert spin_until(node, lambda: process.process.poll() is not None, 40), process.log()
+        assert process.process.returncode == 0, process.log()
+        spin_until(node, lambda: False, 0.3)
+    finally:
+        process.close()
+    return arrived, poses, late
+
+
+def test_replay_keeps_the_timing_filters_remaps_and_latches(recorded, ros_node, bringup_logs):
+    bag, logs = recorded
+    images, info = logs['/camera/image_raw'], logs['/camera/camera_info']
+    assert info[0] < images[len(images) // 2]
+    arrived, poses, late = play(bag, ros_node, bringup_logs, late_latched=True)
+    assert len(arrived) == len(images)
+    recorded_gaps = [(b - a) / 1e9 for a, b in zip(images, images[1:])]
+    played_gaps = [(b - a) / 1e9 for a, b in zip(arrived, arrived[1:])]
+    errors = [abs(p - r) for p, r in zip(played_gaps, recorded_gaps)]
+    assert statistics.median(errors) < 0.015, errors
+    assert max(errors) < 0.15, errors
+    span, recorded_span = (arrived[-1] - arrived[0]) / 1e9, (images[-1] - images[0]) / 1e9
+    assert span == pytest.approx(recorded_span, abs=0.1)
+    assert poses == [], 'a topic left out by --topics was played'
+    assert len(late) == 1 and late[0].width == 64, 'camera info did not latch for a late subscriber'
+
+
+def test_rate_two_plays_twice_as_fast(recorded, ros_node, bringup_logs):
+    bag, logs = recorded
+    images = logs['/camera/image_raw']
+    arrived, _, _ = play(bag, ros_node, bringup_logs, '--rate', '2')
+    assert len(arrived) == len(images)
+    span, recorded_span = (arrived[-1] - arrived[0]) / 1e9, (images[-1] - images[0]) / 1e9
+    assert span == pytest.approx(recorded_span / 2, abs=0.1)

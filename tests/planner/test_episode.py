@@ -1,0 +1,134 @@
+"""run_episode on the in-process world (deterministic, stages, limits) and on fakes
+(aborts, cancel, which PCOM each configuration plans with)."""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from push_planner.episode import Goal, Mode, Stage, run_episode
+from push_planner.planner import Configuration
+
+from planner_support import FakeEnvironment, TARGET_XY, reset_scene
+
+# Tolerances nobody reaches in a few pushes, so an episode runs to its step limit.
+UNREACHABLE = dict(position_tolerance=1e-4, orientation_tolerance=1e-4)
+
+
+def run(world, environment, planner, goal, seed=0, **kwargs):
+    reset_scene(world, environment)
+    return run_episode(environment, planner, goal, seed=seed, **kwargs)
+
+
+def as_tuples(result):
+    return [(r.stage, r.step, r.start, r.end, r.position_error, r.orientation_error, r.pcom) for r in result.steps]
+
+
+def check_counts(result):
+    stages = [r.stage for r in result.steps]
+    assert result.stage1_steps == stages.count(Stage.GREEDY)
+    assert result.stage2_steps == stages.count(Stage.CAP_FDE)
+    assert stages == sorted(stages)                                    # stage 1 before stage 2
+    for stage in Stage:
+        assert [r.step for r in result.steps if r.stage == stage] == list(range(1, stages.count(stage) + 1))
+
+
+def test_full_episode_is_deterministic_and_counts_its_stages(world, environment, planner):
+    goal = Goal(target_xy=(-0.12, 0.1), max_steps=3, **UNREACHABLE)
+    seen = []
+    first = run(world, environment, planner, goal, seed=3, on_step=seen.append)
+    again = run(world, environment, planner, goal, seed=3)
+    assert as_tuples(first) == as_tuples(again) and first.message == again.message
+    assert [r.decision.chosen for r in first.steps] == [r.decision.chosen for r in again.steps]
+    assert seen == first.steps                                         # on_step saw every step, in order
+    assert first.stage1_steps >= 1 and first.stage2_steps == 3         # far target: stage 1 ran
+    check_counts(first)
+    assert not first.success and "after 3 stage-2 pushes" in first.message
+    last = first.steps[-1]
+    assert (first.position_error, first.orientation_error) == (last.position_error, last.orientation_error)
+    # Another seed samples other stage-2 pushes (stage 1 is greedy and takes no seed).
+    other = run(world, environment, planner, goal, seed=4)
+    stage2 = lambda result: [r.start for r in result.steps if r.stage == Stage.CAP_FDE]
+    assert stage2(other) != stage2(first)
+
+
+@pytest.mark.parametrize("max_steps", [1, 4])
+def test_max_steps_bounds_stage_2(world, environment, planner, max_steps):
+    goal = Goal(mode=Mode.TRANSLATE, target_xy=TARGET_XY, max_steps=max_steps, **UNREACHABLE)
+    result = run(world, environment, planner, goal)
+    assert result.stage2_steps == max_steps and len(result.steps) == max_steps and not result.success
+    check_counts(result)
+
+
+@pytest.mark.parametrize("mode", [Mode.ROTATE, Mode.TRANSLATE])
+def test_rotate_and_translate_skip_stage_1(world, environment, planner, mode):
+    # The target is 15 cm away: a FULL goal would push greedily first (see above).
+    goal = Goal(mode=mode, target_xy=(-0.12, 0.1), target_rotation=math.pi if mode == Mode.ROTATE else 0.0,
+                max_steps=2, **UNREACHABLE)
+    result = run(world, environment, planner, goal)
+    assert result.stage1_steps == 0 and result.stage2_steps == 2
+    assert all(r.stage == Stage.CAP_FDE for r in result.steps)
+    if mode == Mode.ROTATE:
+        assert all(r.position_error == 0.0 for r in result.steps)      # position is not judged
+    else:
+        assert result.steps[0].decision.subgoal[2] == 0.0              # keep the start orientation
+
+
+def test_a_goal_already_reached_pushes_nothing(world, environment, planner):
+    start = reset_scene(world, environment)
+    goal = Goal(target_xy=tuple(start.features.vcom + 0.01), target_rotation=0.0)
+    result = run_episode(environment, planner, goal)
+    assert result.success and result.steps == [] and result.position_error == pytest.approx(0.01 * math.sqrt(2))
+
+
+# ------------------------------------------------------------------ fakes
+
+
+@pytest.fixture
+def observation(scene):
+    return scene
+
+
+@pytest.mark.parametrize("abort_on", [0, 1, 3])
+def test_an_abort_ends_the_episode_unsuccessfully(planner, observation, abort_on):
+    environment = FakeEnvironment(observation, abort_on=abort_on)
+    result = run_episode(environment, planner, Goal(mode=Mode.TRANSLATE, target_xy=TARGET_XY, **UNREACHABLE))
+    assert not result.success and result.message.startswith("aborted")
+    assert ("no object in view" if abort_on == 0 else "the executor failed") in result.message
+    assert len(result.steps) == max(abort_on - 1, 0) == result.stage2_steps
+
+
+def test_should_stop_ends_the_episode_with_its_message(planner, observation):
+    calls = []
+
+    def should_stop():
+        calls.append(1)
+        return "cancelled" if len(calls) == 3 else None
+
+    environment = FakeEnvironment(observation)
+    result = run_episode(environment, planner, Goal(mode=Mode.TRANSLATE, target_xy=TARGET_XY, **UNREACHABLE),
+                         should_stop=should_stop)
+    assert not result.success and result.message == "cancelled"
+    assert len(result.steps) == 2 == len(environment.executed)
+
+
+@pytest.mark.parametrize("configuration", list(Configuration))
+def test_each_configuration_plans_with_its_pcom(planner, observation, configuration):
+    environment = FakeEnvironment(observation, estimated=(0.011, 0.0), true=(0.0, 0.012))
+    expected = {Configuration.PROPOSED: environment.estimated, Configuration.KNOWN_PCOM: environment.true,
+                Configuration.PCOM_IS_VCOM: observation.features.vcom,
+                Configuration.NO_FDE: environment.estimated}[configuration]
+    goal = Goal(mode=Mode.TRANSLATE, target_xy=TARGET_XY, max_steps=2, configuration=configuration, **UNREACHABLE)
+    result = run_episode(environment, planner, goal)
+    assert len(result.steps) == 2
+    assert all(np.array_equal(r.pcom, expected) for r in result.steps)
+    assert all((r.decision.predicted is None) == (configuration == Configuration.NO_FDE) for r in result.steps)
+
+
+def test_an_invalid_goal_raises_before_anything_moves(planner, observation):
+    environment = FakeEnvironment(observation)
+    with pytest.raises(ValueError, match="num_samples"):
+        run_episode(environment, planner, dataclasses.replace(Goal(), num_samples=0))
+    assert environment.executed == []

@@ -1,0 +1,42 @@
+"""The closed-loop experiments CLI and the decision benchmark run end to end on the tiny weights."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from push_planner.evaluation import benchmark_decision, closed_loop
+
+
+def test_closed_loop_cli_prints_the_table(weights_dir, tmp_path, capsys):
+    out = tmp_path / "results.json"
+    assert closed_loop.main(["--trials", "1", "--shapes", "object1", "--weights", str(weights_dir),
+                             "--processes", "1", "--out", str(out)]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[0].startswith("full/proposed/N=50 (")
+    assert lines[1].split() == ["shape", "trials", "success", "steps", "p10/med/p90", "stage1"]
+    row = lines[2].split()
+    assert row[:2] == ["object1", "1"] and len(lines) == 3 and row[2] in ("0.00", "1.00")
+    (result,) = json.loads(out.read_text())["full/proposed/N=50"]["results"]
+    assert result["shape"] == "object1" and result["stage2_steps"] <= 20
+    assert result["stage1_steps"] == float(row[-1])
+    assert (row[2] == "1.00") == result["success"]
+
+
+def test_closed_loop_cli_rejects_unknown_shapes(weights_dir, capsys):
+    with pytest.raises(SystemExit):
+        closed_loop.main(["--shapes", "square", "--weights", str(weights_dir)])
+    assert "unknown ['square']" in capsys.readouterr().err
+
+
+def test_benchmark_runs_and_prints_its_table(weights_dir, capsys):
+    results = benchmark_decision.main(["--weights", str(weights_dir), "--repeats", "2", "--warmup", "1",
+                                       "--samples", "50", "120"])
+    assert sorted(results) == [50, 120]
+    for row in results.values():
+        assert 0 < row["median_ms"] <= row["p90_ms"] and row["same_choice"]
+        assert set(row["stages_ms"]) == set(benchmark_decision.STAGES) and all(v > 0 for v in row["stages_ms"].values())
+        assert sum(row["stages_ms"].values()) < 2 * row["p90_ms"] + 1.0
+    text = capsys.readouterr().out
+    assert "median ms" in text and "target <= 10 ms at N=50" in text
+    assert [line.split()[0] for line in text.splitlines()[2:4]] == ["50", "120"]

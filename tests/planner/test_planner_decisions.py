@@ -1,0 +1,171 @@
+"""Stage 1 (greedy through the PCOM) and stage 2 (CAP samples scored by FDE) decisions,
+checked against geometry and model outputs recomputed here, not by the planner."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+from shapely.geometry import Point, Polygon
+
+from push_perception.contacts import contact_features
+from push_planner.models.fde import FDE_INPUT_FIELDS
+from push_planner.planner import PlannerConfig, TwoStagePlanner, subgoal_change
+
+from planner_support import TARGET_ROTATION, TARGET_XY, square
+
+TABLE = 0.3
+
+
+def line_distance(point, start, end):
+    """Distance from `point` to the infinite line through start and end."""
+    direction = (end - start) / np.linalg.norm(end - start)
+    rel = np.asarray(point) - start
+    return abs(rel[0] * direction[1] - rel[1] * direction[0])
+
+
+def gap(contour, start, radius):
+    """Gap between the pusher disc at `start` and the contour (negative if inside), via shapely."""
+    polygon = Polygon(contour)
+    distance = polygon.exterior.distance(Point(start))
+    return (-distance if polygon.contains(Point(start)) else distance) - radius
+
+
+# ------------------------------------------------------------------ stage 1
+
+def test_greedy_push_goes_through_the_pcom_toward_the_target(planner, scene):
+    contour, cfg = scene.features.contour, planner.config
+    pcom = scene.features.vcom + np.array([0.006, -0.004])
+    target = np.array([-0.2, 0.15])
+    decision = planner.greedy_push(contour, pcom, target, remaining=0.3)
+    start, end = decision.start, decision.end
+    assert line_distance(pcom, start, end) < 1e-9
+    direction = (end - start) / np.linalg.norm(end - start)
+    heading = (target - pcom) / np.linalg.norm(target - pcom)
+    assert direction @ heading == pytest.approx(1.0, abs=1e-12)
+    # Starts off the object, stage1_gap before the contact, and touches it within the push.
+    assert gap(contour, start, cfg.pusher_radius) > 0 and not Polygon(contour).contains(Point(start))
+    contact = contact_features(contour, start[None], end[None], cfg.pusher_radius)
+    assert contact.in_contact[0] and contact.distance[0] == pytest.approx(cfg.stage1_gap, abs=1e-9)
+    assert np.linalg.norm(end - start) == pytest.approx(cfg.push_length, abs=1e-12)
+    assert np.all(np.abs([start, end]) <= TABLE)
+    assert decision.subgoal[2] == 0.0
+
+
+def test_greedy_push_is_shortened_near_the_target(planner, scene):
+    contour, cfg = scene.features.contour, planner.config
+    pcom = scene.features.vcom
+    far = planner.greedy_push(contour, pcom, (0.2, 0.0), remaining=0.3)
+    near = planner.greedy_push(contour, pcom, (0.2, 0.0), remaining=0.012)
+    assert np.allclose(near.start, far.start)                      # same line, same start
+    assert np.linalg.norm(near.end - near.start) == pytest.approx(cfg.stage1_gap + 0.012, abs=1e-12)
+    assert math.hypot(*near.subgoal[:2]) == pytest.approx(0.012, abs=1e-12)
+
+
+def test_greedy_push_turns_away_from_the_table_edge(planner):
+    # Straight through the PCOM toward -x the push would start beyond x = 0.3; turned
+    # by +-10 or +-20 degrees it still meets the +x side; turned by 30 it meets the top
+    # side, and starts on the table.
+    cfg = planner.config
+    contour, pcom = square((0.275, 0.0), 0.02), np.array([0.275, 0.015])
+    assert 0.295 + cfg.pusher_radius + cfg.stage1_gap > TABLE
+    decision = planner.greedy_push(contour, pcom, (-0.2, 0.015), remaining=0.3)
+    assert decision is not None and np.all(np.abs([decision.start, decision.end]) <= TABLE)
+    direction = (decision.end - decision.start) / np.linalg.norm(decision.end - decision.start)
+    turn = math.degrees(math.acos(np.clip(direction @ np.array([-1.0, 0.0]), -1, 1)))
+    assert turn == pytest.approx(30.0, abs=1e-6)
+    assert line_distance(pcom, decision.start, decision.end) < 1e-9
+    assert gap(contour, decision.start, cfg.pusher_radius) > 0
+    # In the corner, every direction within 40 degrees starts off the table: no greedy push.
+    assert planner.greedy_push(square((0.28, 0.28), 0.015), (0.28, 0.28), (-0.2, -0.2), 0.3) is None
+
+
+# ------------------------------------------------------------------ stage 2
+
+N = 500
+
+
+def decide(planner, scene, seed, use_fde=True, num_samples=N, pcom=None):
+    features = scene.features
+    pcom = features.vcom + np.array([0.004, -0.003]) if pcom is None else pcom
+    return planner.choose_push(scene.mask, features, scene.pose[2], pcom, TARGET_XY, scene.pose[2] + TARGET_ROTATION,
+                               num_samples, torch.Generator().manual_seed(seed), use_fde=use_fde)
+
+
+def executable(contour, actions, cfg):
+    """(N,) which candidate pushes are executable, recomputed with shapely: they touch the
+    object, start at least start_clearance from the contour, and lie on the table."""
+    starts, ends = actions[:, :2], actions[:, 2:]
+    contact = contact_features(contour, starts, ends, cfg.pusher_radius)
+    gaps = np.array([gap(contour, s, cfg.pusher_radius) for s in starts])
+    on_table = np.all(np.abs(actions) <= cfg.table_half_size, axis=1)
+    return contact.in_contact & on_table, gaps
+
+
+def test_chosen_push_is_executable(planner, scene):
+    cfg, contour = planner.config, scene.features.contour
+    decision = decide(planner, scene, seed=0)
+    assert decision.candidates.shape == (N, 4) and decision.valid.shape == (N,)
+    assert np.array_equal(decision.start, decision.candidates[decision.chosen, :2])
+    assert np.array_equal(decision.end, decision.candidates[decision.chosen, 2:])
+    touches, gaps = executable(contour, decision.candidates, cfg)
+    assert decision.valid[decision.chosen] and touches[decision.chosen]
+    assert gaps[decision.chosen] >= cfg.start_clearance - 1e-9
+    # Every candidate the planner calls valid is executable (the gap is the disc's distance
+    # to the outline, not the travel until contact, which is longer for a glancing push) ...
+    assert np.all(touches[decision.valid]) and np.all(gaps[decision.valid] >= cfg.start_clearance - 1e-9)
+    # ... and every executable one (clear of the tolerance band) is called valid.
+    assert np.all(decision.valid[touches & (gaps >= cfg.start_clearance + 1e-9)])
+    assert 0 < decision.valid.sum() < N
+
+
+def test_chosen_push_minimises_the_scaled_error(planner, bundle, scene):
+    cfg, features = planner.config, scene.features
+    pcom = features.vcom + np.array([0.004, -0.003])
+    decision = decide(planner, scene, seed=1, pcom=pcom)
+    actions, vcom = decision.candidates, features.vcom
+    contact = contact_features(features.contour, actions[:, :2], actions[:, 2:], cfg.pusher_radius)
+    valid = decision.valid
+    raw = {"action_rel": actions - np.tile(vcom, 2),
+           "contact_rel": np.where(valid[:, None], contact.point - vcom, 0.0),
+           "normal": np.where(valid[:, None], contact.normal, 0.0),
+           "vcom": np.tile(vcom, (N, 1)), "pcom_rel": np.tile(pcom - vcom, (N, 1)),
+           "area": np.full((N, 1), features.area)}
+    normalizer = bundle.fde.normalizer
+    columns = [(raw[name] - normalizer.stats[name][0].numpy()) / normalizer.stats[name][1].numpy()
+               for name, _ in FDE_INPUT_FIELDS]
+    with torch.no_grad():
+        out = bundle.fde.model(torch.as_tensor(np.concatenate(columns, axis=1), dtype=torch.float32)).double().numpy()
+    mean, std = (t.double().numpy() for t in normalizer.stats["delta_pose"])
+    predicted = out * std + mean
+    assert np.allclose(decision.predicted, predicted, atol=1e-6)
+    subgoal = subgoal_change(vcom, scene.pose[2], TARGET_XY, scene.pose[2] + TARGET_ROTATION, cfg)
+    assert decision.subgoal == pytest.approx(subgoal)
+    scale = np.array([cfg.subgoal_translation, cfg.subgoal_translation, cfg.subgoal_rotation])
+    error = np.sum(((predicted - subgoal) / scale) ** 2, axis=1)
+    best = np.flatnonzero(valid)[np.argmin(error[valid])]
+    assert decision.chosen == best
+    assert error[decision.chosen] <= error[valid].min() + 1e-9
+    assert error[decision.chosen] > error.min() or valid[np.argmin(error)]   # invalid ones may score better
+
+
+def test_no_fde_picks_a_valid_candidate_at_random(planner, scene):
+    chosen = set()
+    for seed in range(6):
+        decision = decide(planner, scene, seed=seed, use_fde=False, num_samples=50)
+        assert decision.valid[decision.chosen] and decision.predicted is None
+        chosen.add((decision.chosen, tuple(decision.start)))
+    assert len(chosen) > 1
+
+
+def test_same_generator_seed_same_decision(planner, scene):
+    first, again, other = (decide(planner, scene, seed=s) for s in (5, 5, 6))
+    assert np.array_equal(first.candidates, again.candidates) and first.chosen == again.chosen
+    assert np.array_equal(first.start, again.start) and np.array_equal(first.end, again.end)
+    assert not np.array_equal(first.candidates, other.candidates)
+
+
+def test_no_executable_candidate_gives_none(bundle, scene, planner):
+    tiny_table = TwoStagePlanner(bundle, planner.camera, PlannerConfig(table_half_size=0.001))
+    assert decide(tiny_table, scene, seed=0) is None
