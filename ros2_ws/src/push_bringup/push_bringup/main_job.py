@@ -1,33 +1,226 @@
-"""The main job: the node graph pushing a novel object to a target pose, recorded to MCAP.
+"""The main job: the node graph pushes a novel object to a target pose, recorded to MCAP.
 
-Until the closed loop through the graph lands, this reports what the graph offers so
-far: each node executable as `ros2 run` finds it, and the interfaces of push_msgs.
+Brings the four nodes up as separate processes (push_bringup.launcher), records every
+topic to MCAP (push_bringup.recorder), resets a novel shape at a random pose with a
+random PCOM, sends a push_to_pose goal with a 180 degree reorientation, prints every
+step, writes a picture of the episode, and exits 0 if the object reached the goal
+(within 5 cm and 10 degrees by ground truth).
+
+    python -m push_bringup.main_job [--shape object3] [--seed 1] [--out runs/NAME]
 """
+import argparse
+import math
+import os
+import subprocess
 import sys
+import time
+from pathlib import Path
 
-from ament_index_python.packages import get_package_share_directory
+import cv2
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rclpy.action import ActionClient
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import CameraInfo, Image
 
-from push_bringup.executables import ExecutableNotFound, find_executable
+from push_bringup.bag_metadata import format_info
+from push_bringup.bag_reader import BagReader
+from push_bringup.graph import graph_nodes
+from push_bringup.launcher import Launcher
+from push_msgs.action import PushToPose
+from push_msgs.srv import ResetScene
+from push_perception.messages import camera_from_messages
+from push_planner.episode import Mode
+from push_planner.evaluation.closed_loop import make_trial
+from push_sim import scenes, shapes
 
-NODE_EXECUTABLES = [('push_sim', 'sim'), ('push_perception', 'perception'),
-                    ('push_planner', 'ppe'), ('push_planner', 'planner')]
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+GRAPH_TOPICS = ['/camera/image_raw', '/camera/camera_info', '/camera/pose', '/sim/episode', '/sim/object_pose',
+                '/push/executed', '/perception/observation', '/perception/contact', '/pcom', '/planner/markers']
+STAGES = {PushToPose.Feedback.STAGE_GREEDY: 'greedy', PushToPose.Feedback.STAGE_CAP_FDE: 'CAP+FDE'}
+
+
+class JobClient:
+    """The job's own node: reset, goal, and what it needs for the picture."""
+
+    def __init__(self):
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node('main_job', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.images = {}
+        self.poses = []
+        self.camera_messages = {}
+        self.node.create_subscription(Image, '/camera/image_raw', self.on_image, 10)
+        self.node.create_subscription(PoseStamped, '/sim/object_pose', self.poses.append, 10)
+        self.node.create_subscription(CameraInfo, '/camera/camera_info',
+                                      lambda m: self.camera_messages.update(info=m), LATCHED)
+        self.node.create_subscription(PoseStamped, '/camera/pose',
+                                      lambda m: self.camera_messages.update(pose=m), LATCHED)
+        self.reset_client = self.node.create_client(ResetScene, '/sim/reset')
+        self.goal_client = ActionClient(self.node, PushToPose, '/push_to_pose')
+
+    def on_image(self, msg):
+        key = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        self.images[key] = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.width, 3).copy()
+
+    def spin_until(self, predicate, timeout):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and not predicate():
+            self.executor.spin_once(timeout_sec=0.05)
+        return predicate()
+
+    def graph_ready(self):
+        return (self.reset_client.service_is_ready() and self.goal_client.server_is_ready()
+                and self.node.count_publishers('/pcom') > 0
+                and self.node.count_publishers('/perception/observation') > 0)
+
+    def call(self, future, timeout):
+        if not self.spin_until(future.done, timeout):
+            raise TimeoutError('no answer in time')
+        return future.result()
+
+    def close(self):
+        self.goal_client.destroy()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.context)
+
+
+def yaw_of(pose_msg):
+    q = pose_msg.pose.orientation
+    return 2.0 * math.atan2(q.z, q.w)
+
+
+def episode_picture(frames, camera, target_polygon, path, columns=8, plane_z=0.02):
+    """A grid of the frames (start, then after each push) with the target outline."""
+    outline = np.round(camera.table_to_pixel(target_polygon, plane_z)).astype(np.int32)
+    tiles = []
+    for label, image in frames:
+        tile = cv2.cvtColor(image, cv2.COLOR_RGB2BGR)
+        cv2.polylines(tile, [outline], True, (0, 160, 0), 1, cv2.LINE_AA)
+        cv2.putText(tile, label, (4, 14), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
+        tiles.append(tile)
+    rows = [tiles[i:i + columns] for i in range(0, len(tiles), columns)]
+    blank = np.full_like(tiles[0], 255)
+    grid = np.vstack([np.hstack(row + [blank] * (columns - len(row))) for row in rows])
+    cv2.imwrite(str(path), grid)
+
+
+def run_job(args):
+    out = Path(args.out or f'runs/{time.strftime("%Y%m%d-%H%M%S")}')
+    out.mkdir(parents=True, exist_ok=True)
+    log = open(out / 'graph.log', 'w')
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    planner_parameters = {'weights_dir': args.weights} if args.weights else {}
+    ppe_parameters = ({'checkpoint': str(Path(args.weights) / 'ppe.pt'), 'cap_checkpoint': str(Path(args.weights) / 'cap.pt')}
+                      if args.weights else {})
+    launcher = Launcher(graph_nodes(sim_parameters={'publish_rate': 1.0}, planner_parameters=planner_parameters,
+                                    ppe_parameters=ppe_parameters), output=log, env=env).start()
+    bag = out / 'episode.mcap'
+    recorder_log = out / 'recorder.log'
+    recorder = subprocess.Popen([sys.executable, '-m', 'push_bringup.recorder', '-a', '-o', str(bag)],
+                                stdout=open(recorder_log, 'w'), stderr=subprocess.STDOUT, env=env)
+    client = JobClient()
+    try:
+        print(f'[job] bringing the graph up (node logs: {out / "graph.log"})')
+        if not client.spin_until(lambda: client.graph_ready() or launcher.failed(), args.timeout):
+            raise RuntimeError(f'the graph did not come up in {args.timeout:.0f} s; see {out / "graph.log"}')
+        if launcher.failed():
+            spec, code = launcher.failed()
+            raise RuntimeError(f'node {spec.name} exited with code {code}; see {out / "graph.log"}')
+        # Discovery between processes can take seconds: start the episode only once the
+        # recorder subscribes to every topic of the graph.
+        if not client.spin_until(lambda: all(f"'{topic}'" in recorder_log.read_text() for topic in GRAPH_TOPICS),
+                                 args.timeout):
+            raise RuntimeError(f'the recorder did not find every topic of the graph; see {recorder_log}')
+        trial = make_trial(args.shape, args.seed, Mode.FULL, seed=args.seed)
+        seen_before = set(client.images)
+        response = client.call(client.reset_client.call_async(ResetScene.Request(
+            shape=trial.shape, x=trial.pose[0], y=trial.pose[1], yaw=trial.pose[2],
+            pcom_x=trial.pcom_offset[0], pcom_y=trial.pcom_offset[1])), 30)
+        if not response.success:
+            raise RuntimeError(response.message)
+        print(f'[job] {response.message}')
+        print(f'[job] goal: VCOM to ({trial.target_xy[0]:.3f}, {trial.target_xy[1]:.3f}) m, rotate 180 deg; '
+              f'{args.samples} CAP samples per step, at most 20 stage-2 pushes')
+        client.spin_until(lambda: client.poses and set(client.images) - seen_before
+                          and len(client.camera_messages) == 2, 10)
+        start_yaw = trial.pose[2]
+        first_stamp = min(set(client.images) - seen_before)
+        labels = ['start']
+        goal = PushToPose.Goal(goal_type=PushToPose.Goal.GOAL_POSE, mode=PushToPose.Goal.MODE_FULL,
+                               target_rotation=math.pi, position_tolerance=0.05,
+                               orientation_tolerance=math.radians(10), max_steps=20, num_samples=args.samples,
+                               configuration=PushToPose.Goal.CONFIG_PROPOSED, seed=args.seed + 1)
+        goal.target_position.x, goal.target_position.y = trial.target_xy
+
+        def on_feedback(message):
+            f = message.feedback
+            print(f'[job] {STAGES.get(f.stage, f.stage):>7} step {f.step:2d}: position error '
+                  f'{f.position_error * 100:5.1f} cm, orientation error {math.degrees(f.orientation_error):5.1f} deg, '
+                  f'PCOM ({f.pcom.x:+.3f}, {f.pcom.y:+.3f})')
+            labels.append(f'{"G" if f.stage == PushToPose.Feedback.STAGE_GREEDY else "S"}{f.step}')
+
+        handle = client.call(client.goal_client.send_goal_async(goal, feedback_callback=on_feedback), 30)
+        if not handle.accepted:
+            raise RuntimeError('the planner refused the goal')
+        result = client.call(handle.get_result_async(), args.timeout + 600).result
+        client.spin_until(lambda: False, 0.5)   # the last image and pose
+        gt = client.poses[-1]
+        position_error = math.hypot(gt.pose.position.x - trial.target_xy[0], gt.pose.position.y - trial.target_xy[1])
+        orientation_error = abs(math.remainder(yaw_of(gt) - start_yaw - math.pi, 2 * math.pi))
+        success = position_error <= 0.05 and orientation_error <= math.radians(10)
+        # One image per scene: the reset, then one after each push (re-sent frames share a stamp).
+        stamps = sorted(key for key in client.images if key >= first_stamp)
+        frames = [(label, client.images[key]) for label, key in zip(labels, stamps)]
+        target_polygon = scenes.polygon_in_table(shapes.get_shape(trial.shape),
+                                                 (*trial.target_xy, start_yaw + math.pi))
+        picture = out / 'episode.png'
+        camera = camera_from_messages(client.camera_messages['info'], client.camera_messages['pose'])
+        episode_picture(frames, camera, target_polygon, picture)
+        print(f'[job] planner: {result.message}')
+        print(f'[job] {"SUCCESS" if success else "FAILURE"}: {result.stage1_steps} greedy + {result.stage2_steps} '
+              f'CAP+FDE pushes; final error {position_error * 100:.1f} cm, {math.degrees(orientation_error):.1f} deg '
+              f'(ground truth; success within 5 cm and 10 deg)')
+        print(f'[job] picture: {picture}')
+        return (0 if success else 1), bag
+    finally:
+        client.close()
+        recorder.send_signal(2)
+        try:
+            recorder.wait(20)
+        except subprocess.TimeoutExpired:
+            recorder.kill()
+        launcher.stop()
+        log.close()
 
 
 def main(argv=None):
-    from pathlib import Path
-    print('push_unknown_objects: the graph so far')
-    ok = True
-    for package, executable in NODE_EXECUTABLES:
-        try:
-            print(f'  ros2 run {package} {executable:<11} -> {find_executable(package, executable)}')
-        except ExecutableNotFound as error:
-            ok = False
-            print(f'  ros2 run {package} {executable:<11} -> MISSING: {error}')
-    share = Path(get_package_share_directory('push_msgs'))
-    for kind in ('msg', 'action', 'srv'):
-        names = ', '.join(p.stem for p in sorted((share / kind).glob(f'*.{kind}')))
-        print(f'  push_msgs/{kind}: {names}')
-    return 0 if ok else 1
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument('--shape', default=None, help=f'novel shape (default: drawn from the seed among '
+                        f'{", ".join(sorted(shapes.NOVEL_SHAPES))})')
+    parser.add_argument('--seed', type=int, default=1, help='seed of the scene and of CAP sampling')
+    parser.add_argument('--samples', type=int, default=50, help='CAP samples per stage-2 step (1..5000)')
+    parser.add_argument('--out', default=None, help='output folder (default runs/<date-time>)')
+    parser.add_argument('--weights', default=None, help='directory with cap.pt, fde.pt, ppe.pt (default: shipped)')
+    parser.add_argument('--timeout', type=float, default=120.0, help='[s] for the graph to come up')
+    args = parser.parse_args(argv)
+    names = sorted(shapes.NOVEL_SHAPES)
+    args.shape = args.shape or names[args.seed % len(names)]
+    if args.shape not in shapes.NOVEL_SHAPES:
+        parser.error(f'--shape: {args.shape!r} is not a novel shape; choose from {names}')
+    if not 1 <= args.samples <= 5000:
+        parser.error('--samples must be in 1..5000')
+    code, bag = run_job(args)
+    if bag.exists():
+        print(f'[job] recorded: {bag}')
+        print(format_info(BagReader(bag).summary()))
+    return code
 
 
 if __name__ == '__main__':

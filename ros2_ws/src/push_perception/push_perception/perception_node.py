@@ -19,15 +19,16 @@ from collections import OrderedDict
 
 import numpy as np
 import rclpy
-from geometry_msgs.msg import Point32, PoseStamped
+from geometry_msgs.msg import Point32
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import CameraInfo, Image
+from sensor_msgs.msg import Image
 
 from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectObservation
-from push_perception.messages import camera_from_messages, mask_to_image_fields
+from push_perception.camera_listener import CameraListener
+from push_perception.messages import mask_to_image_fields
 from push_perception.contacts import PUSHER_RADIUS, contact_features
 from push_perception.observation import Perceiver
 from push_perception.segmentation import ObservationStatus
@@ -73,8 +74,6 @@ class PerceptionNode(Node):
             description='number of recent observations kept to match executed pushes'))
         self.plane_z = float(self.get_parameter('plane_height').value)
         self.pusher_radius = float(self.get_parameter('pusher_radius').value)
-        self.camera_info = None
-        self.camera_pose = None
         self.perceiver = None
         self.episode = 0
         self.recent = OrderedDict()      # image stamp -> (ObjectObservation msg, contour)
@@ -87,31 +86,14 @@ class PerceptionNode(Node):
         # Created before the image subscription: when both are ready at once the
         # executor serves them in creation order, so a reset is seen before its image.
         self.create_subscription(Episode, '/sim/episode', self.on_episode, LATCHED)
-        self.create_subscription(CameraInfo, '/camera/camera_info', self.on_camera_info, LATCHED)
-        self.create_subscription(PoseStamped, '/camera/pose', self.on_camera_pose, LATCHED)
+        self.camera_listener = CameraListener(self, self.on_camera)
         self.create_subscription(Image, '/camera/image_raw', self.on_image,
                                  QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE))
         self.create_subscription(ExecutedPush, '/push/executed', self.on_executed_push, RELIABLE)
         self.get_logger().info('perception node up')
 
     # ------------------------------------------------------------ camera
-    def on_camera_info(self, msg):
-        self.camera_info = msg
-        self.rebuild_camera()
-
-    def on_camera_pose(self, msg):
-        self.camera_pose = msg
-        self.rebuild_camera()
-
-    def rebuild_camera(self):
-        if self.camera_info is None or self.camera_pose is None:
-            return
-        try:
-            camera = camera_from_messages(self.camera_info, self.camera_pose)
-        except ValueError as error:
-            self.get_logger().error(f'unusable camera info: {error}')
-            self.perceiver = None
-            return
+    def on_camera(self, camera):
         self.perceiver = Perceiver(camera, self.plane_z,
                                    np.deg2rad(self.get_parameter('max_step_rotation_deg').value))
         self.recent.clear()

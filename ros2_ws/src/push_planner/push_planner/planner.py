@@ -40,7 +40,7 @@ class PlannerConfig:
     subgoal_translation: float = 0.025              # m per stage-2 step (paper)
     subgoal_rotation: float = math.radians(17)      # rad per stage-2 step (paper)
     stage1_switch_distance: float = 0.03            # m: stage 1 hands over within this
-    stage1_max_steps: int = 40
+    stage1_max_steps: int = 60
     stage1_gap: float = 0.005                       # m between pusher and object at a greedy start
     # m: least gap between the pusher disc and the PERCEIVED contour at a push's start;
     # the perceived outline can be ~1 px (3.8 mm) off the true one at a corner, and the

@@ -16,26 +16,23 @@ evaluation runs; this node only maps it onto actions and topics.
 import math
 
 import rclpy
-from geometry_msgs.msg import Point, PoseStamped
+from geometry_msgs.msg import Point
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import CameraInfo
 from visualization_msgs.msg import Marker, MarkerArray
 
 from push_msgs.action import PushToPose
-from push_perception.messages import camera_from_messages, mask_from_image
+from push_perception.camera_listener import CameraListener
+from push_perception.messages import mask_from_image
 from push_perception.registration import register_masks
 from push_planner.episode import EpisodeAborted, Goal, Mode, Stage, run_episode
 from push_planner.graph_environment import GraphEnvironment
 from push_planner.models.bundle import load_bundle
 from push_planner.planner import Configuration, PlannerConfig, TwoStagePlanner
 
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def goal_from_request(request, target_xy, target_rotation):
@@ -61,15 +58,12 @@ class PlannerNode(Node):
             description='seed of CAP sampling; goal k of this node uses seed + k'))
         self.bundle = load_bundle(self.get_parameter('weights_dir').value or None)
         self.plane_z = float(self.bundle.crop_config['plane_z'])
-        self.camera_info = self.camera_pose = None
         self.camera = None
         self.planner = None
         self.goals_served = 0
         self.table_half_size = PlannerConfig().table_half_size
         group = ReentrantCallbackGroup()
-        self.create_subscription(CameraInfo, '/camera/camera_info', self.on_camera_info, LATCHED,
-                                 callback_group=group)
-        self.create_subscription(PoseStamped, '/camera/pose', self.on_camera_pose, LATCHED, callback_group=group)
+        self.camera_listener = CameraListener(self, self.on_camera, callback_group=group)
         self.marker_pub = self.create_publisher(MarkerArray, '/planner/markers', 10)
         self.environment = GraphEnvironment(
             self, lambda: self.camera, self.plane_z,
@@ -83,18 +77,9 @@ class PlannerNode(Node):
         self.get_logger().info('planner node up')
 
     # -------------------------------------------------------------- camera
-    def on_camera_info(self, msg):
-        self.camera_info = msg
-        self.rebuild_camera()
-
-    def on_camera_pose(self, msg):
-        self.camera_pose = msg
-        self.rebuild_camera()
-
-    def rebuild_camera(self):
-        if self.camera_info is not None and self.camera_pose is not None:
-            self.camera = camera_from_messages(self.camera_info, self.camera_pose)
-            self.planner = TwoStagePlanner(self.bundle, self.camera)
+    def on_camera(self, camera):
+        self.camera = camera
+        self.planner = TwoStagePlanner(self.bundle, camera)
 
     # --------------------------------------------------------------- goals
     def resolve_target(self, request, observation):

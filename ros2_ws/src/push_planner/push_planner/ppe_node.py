@@ -17,22 +17,22 @@ observations before and after it and its contact features have all arrived.
 from collections import OrderedDict
 
 import rclpy
-from geometry_msgs.msg import PointStamped, PoseStamped
+from geometry_msgs.msg import PointStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import CameraInfo
 
 from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectObservation
-from push_perception.messages import camera_from_messages, mask_from_image
+from push_perception.camera_listener import CameraListener
+from push_perception.messages import mask_from_image
 from push_planner.models.bundle import load_bundle
 from push_planner.pcom_estimator import PcomEstimator
 
 RELIABLE = QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
-OBSERVATION_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+CATCH_UP_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
 HISTORY = 50
 
@@ -53,38 +53,28 @@ class PpeNode(Node):
                              ppe=self.get_parameter('checkpoint').value or None)
         self.ppe, self.crop_config = bundle.ppe, bundle.crop_config
         self.estimator = None
-        self.camera_info = self.camera_pose = None
         self.episode = None
         self.observations = OrderedDict()   # stamp -> ObjectObservation (OK ones)
         self.contacts = {}                  # stamp before the push -> ContactFeatures
         self.pending = OrderedDict()        # stamp after the push -> ExecutedPush
         self.started = False                # the episode's first observation is in
 
-        self.pcom_pub = self.create_publisher(PointStamped, '/pcom', RELIABLE)
+        # Transient local: a late subscriber (ros2 topic echo, a restarted planner) gets
+        # the current estimate at once.
+        self.pcom_pub = self.create_publisher(PointStamped, '/pcom', CATCH_UP_QOS)
         self.create_subscription(Episode, '/sim/episode', self.on_episode, LATCHED)
-        self.create_subscription(CameraInfo, '/camera/camera_info', self.on_camera_info, LATCHED)
-        self.create_subscription(PoseStamped, '/camera/pose', self.on_camera_pose, LATCHED)
+        self.camera_listener = CameraListener(self, self.on_camera)
         # Transient local: a PPE started after a reset still gets the episode's observation.
         self.create_subscription(ObjectObservation, '/perception/observation', self.on_observation,
-                                 OBSERVATION_QOS)
+                                 CATCH_UP_QOS)
         self.create_subscription(ContactFeatures, '/perception/contact', self.on_contact, RELIABLE)
         self.create_subscription(ExecutedPush, '/push/executed', self.on_executed, RELIABLE)
         self.get_logger().info(f'PPE node up ({bundle.ppe.info["path"]})')
 
-    def on_camera_info(self, msg):
-        self.camera_info = msg
-        self.rebuild_estimator()
-
-    def on_camera_pose(self, msg):
-        self.camera_pose = msg
-        self.rebuild_estimator()
-
-    def rebuild_estimator(self):
-        if self.camera_info is not None and self.camera_pose is not None:
-            camera = camera_from_messages(self.camera_info, self.camera_pose)
-            self.estimator = PcomEstimator(self.ppe, camera, self.crop_config)
-            self.started = False
-            self.step_ready_pushes()
+    def on_camera(self, camera):
+        self.estimator = PcomEstimator(self.ppe, camera, self.crop_config)
+        self.started = False
+        self.step_ready_pushes()
 
     def on_episode(self, msg):
         if msg.id != self.episode:

@@ -164,12 +164,13 @@ def pcom_relative_to_vcom(gt_pose: np.ndarray, pcom_offset: np.ndarray, vcom: np
     return rotate(gt_pose[..., 2], np.broadcast_to(pcom_offset, vcom.shape)) + gt_pose[..., :2] - vcom
 
 
-def sequence_transitions(sequence: Sequence, crop_fn: CropFn, sequence_index: int = 0) -> dict[str, np.ndarray]:
-    """The T samples of one sequence, as a dict of the `TRANSITION_FIELDS` arrays."""
+def sequence_transitions(sequence: Sequence, crop_fn: CropFn | None, sequence_index: int = 0) -> dict[str, np.ndarray]:
+    """The T samples of one sequence, as a dict of the `TRANSITION_FIELDS` arrays (no
+    crops if crop_fn is None)."""
     vcom, gt_pose = sequence.vcom, sequence.gt_pose
     vcom_t, vcom_t1 = vcom[:-1], vcom[1:]
     crops = []
-    for t in range(sequence.num_pushes):
+    for t in range(sequence.num_pushes if crop_fn is not None else 0):
         crop = np.asarray(crop_fn(sequence.mask[t], sequence.mask[t + 1], vcom_t[t]), dtype=np.float32)
         if crop.ndim != 3 or crop.shape[0] != 2 or crop.shape[1] != crop.shape[2]:
             raise ValueError(f"crop_fn: returned shape {crop.shape}, expected (2, S, S)")
@@ -179,7 +180,8 @@ def sequence_transitions(sequence: Sequence, crop_fn: CropFn, sequence_index: in
     delta_pose[:, 2] = wrap_angle(delta_pose[:, 2])
     count = sequence.num_pushes
     return {
-        "crops": np.stack(crops),
+        # No crop_fn: models that see no masks (FDE) get an empty (T, 0, 0, 0) array.
+        "crops": np.stack(crops) if crops else np.zeros((count, 0, 0, 0), np.uint8),
         "action_rel": sequence.action - np.concatenate([vcom_t, vcom_t], axis=1),
         "contact_rel": sequence.contact_point - vcom_t,
         "normal": sequence.normal,

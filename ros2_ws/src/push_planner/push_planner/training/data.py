@@ -8,16 +8,20 @@ from push_planner.dataset.transitions import MaskPairCrop, TransitionSet, build_
 
 
 def load_split_transitions(data_dir, val_fraction: float, seed: int,
-                           crop_fn: MaskPairCrop | None = None) -> tuple[TransitionSet, TransitionSet, dict]:
+                           crop_fn: MaskPairCrop | None = None,
+                           with_crops: bool = True) -> tuple[TransitionSet, TransitionSet, dict]:
     """(train, val, dataset_info) with whole sequences held out for validation.
 
     crop_fn defaults to `make_crop_fn(metadata)` (the dataset's camera, the standard
     window). It must be a `MaskPairCrop`, not any callable: dataset_info['crop'] records
     its config so the planner and the PPE node rebuild the same crop at run time with
-    `crop_fn_for_camera(camera, dataset_info['crop'])`.
+    `crop_fn_for_camera(camera, dataset_info['crop'])`. `with_crops=False` (FDE, which
+    sees no masks) skips cutting them: minutes on the paper-scale dataset.
     """
     reader = DatasetReader(data_dir)
-    if crop_fn is None:
+    if not with_crops:
+        crop_fn = None
+    elif crop_fn is None:
         crop_fn = make_crop_fn(reader.metadata)
     elif not isinstance(crop_fn, MaskPairCrop):
         raise TypeError(f"crop_fn: expected a MaskPairCrop (e.g. make_crop_fn(metadata, width_m=...)), got "
@@ -30,5 +34,5 @@ def load_split_transitions(data_dir, val_fraction: float, seed: int,
             "dataset_seed": reader.metadata.get("seed"), "counts": reader.metadata.get("counts", {}),
             "split_seed": seed, "val_fraction": val_fraction, "train_sequences": len(train_ids),
             "val_sequences": len(val_ids), "train_pushes": len(train), "val_pushes": len(val),
-            "crop": crop_fn.config}
+            "crop": crop_fn.config if crop_fn is not None else None}
     return train, val, info

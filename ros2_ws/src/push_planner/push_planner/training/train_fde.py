@@ -23,9 +23,10 @@ def fde_loss(model: ForwardDynamicsEstimator, batch):
 
 
 def train_fde(data_dir, out, config: TrainConfig | None = None, *, val_fraction: float = 0.1,
-              model_config: dict | None = None, pcom_source: str = "pcom", crop_fn=None) -> TrainResult:
+              model_config: dict | None = None, pcom_source: str = "pcom") -> TrainResult:
     config = config or TrainConfig(batch_size=200, lr=1e-4)
-    train, val, dataset_info = load_split_transitions(data_dir, val_fraction, config.seed, crop_fn)
+    # FDE sees no masks (paper Eq. 3): skip cutting crops.
+    train, val, dataset_info = load_split_transitions(data_dir, val_fraction, config.seed, with_crops=False)
     normalizer = fit_normalizer(train, FDE_FIELDS)
     model = ForwardDynamicsEstimator(**(model_config or {}))
     return train_and_save(model, normalizer, TensorDataset(*fde_batch(train, normalizer, pcom_source=pcom_source)),

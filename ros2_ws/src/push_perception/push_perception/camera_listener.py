@@ -1,0 +1,45 @@
+"""The camera model of a running graph: CameraInfo + /camera/pose -> CameraModel (rclpy).
+
+The wheel install has no tf2, so the camera's pose in `table` comes on /camera/pose
+(transient local) next to /camera/camera_info. Perception, PPE and planner all need the
+model; this is the one subscriber pair that builds it.
+"""
+from geometry_msgs.msg import PoseStamped
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import CameraInfo
+
+from push_perception.messages import camera_from_messages
+
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+class CameraListener:
+    """Calls `on_camera(CameraModel)` whenever camera info or pose (re)arrives."""
+
+    def __init__(self, node, on_camera, callback_group=None):
+        self.node = node
+        self.on_camera = on_camera
+        self.info = self.pose = None
+        node.create_subscription(CameraInfo, '/camera/camera_info', self._on_info, LATCHED,
+                                 callback_group=callback_group)
+        node.create_subscription(PoseStamped, '/camera/pose', self._on_pose, LATCHED,
+                                 callback_group=callback_group)
+
+    def _on_info(self, msg):
+        self.info = msg
+        self._rebuild()
+
+    def _on_pose(self, msg):
+        self.pose = msg
+        self._rebuild()
+
+    def _rebuild(self):
+        if self.info is None or self.pose is None:
+            return
+        try:
+            camera = camera_from_messages(self.info, self.pose)
+        except ValueError as error:
+            self.node.get_logger().error(f'unusable camera info: {error}')
+            return
+        self.on_camera(camera)

@@ -1,0 +1,70 @@
+"""Train the shipped models in order: CAP (and its mask encoder), then PPE on CAP's frozen
+encoder, then FDE, plus the FDE with VCOM in place of PCOM for the paper's Fig. 10
+comparison. Paper hyper-parameters unless overridden.
+
+    python -m push_planner.training.train_all --data data/paper --out ros2_ws/src/push_planner/weights
+"""
+import argparse
+import json
+import pathlib
+import sys
+import time
+
+from push_planner.models.checkpoint import load_checkpoint
+from push_planner.training import train_cap, train_fde, train_ppe
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument('--data', required=True, help='dataset directory (push_planner.dataset.collect)')
+    parser.add_argument('--out', required=True, help='directory for cap.pt, ppe.pt, fde.pt, fde_vcom.pt')
+    parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--threads', type=int, default=2)
+    parser.add_argument('--cap-epochs', type=int, default=6)
+    parser.add_argument('--ppe-epochs', type=int, default=40)
+    parser.add_argument('--fde-epochs', type=int, default=60)
+    parser.add_argument('--patience', type=int, default=5)
+    parser.add_argument('--no-progress', action='store_true')
+    parser.add_argument('--force', action='store_true',
+                        help='retrain models whose checkpoint exists (default: keep them, so an interrupted '
+                             'run resumes with the next model)')
+    args = parser.parse_args(argv)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    common = ['--data', args.data, '--seed', str(args.seed), '--threads', str(args.threads),
+              '--patience', str(args.patience)] + (['--no-progress'] if args.no_progress else [])
+    runs = [
+        ('cap', train_cap.main, ['--out', str(out / 'cap.pt'), '--epochs', str(args.cap_epochs)]),
+        ('ppe', train_ppe.main, ['--out', str(out / 'ppe.pt'), '--cap', str(out / 'cap.pt'),
+                                 '--epochs', str(args.ppe_epochs)]),
+        ('fde', train_fde.main, ['--out', str(out / 'fde.pt'), '--epochs', str(args.fde_epochs)]),
+        ('fde_vcom', train_fde.main, ['--out', str(out / 'fde_vcom.pt'), '--epochs', str(args.fde_epochs),
+                                      '--pcom-source', 'vcom']),
+    ]
+    log_path = out / 'training_log.json'
+    log = json.loads(log_path.read_text()) if log_path.is_file() and not args.force else {}
+    for name, train, extra in runs:
+        command = f'python -m push_planner.training.train_{name.split("_")[0]} ' + ' '.join(common + extra)
+        # A checkpoint is complete once its final held-out metrics are in; a run stopped
+        # mid-training leaves only the best epoch so far, which is trained again.
+        path = out / f'{name}.pt'
+        metrics = load_checkpoint(path)['metrics'] if path.is_file() else {}
+        if not args.force and 'validation' in metrics:
+            print(f'[train_all] {name}: {path} is complete, kept (--force retrains)')
+            if name not in log:   # trained by an interrupted run: its checkpoint knows how long it took
+                log[name] = {'command': command, 'seconds': metrics['seconds'],
+                             'result': {k: v for k, v in metrics.items() if k != 'validation'}}
+            continue
+        started = time.monotonic()
+        print(f'[train_all] {name}: {" ".join(extra)}', flush=True)
+        result = train(common + extra)
+        log[name] = {'command': command, 'seconds': time.monotonic() - started,
+                     'result': result.as_metrics()}
+        log_path.write_text(json.dumps(log, indent=2))   # after each model: resumable
+    print(f'[train_all] done: {out}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

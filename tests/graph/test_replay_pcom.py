@@ -1,0 +1,102 @@
+"""Replaying a recorded run without /pcom through a fresh PPE node reproduces /pcom.
+
+A run of the sim, perception and PPE nodes with a few pushes is recorded to MCAP; the
+bag is then played back (every topic but /pcom) to a new PPE node, whose /pcom must
+equal the recorded one, stamp by stamp, to 1e-6 m.
+"""
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import rclpy
+from geometry_msgs.msg import PointStamped
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
+from ros_helpers import NodeProcess, spin_until  # noqa: E402
+from sim_client import SimClient  # noqa: E402
+
+PUSHES = [((-0.10, 0.012), (-0.07, 0.012)), ((-0.095, -0.01), (-0.065, -0.005)),
+          ((-0.09, 0.02), (-0.06, 0.015)), ((0.0, -0.09), (0.005, -0.06))]
+
+
+def recorded_pcom(bag):
+    with open(bag, 'rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        return {(m.header.stamp.sec, m.header.stamp.nanosec): (m.point.x, m.point.y)
+                for _, channel, _, m in reader.iter_decoded_messages(topics=['/pcom'])}
+
+
+@pytest.fixture(scope='module')
+def recorded_run(tmp_path_factory):
+    logs = tmp_path_factory.mktemp('replay')
+    bag = logs / 'run.mcap'
+    nodes = [NodeProcess('push_sim', 'sim', params={'publish_rate': 0.0}, log_dir=logs),
+             NodeProcess('push_perception', 'perception', log_dir=logs),
+             NodeProcess('push_planner', 'ppe', log_dir=logs)]
+    for node, ready in zip(nodes, ('sim node up', 'perception node up', 'PPE node up')):
+        node.wait_for_log(ready, 60)
+    recorder_log = logs / 'recorder.log'
+    recorder = subprocess.Popen([sys.executable, '-m', 'push_bringup.recorder', '-a', '-o', str(bag)],
+                                stdout=open(recorder_log, 'w'), stderr=subprocess.STDOUT)
+    client = SimClient('replay_test_client')
+    pcoms = []
+    client.node.create_subscription(PointStamped, '/pcom', pcoms.append, 20)
+    assert client.wait_ready()
+    # Discovery between processes can take seconds: wait until the recorder has every
+    # topic the replay needs (volatile ones published before that would be lost).
+    needed = ['/camera/camera_info', '/camera/pose', '/sim/episode', '/perception/observation',
+              '/perception/contact', '/push/executed', '/pcom']
+    deadline = time.monotonic() + 30
+    while not all(f"'{topic}'" in recorder_log.read_text() for topic in needed):
+        assert time.monotonic() < deadline, recorder_log.read_text()
+        time.sleep(0.1)
+    assert client.reset(shape='object6', x=0.0, y=0.0, yaw=0.3, pcom_x=0.008, pcom_y=-0.004).success
+    for start, end in PUSHES:
+        before = len(pcoms)
+        assert client.push(start, end).success
+        assert spin_until(client.node, lambda: len(pcoms) > before, 20), nodes[2].log()
+    time.sleep(1.0)
+    client.close()
+    recorder.send_signal(signal.SIGINT)
+    assert recorder.wait(30) == 0
+    for node in nodes:
+        assert node.interrupt() == 0, node.log()
+    return bag, logs
+
+
+def test_replay_through_a_fresh_ppe_reproduces_pcom(recorded_run):
+    bag, logs = recorded_run
+    expected = recorded_pcom(bag)
+    assert len(expected) >= len(PUSHES) + 1, 'the run must have recorded /pcom for the start and every push'
+    ppe = NodeProcess('push_planner', 'ppe', log_dir=logs)
+    ppe.wait_for_log('PPE node up', 60)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node('replay_listener', context=context)
+    replayed = {}
+    node.create_subscription(PointStamped, '/pcom',
+                             lambda m: replayed.update({(m.header.stamp.sec, m.header.stamp.nanosec):
+                                                        (m.point.x, m.point.y)}), 20)
+    topics = ['/camera/camera_info', '/camera/pose', '/sim/episode', '/perception/observation',
+              '/perception/contact', '/push/executed']
+    player = subprocess.Popen([sys.executable, '-m', 'push_bringup.player', str(bag), '--delay', '1.0',
+                               '--topics', *topics], stdout=open(logs / 'player.log', 'w'), stderr=subprocess.STDOUT)
+    try:
+        assert spin_until(node, lambda: set(expected) <= set(replayed), 60), \
+            f'replayed {sorted(replayed)} of {sorted(expected)}; {ppe.log()}'
+        assert player.wait(30) == 0
+    finally:
+        if player.poll() is None:
+            player.kill()
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+        assert ppe.interrupt() == 0
+    for stamp, (x, y) in expected.items():
+        rx, ry = replayed[stamp]
+        assert abs(rx - x) <= 1e-6 and abs(ry - y) <= 1e-6, (stamp, (x, y), (rx, ry))
+    assert len({value for value in expected.values()}) > 2, 'PCOM must change over the pushes'
