@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from action_msgs.msg import GoalStatus
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
 from ros_helpers import spin_until  # noqa: E402
@@ -105,6 +106,22 @@ def test_pcom_changes_as_pushes_happen(graph):
     client.run(pose_goal(trial.target_xy))
     values = {(round(m.point.x, 6), round(m.point.y, 6)) for m in client.pcoms[start:]}
     assert len(values) > 3, 'PCOM estimates should move with the object and the evidence'
+
+
+def test_a_goal_can_be_cancelled(graph):
+    _, client, _ = graph
+    trial = make_trial('object6', 5, Mode.FULL)
+    reset_for(client, trial)
+    n_feedback = len(client.feedback)
+    handle = client.send(pose_goal(trial.target_xy, seed=5))
+    assert handle is not None
+    assert spin_until(client.node, lambda: len(client.feedback) > n_feedback, 60)
+    client.call(handle.cancel_goal_async(), 10)
+    future = handle.get_result_async()
+    assert spin_until(client.node, future.done, 60), 'the cancelled goal did not end'
+    response = future.result()
+    assert response.status == GoalStatus.STATUS_CANCELED, response.status
+    assert response.result.message == 'cancelled' and not response.result.success
 
 
 def test_killing_the_ppe_aborts_the_goal_with_a_message(graph):

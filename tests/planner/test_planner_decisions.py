@@ -16,6 +16,7 @@ from push_planner.planner import PlannerConfig, TwoStagePlanner, subgoal_change
 from planner_support import TARGET_ROTATION, TARGET_XY, square
 
 TABLE = 0.3
+REACH = TABLE + PlannerConfig().pusher_reach_beyond_table   # pushes may start past the edge
 
 
 def line_distance(point, start, end):
@@ -47,9 +48,11 @@ def test_greedy_push_goes_through_the_pcom_toward_the_target(planner, scene):
     # Starts off the object, stage1_gap before the contact, and touches it within the push.
     assert gap(contour, start, cfg.pusher_radius) > 0 and not Polygon(contour).contains(Point(start))
     contact = contact_features(contour, start[None], end[None], cfg.pusher_radius)
-    assert contact.in_contact[0] and contact.distance[0] == pytest.approx(cfg.stage1_gap, abs=1e-9)
-    assert np.linalg.norm(end - start) == pytest.approx(cfg.push_length, abs=1e-12)
-    assert np.all(np.abs([start, end]) <= TABLE)
+    assert contact.in_contact[0] and contact.distance[0] >= cfg.stage1_gap - 1e-9
+    # A slanted face may push the start back further; the travel after contact is kept.
+    assert np.linalg.norm(end - start) >= cfg.stage1_gap + cfg.stage1_travel - 1e-12
+    assert np.linalg.norm(end - start) - contact.distance[0] == pytest.approx(cfg.stage1_travel, abs=1e-9)
+    assert np.all(np.abs([start, end]) <= REACH)
     assert decision.subgoal[2] == 0.0
 
 
@@ -59,26 +62,27 @@ def test_greedy_push_is_shortened_near_the_target(planner, scene):
     far = planner.greedy_push(contour, pcom, (0.2, 0.0), remaining=0.3)
     near = planner.greedy_push(contour, pcom, (0.2, 0.0), remaining=0.012)
     assert np.allclose(near.start, far.start)                      # same line, same start
-    assert np.linalg.norm(near.end - near.start) == pytest.approx(cfg.stage1_gap + 0.012, abs=1e-12)
+    assert np.linalg.norm(near.end - near.start) == pytest.approx(
+        np.linalg.norm(far.end - far.start) - cfg.stage1_travel + 0.012, abs=1e-12)
     assert math.hypot(*near.subgoal[:2]) == pytest.approx(0.012, abs=1e-12)
 
 
 def test_greedy_push_turns_away_from_the_table_edge(planner):
-    # Straight through the PCOM toward -x the push would start beyond x = 0.3; turned
-    # by +-10 or +-20 degrees it still meets the +x side; turned by 30 it meets the top
-    # side, and starts on the table.
+    # Straight through the PCOM toward -x the push would start beyond the pusher's reach
+    # (x = 0.33); turned by up to 30 degrees it still meets the +x side too far out;
+    # turned by 40 it starts within reach.
     cfg = planner.config
-    contour, pcom = square((0.275, 0.0), 0.02), np.array([0.275, 0.015])
-    assert 0.295 + cfg.pusher_radius + cfg.stage1_gap > TABLE
+    contour, pcom = square((0.305, 0.0), 0.02), np.array([0.305, 0.015])
+    assert 0.325 + cfg.pusher_radius + cfg.stage1_gap > REACH
     decision = planner.greedy_push(contour, pcom, (-0.2, 0.015), remaining=0.3)
-    assert decision is not None and np.all(np.abs([decision.start, decision.end]) <= TABLE)
+    assert decision is not None and np.all(np.abs([decision.start, decision.end]) <= REACH)
     direction = (decision.end - decision.start) / np.linalg.norm(decision.end - decision.start)
     turn = math.degrees(math.acos(np.clip(direction @ np.array([-1.0, 0.0]), -1, 1)))
-    assert turn == pytest.approx(30.0, abs=1e-6)
+    assert turn == pytest.approx(40.0, abs=1e-6)
     assert line_distance(pcom, decision.start, decision.end) < 1e-9
     assert gap(contour, decision.start, cfg.pusher_radius) > 0
     # In the corner, every direction within 40 degrees starts off the table: no greedy push.
-    assert planner.greedy_push(square((0.28, 0.28), 0.015), (0.28, 0.28), (-0.2, -0.2), 0.3) is None
+    assert planner.greedy_push(square((0.31, 0.31), 0.015), (0.31, 0.31), (-0.2, -0.2), 0.3) is None
 
 
 # ------------------------------------------------------------------ stage 2

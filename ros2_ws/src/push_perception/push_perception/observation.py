@@ -14,7 +14,7 @@ import numpy as np
 from .camera import DEFAULT_PLANE_Z, CameraModel
 from .features import ObjectFeatures, compute_features
 from .segmentation import ObservationStatus, segment_object
-from .tracking import PoseTracker
+from .tracking import MAX_STEP_ROTATION, PoseTracker
 
 
 @dataclass(frozen=True)
@@ -40,7 +40,7 @@ class Perceiver:
     """
 
     def __init__(self, camera: CameraModel, plane_z: float = DEFAULT_PLANE_Z,
-                 max_step_rotation: float = np.deg2rad(45.0), track: bool = True):
+                 max_step_rotation: float = MAX_STEP_ROTATION, track: bool = True):
         self.camera = camera
         self.plane_z = plane_z
         self.track = track

@@ -66,7 +66,7 @@ class PerceptionNode(Node):
         super().__init__('perception')
         self.declare_parameter('plane_height', 0.02, ParameterDescriptor(
             description='[m] height above the table of the object top face the mask is projected to'))
-        self.declare_parameter('max_step_rotation_deg', 45.0, ParameterDescriptor(
+        self.declare_parameter('max_step_rotation_deg', 90.0, ParameterDescriptor(
             description='[deg] largest rotation between two images the tracker resolves'))
         self.declare_parameter('pusher_radius', PUSHER_RADIUS, ParameterDescriptor(
             description='[m] radius of the pusher disc for contact features'))

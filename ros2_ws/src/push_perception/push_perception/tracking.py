@@ -23,12 +23,18 @@ from .registration import register_masks
 
 Pose = Tuple[float, float, float]
 
+# Largest rotation between two successive masks the tracker resolves. A 2.5 cm push turns
+# an object by up to ~45 deg (measured in the closed loop: 42 deg once in 14 pushes), so
+# the search spans +-90 deg around the last estimate; none of the shapes looks alike
+# under a rotation that small, so a wider window cannot pick a twin.
+MAX_STEP_ROTATION = np.deg2rad(90.0)
+
 
 class PoseTracker:
     """Tracks (x, y, yaw) of one object in `table` from its masks."""
 
     def __init__(self, camera: CameraModel, plane_z: float = DEFAULT_PLANE_Z,
-                 max_step_rotation: float = np.deg2rad(45.0)):
+                 max_step_rotation: float = MAX_STEP_ROTATION):
         if not 0 < max_step_rotation <= np.pi:
             raise ValueError(f"max_step_rotation must be in (0, pi] radians, got {max_step_rotation}")
         self.camera = camera

@@ -107,7 +107,7 @@ class PushRejected(EpisodeAborted):
 # most this often: the perceived contour cuts acute corners by a few millimetres, so a
 # start that clears the perceived outline can still touch the true one.
 BACK_OFF = 0.004
-MAX_BACK_OFFS = 3
+MAX_BACK_OFFS = 6
 
 
 class Environment:
@@ -174,7 +174,7 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
                 break
             except PushRejected:
                 backed_off = start - direction * BACK_OFF
-                if attempt == MAX_BACK_OFFS or not planner.on_table([backed_off]):
+                if attempt == MAX_BACK_OFFS or not planner.within_reach([backed_off]):
                     raise
                 start = backed_off
         decision.start = start
@@ -186,9 +186,14 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
         if on_step is not None:
             on_step(record)
 
-    def within_tolerance():
+    def within_tolerance(margin=True):
+        """Perceived errors inside the tolerances (less the planner's margins, while pushing)."""
         position, orientation = errors(observation, target_xy, target_yaw, goal.mode)
-        return position <= goal.position_tolerance and orientation <= goal.orientation_tolerance
+        cfg = planner.config
+        position_margin = min(cfg.stop_margin_position, goal.position_tolerance / 2) if margin else 0.0
+        orientation_margin = min(cfg.stop_margin_orientation, goal.orientation_tolerance / 2) if margin else 0.0
+        return (position <= goal.position_tolerance - position_margin
+                and orientation <= goal.orientation_tolerance - orientation_margin)
 
     try:
         # Stage 1 (full pose only): greedy through PCOM until close to the target position.
@@ -208,17 +213,29 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
         # Stage 2: CAP + FDE through sub-goals.
         while not within_tolerance():
             if counts[Stage.CAP_FDE] >= goal.max_steps:
+                if within_tolerance(margin=False):
+                    break
                 return finish(False, f'not within tolerance after {goal.max_steps} stage-2 pushes')
             stop = should_stop() if should_stop else None
             if stop:
                 return finish(False, stop)
             pcom = pcom_for(goal.configuration, environment, observation)
-            decision = planner.choose_push(
-                observation.mask, observation.features, observation.pose[2], pcom, target_xy, target_yaw,
-                goal.num_samples, generator, use_fde=goal.configuration != Configuration.NO_FDE)
+            decision = None
+            for _ in range(planner.config.sample_rounds):
+                decision = planner.choose_push(
+                    observation.mask, observation.features, observation.pose[2], pcom, target_xy, target_yaw,
+                    goal.num_samples, generator, use_fde=goal.configuration != Configuration.NO_FDE)
+                if decision is not None:
+                    break
+            if decision is None:   # no usable CAP sample: translate greedily this step
+                remaining = errors(observation, target_xy, target_yaw, goal.mode)[0]
+                decision = planner.greedy_push(observation.features.contour, pcom, target_xy,
+                                               max(remaining, planner.config.stage1_travel / 2))
             if decision is None:
-                return finish(False, f'none of the {goal.num_samples} sampled pushes can be executed')
+                return finish(False, f'none of {planner.config.sample_rounds} x {goal.num_samples} sampled '
+                                     'pushes, nor a greedy push, can be executed')
             execute(Stage.CAP_FDE, decision, pcom)
     except EpisodeAborted as error:
         return finish(False, f'aborted: {error}')
-    return finish(True, f'reached the goal in {counts[Stage.GREEDY]} + {counts[Stage.CAP_FDE]} pushes')
+    return finish(within_tolerance(margin=False),
+                  f'reached the goal in {counts[Stage.GREEDY]} + {counts[Stage.CAP_FDE]} pushes')

@@ -41,13 +41,29 @@ class PlannerConfig:
     subgoal_rotation: float = math.radians(17)      # rad per stage-2 step (paper)
     stage1_switch_distance: float = 0.03            # m: stage 1 hands over within this
     stage1_max_steps: int = 60
-    stage1_gap: float = 0.005                       # m between pusher and object at a greedy start
+    # m between pusher and perceived contour at a greedy start: the perceived outline cuts
+    # acute corners by up to ~8 mm (object7's tip), so the greedy push starts well clear
+    # and travels stage1_travel after reaching the contour (its length is ours: the paper
+    # fixes 2.5 cm for data and stage 2 only).
+    stage1_gap: float = 0.012
+    stage1_travel: float = 0.02
+    # Stage 2 stops once the PERCEIVED errors are this far inside the goal's tolerances:
+    # perception's error (median 0.3 mm VCOM, 0.4 deg yaw; p90 1.3 deg) must not turn a
+    # "reached" into a miss by ground truth.
+    stop_margin_position: float = 0.005
+    stop_margin_orientation: float = math.radians(1.5)
+    # Rounds of num_samples CAP samples drawn before a step gives up on stage 2 and
+    # falls back to a greedy push (all candidates can be unusable near the table edge).
+    sample_rounds: int = 3
     # m: least gap between the pusher disc and the PERCEIVED contour at a push's start;
     # the perceived outline can be ~1 px (3.8 mm) off the true one at a corner, and the
     # executor refuses a start on the object.
     start_clearance: float = 0.003
     pusher_radius: float = 0.005                    # m
     table_half_size: float = 0.3                    # m
+    # m: pushes may start and end this far past the table edge (as the sim allows), to
+    # turn an object that overhangs it.
+    pusher_reach_beyond_table: float = 0.03
 
 
 @dataclasses.dataclass
@@ -96,8 +112,9 @@ class TwoStagePlanner:
         self.plane_z = float(bundle.crop_config['plane_z'])
 
     # ------------------------------------------------------------ stage 1
-    def on_table(self, points):
-        return bool(np.all(np.abs(np.asarray(points)) <= self.config.table_half_size))
+    def within_reach(self, points):
+        reach = self.config.table_half_size + self.config.pusher_reach_beyond_table
+        return bool(np.all(np.abs(np.asarray(points)) <= reach))
 
     def greedy_push(self, contour, pcom, target_xy, remaining):
         """Push through `pcom` toward `target_xy`: start just before the contour on the
@@ -112,14 +129,14 @@ class TwoStagePlanner:
             if not contact.in_contact[0]:
                 continue
             start = far + direction * (contact.distance[0] - cfg.stage1_gap)
-            travel = min(cfg.push_length - cfg.stage1_gap, max(remaining, 0.002))
+            travel = min(cfg.stage1_travel, max(remaining, 0.002))
             end = start + direction * (cfg.stage1_gap + travel)
             # Along a slanted face the disc comes closer than the gap along the line:
             # start further back (the end stays, so the travel after contact does too).
             shortfall = cfg.start_clearance - start_clearance(contour, start[None], cfg.pusher_radius)[0]
             if shortfall > 0:
                 start = start - direction * shortfall / max(contact.normal[0] @ -direction, 0.2)
-            if self.on_table([start, end]):
+            if self.within_reach([start, end]):
                 return Decision(start, end, (float(direction[0] * travel), float(direction[1] * travel), 0.0))
         return None
 
@@ -144,7 +161,7 @@ class TwoStagePlanner:
         lengths = np.linalg.norm(ends - starts, axis=1)
         valid = (contact.in_contact & ~contact.overlapping_start & (lengths > 1e-3)
                  & (start_clearance(features.contour, starts, cfg.pusher_radius) >= cfg.start_clearance)
-                 & np.all(np.abs(actions) <= cfg.table_half_size, axis=1))
+                 & np.all(np.abs(actions) <= cfg.table_half_size + cfg.pusher_reach_beyond_table, axis=1))
         decision = Decision(None, None, subgoal, actions, valid)
         if not valid.any():
             return None
@@ -161,8 +178,9 @@ class TwoStagePlanner:
             predicted = fde.normalizer.denormalize('delta_pose', fde.model(x)).double().numpy()
             scale = np.array([cfg.subgoal_translation, cfg.subgoal_translation, cfg.subgoal_rotation])
             error = np.sum(((predicted - np.array(subgoal)) / scale) ** 2, axis=1)
-            # Never choose a push FDE expects to take the object's centre off the table.
-            off_table = np.any(np.abs(vcom + predicted[:, :2]) > cfg.table_half_size, axis=1)
+            # Never choose a push FDE expects to take the object's centre within a
+            # centimetre of the table edge: past the edge the object falls off.
+            off_table = np.any(np.abs(vcom + predicted[:, :2]) > cfg.table_half_size - 0.01, axis=1)
             error[~valid | off_table] = np.inf
             if not np.isfinite(error).any():
                 return None

@@ -64,6 +64,7 @@ class WorldConfig:
     pusher_max_force: float = 200.0    # N, constraint force holding the pusher
     push_speed: float = 0.05           # m/s, quasi-static
     max_push_length: float = 0.1       # m
+    pusher_reach_beyond_table: float = 0.03  # m the pusher may move past the table edge
     time_step: float = 1.0 / 240.0     # s
     settle_linear_speed: float = 1e-3  # m/s, object "at rest" below this ...
     settle_angular_speed: float = 1e-2  # rad/s ... and this
@@ -379,11 +380,14 @@ class PushWorld:
         cfg = self.config
         s = _check_finite_pair("start", start)
         e = _check_finite_pair("end", end)
-        half = cfg.table_size / 2.0
+        # The pusher may reach a little past the table edge: an object near the edge
+        # overhangs it and can only be turned from there (a robot's pusher is above
+        # the table plane, nothing stops it).
+        half = cfg.table_size / 2.0 + cfg.pusher_reach_beyond_table
         for name, pt in (("start", s), ("end", e)):
             if np.any(np.abs(pt) > half):
                 raise ValueError(f"{name}: ({pt[0]:.4f}, {pt[1]:.4f}) is off the table; "
-                                 f"x and y must be in [-{half}, {half}] m")
+                                 f"x and y must be in [-{half:g}, {half:g}] m")
         length = float(np.linalg.norm(e - s))
         if length < 1e-6:
             raise ValueError("end: push length is zero; end must differ from start "
