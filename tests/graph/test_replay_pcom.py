@@ -82,9 +82,11 @@ def test_replay_through_a_fresh_ppe_reproduces_pcom(recorded_run):
     node.create_subscription(PointStamped, '/pcom',
                              lambda m: replayed.update({(m.header.stamp.sec, m.header.stamp.nanosec):
                                                         (m.point.x, m.point.y)}), 20)
+    # The player publishes after a delay long enough for discovery (seconds between
+    # processes here); volatile topics published before the PPE matched would be lost.
     topics = ['/camera/camera_info', '/camera/pose', '/sim/episode', '/perception/observation',
               '/perception/contact', '/push/executed']
-    player = subprocess.Popen([sys.executable, '-m', 'push_bringup.player', str(bag), '--delay', '1.0',
+    player = subprocess.Popen([sys.executable, '-m', 'push_bringup.player', str(bag), '--delay', '3.0',
                                '--topics', *topics], stdout=open(logs / 'player.log', 'w'), stderr=subprocess.STDOUT)
     try:
         assert spin_until(node, lambda: set(expected) <= set(replayed), 60), \

@@ -110,7 +110,9 @@ def executable(contour, actions, cfg):
 def test_chosen_push_is_executable(planner, scene):
     cfg, contour = planner.config, scene.features.contour
     decision = decide(planner, scene, seed=0)
-    assert decision.candidates.shape == (N, 4) and decision.valid.shape == (N,)
+    # N samples, then CAP's component means (PlannerConfig.include_component_means).
+    count = N + (planner.bundle.cap.model.config["num_components"] if cfg.include_component_means else 0)
+    assert decision.candidates.shape == (count, 4) and decision.valid.shape == (count,)
     assert np.array_equal(decision.start, decision.candidates[decision.chosen, :2])
     assert np.array_equal(decision.end, decision.candidates[decision.chosen, 2:])
     touches, gaps = executable(contour, decision.candidates, cfg)
@@ -121,7 +123,7 @@ def test_chosen_push_is_executable(planner, scene):
     assert np.all(touches[decision.valid]) and np.all(gaps[decision.valid] >= cfg.start_clearance - 1e-9)
     # ... and every executable one (clear of the tolerance band) is called valid.
     assert np.all(decision.valid[touches & (gaps >= cfg.start_clearance + 1e-9)])
-    assert 0 < decision.valid.sum() < N
+    assert 0 < decision.valid.sum() < len(decision.candidates)
 
 
 def test_chosen_push_minimises_the_scaled_error(planner, bundle, scene):
@@ -129,13 +131,15 @@ def test_chosen_push_minimises_the_scaled_error(planner, bundle, scene):
     pcom = features.vcom + np.array([0.004, -0.003])
     decision = decide(planner, scene, seed=1, pcom=pcom)
     actions, vcom = decision.candidates, features.vcom
+    count = len(actions)   # N samples, plus CAP's component means when the config adds them
+    assert count == N + (bundle.cap.model.config["num_components"] if cfg.include_component_means else 0)
     contact = contact_features(features.contour, actions[:, :2], actions[:, 2:], cfg.pusher_radius)
     valid = decision.valid
     raw = {"action_rel": actions - np.tile(vcom, 2),
            "contact_rel": np.where(valid[:, None], contact.point - vcom, 0.0),
            "normal": np.where(valid[:, None], contact.normal, 0.0),
-           "vcom": np.tile(vcom, (N, 1)), "pcom_rel": np.tile(pcom - vcom, (N, 1)),
-           "area": np.full((N, 1), features.area)}
+           "vcom": np.tile(vcom, (count, 1)), "pcom_rel": np.tile(pcom - vcom, (count, 1)),
+           "area": np.full((count, 1), features.area)}
     normalizer = bundle.fde.normalizer
     columns = [(raw[name] - normalizer.stats[name][0].numpy()) / normalizer.stats[name][1].numpy()
                for name, _ in FDE_INPUT_FIELDS]
@@ -146,8 +150,9 @@ def test_chosen_push_minimises_the_scaled_error(planner, bundle, scene):
     assert np.allclose(decision.predicted, predicted, atol=1e-6)
     subgoal = subgoal_change(vcom, scene.pose[2], TARGET_XY, scene.pose[2] + TARGET_ROTATION, cfg)
     assert decision.subgoal == pytest.approx(subgoal)
-    scale = np.array([cfg.subgoal_translation, cfg.subgoal_translation, cfg.subgoal_rotation])
+    scale = np.array([cfg.score_translation_scale, cfg.score_translation_scale, cfg.subgoal_rotation])
     error = np.sum(((predicted - subgoal) / scale) ** 2, axis=1)
+    error[np.any(np.abs(vcom + predicted[:, :2]) > cfg.table_half_size - 0.01, axis=1)] = np.inf
     best = np.flatnonzero(valid)[np.argmin(error[valid])]
     assert decision.chosen == best
     assert error[decision.chosen] <= error[valid].min() + 1e-9

@@ -12,7 +12,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         # The shipped model weights and their model card.
-        ('share/' + package_name + '/weights', glob.glob('weights/*.pt') + glob.glob('weights/*.md')),
+        ('share/' + package_name + '/weights', glob.glob('weights/*.pt') + glob.glob('weights/*.md') + glob.glob('weights/*.json')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

@@ -202,11 +202,17 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
                 remaining = errors(observation, target_xy, target_yaw, goal.mode)[0]
                 if remaining <= planner.config.stage1_switch_distance:
                     break
+                # Near the edge a greedy push that drifts sideways can drop the object off
+                # the table; stage 2 (whose FDE predicts the drift) takes over there.
+                edge = planner.config.table_half_size - planner.config.stage1_edge_margin
+                if np.any(np.abs(observation.features.vcom) > edge):
+                    break
                 stop = should_stop() if should_stop else None
                 if stop:
                     return finish(False, stop)
                 pcom = pcom_for(goal.configuration, environment, observation)
-                decision = planner.greedy_push(observation.features.contour, pcom, target_xy, remaining)
+                decision = planner.greedy_push(observation.features.contour, pcom, target_xy, remaining,
+                                               vcom=observation.features.vcom)
                 if decision is None:
                     break       # no greedy push starts on the table: stage 2 takes over
                 execute(Stage.GREEDY, decision, pcom)
@@ -230,7 +236,8 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
             if decision is None:   # no usable CAP sample: translate greedily this step
                 remaining = errors(observation, target_xy, target_yaw, goal.mode)[0]
                 decision = planner.greedy_push(observation.features.contour, pcom, target_xy,
-                                               max(remaining, planner.config.stage1_travel / 2))
+                                               max(remaining, planner.config.stage1_travel / 2),
+                                               vcom=observation.features.vcom)
             if decision is None:
                 return finish(False, f'none of {planner.config.sample_rounds} x {goal.num_samples} sampled '
                                      'pushes, nor a greedy push, can be executed')

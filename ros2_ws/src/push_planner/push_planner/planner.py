@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
+import time
 
 import numpy as np
 import torch
@@ -40,7 +41,13 @@ class PlannerConfig:
     subgoal_translation: float = 0.025              # m per stage-2 step (paper)
     subgoal_rotation: float = math.radians(17)      # rad per stage-2 step (paper)
     stage1_switch_distance: float = 0.03            # m: stage 1 hands over within this
+    # m: translation error that weighs as much as one sub-goal rotation step (17 deg) in
+    # the stage-2 choice. The sub-goal step (2.5 cm) made a push that turns 17 deg while
+    # drifting 1.5 cm lose to one that turns 8 deg in place, so reorienting took too many
+    # pushes; drift inside the 5 cm tolerance costs less (measured: see the README).
+    score_translation_scale: float = 0.05
     stage1_max_steps: int = 60
+    stage1_edge_margin: float = 0.02                # m: stage 1 hands over this close to the edge
     # m between pusher and perceived contour at a greedy start: the perceived outline cuts
     # acute corners by up to ~8 mm (object7's tip), so the greedy push starts well clear
     # and travels stage1_travel after reaching the contour (its length is ours: the paper
@@ -52,6 +59,9 @@ class PlannerConfig:
     # "reached" into a miss by ground truth.
     stop_margin_position: float = 0.005
     stop_margin_orientation: float = math.radians(1.5)
+    # Add CAP's component means to the N samples (notes/mdn.md: for planning consider the
+    # means too): C more candidates, the most likely pushes of each mode.
+    include_component_means: bool = True
     # Rounds of num_samples CAP samples drawn before a step gives up on stage 2 and
     # falls back to a greedy push (all candidates can be unusable near the table edge).
     sample_rounds: int = 3
@@ -101,6 +111,20 @@ def start_clearance(contour, starts, pusher_radius):
     return np.sqrt(closest_points_on_segments(np.asarray(starts, dtype=float), vertices, edges)[0]) - pusher_radius
 
 
+class StageClock:
+    """Adds the seconds since the last lap to timings[name] (does nothing without a dict)."""
+
+    def __init__(self, timings):
+        self.timings = timings
+        self.last = time.perf_counter() if timings is not None else None
+
+    def lap(self, name):
+        if self.timings is not None:
+            now = time.perf_counter()
+            self.timings[name] = self.timings.get(name, 0.0) + now - self.last
+            self.last = now
+
+
 class TwoStagePlanner:
     """Picks pushes from perception's view of the object, a PCOM and a target."""
 
@@ -116,7 +140,7 @@ class TwoStagePlanner:
         reach = self.config.table_half_size + self.config.pusher_reach_beyond_table
         return bool(np.all(np.abs(np.asarray(points)) <= reach))
 
-    def greedy_push(self, contour, pcom, target_xy, remaining):
+    def greedy_push(self, contour, pcom, target_xy, remaining, vcom=None):
         """Push through `pcom` toward `target_xy`: start just before the contour on the
         line through PCOM, travel at most the remaining distance. None if no such push
         starts on the table (then the direction is turned by up to 40 degrees)."""
@@ -136,25 +160,35 @@ class TwoStagePlanner:
             shortfall = cfg.start_clearance - start_clearance(contour, start[None], cfg.pusher_radius)[0]
             if shortfall > 0:
                 start = start - direction * shortfall / max(contact.normal[0] @ -direction, 0.2)
-            if self.within_reach([start, end]):
+            # A push expected to carry the VCOM within a centimetre of the edge is not taken.
+            expected = (np.asarray(pcom if vcom is None else vcom, dtype=float) + direction * travel)
+            if self.within_reach([start, end]) and np.all(np.abs(expected) <= cfg.table_half_size - 0.01):
                 return Decision(start, end, (float(direction[0] * travel), float(direction[1] * travel), 0.0))
         return None
 
     # ------------------------------------------------------------ stage 2
     @torch.no_grad()
     def choose_push(self, mask, features, yaw, pcom, target_xy, target_yaw, num_samples,
-                    generator, use_fde=True):
-        """Stage-2 decision (see module docstring); None if no candidate is executable."""
+                    generator, use_fde=True, timings=None):
+        """Stage-2 decision (see module docstring); None if no candidate is executable.
+
+        `timings`, a dict, receives the seconds spent in each stage (for the benchmark).
+        """
         cfg = self.config
+        clock = StageClock(timings)
         vcom = np.asarray(features.vcom, dtype=float)
         subgoal = subgoal_change(vcom, yaw, target_xy, target_yaw, cfg)
         subgoal_mask = transform_mask(mask, self.camera, subgoal[0], subgoal[1], subgoal[2], vcom, self.plane_z)
         crops = torch.as_tensor(self.crop(mask, subgoal_mask, vcom)[None])
+        clock.lap('subgoal mask + crop')
         pcom_rel = (np.asarray(pcom, dtype=float) - vcom)[None]
         cap = self.bundle.cap
         mixture = cap.model(crops_tensor(crops), cap.normalizer.normalize('pcom_rel', as_tensor(pcom_rel)))
         sampled = mixture.sample(num_samples, generator=generator)[0]
+        if cfg.include_component_means:
+            sampled = torch.cat([sampled, mixture.component_means()[0][0]])
         action_rel = cap.normalizer.denormalize('action_rel', sampled).double().numpy()
+        clock.lap('CAP forward + sampling')
         actions = action_rel + np.tile(vcom, 2)
         starts, ends = actions[:, :2], actions[:, 2:]
         contact = contact_features(features.contour, starts, ends, cfg.pusher_radius)
@@ -163,6 +197,7 @@ class TwoStagePlanner:
                  & (start_clearance(features.contour, starts, cfg.pusher_radius) >= cfg.start_clearance)
                  & np.all(np.abs(actions) <= cfg.table_half_size + cfg.pusher_reach_beyond_table, axis=1))
         decision = Decision(None, None, subgoal, actions, valid)
+        clock.lap('contact features')
         if not valid.any():
             return None
         if not use_fde:
@@ -176,7 +211,7 @@ class TwoStagePlanner:
                            vcom=np.tile(vcom, (count, 1)), pcom_rel=np.tile(pcom_rel, (count, 1)),
                            area=np.full((count, 1), features.area))
             predicted = fde.normalizer.denormalize('delta_pose', fde.model(x)).double().numpy()
-            scale = np.array([cfg.subgoal_translation, cfg.subgoal_translation, cfg.subgoal_rotation])
+            scale = np.array([cfg.score_translation_scale, cfg.score_translation_scale, cfg.subgoal_rotation])
             error = np.sum(((predicted - np.array(subgoal)) / scale) ** 2, axis=1)
             # Never choose a push FDE expects to take the object's centre within a
             # centimetre of the table edge: past the edge the object falls off.
@@ -188,4 +223,5 @@ class TwoStagePlanner:
             decision.predicted = predicted
         decision.chosen = index
         decision.start, decision.end = starts[index].copy(), ends[index].copy()
+        clock.lap('FDE + choice')
         return decision

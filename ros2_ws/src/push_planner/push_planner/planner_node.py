@@ -14,6 +14,7 @@ The episode loop is push_planner.episode.run_episode, the same the in-process
 evaluation runs; this node only maps it onto actions and topics.
 """
 import math
+import time
 
 import rclpy
 from geometry_msgs.msg import Point
@@ -109,8 +110,11 @@ class PlannerNode(Node):
             if request.goal_type == PushToPose.Goal.GOAL_POSE:   # check what can be checked at once
                 goal_from_request(request, (request.target_position.x, request.target_position.y),
                                   request.target_rotation).validate(self.table_half_size)
+            deadline = time.monotonic() + self.get_parameter('observation_timeout').value
+            while self.planner is None and time.monotonic() < deadline:
+                time.sleep(0.05)   # the latched camera info may still be on its way
             if self.planner is None:
-                raise EpisodeAborted('no camera info and camera pose received yet')
+                raise EpisodeAborted('no camera info and camera pose received')
             start = self.environment.start()
             target_xy, rotation = self.resolve_target(request, start)
             goal = goal_from_request(request, target_xy, rotation)

@@ -26,11 +26,8 @@ import time
 import numpy as np
 import torch
 
-from push_perception.contacts import contact_features
-from push_perception.crops import transform_mask
 from push_planner.models.bundle import load_bundle
-from push_planner.models.inputs import as_tensor, crops_tensor, fde_inputs
-from push_planner.planner import TwoStagePlanner, start_clearance, subgoal_change
+from push_planner.planner import TwoStagePlanner
 from push_planner.world_environment import WorldEnvironment
 from push_sim.world import PushWorld
 
@@ -70,51 +67,10 @@ def build_scene(bundle, shape):
     return world, TwoStagePlanner(bundle, environment.perceiver.camera), observation, pcom
 
 
-def decide(planner, observation, pcom, num_samples, seed):
+def decide(planner, observation, pcom, num_samples, seed, timings=None):
     yaw = observation.pose[2]
     return planner.choose_push(observation.mask, observation.features, yaw, pcom, TARGET_XY, yaw + TARGET_ROTATION,
-                               num_samples, torch.Generator().manual_seed(seed))
-
-
-@torch.no_grad()
-def staged_decision(planner, observation, pcom, num_samples, seed):
-    """choose_push's work split into its four stages: (chosen index, seconds per stage)."""
-    cfg, bundle, features = planner.config, planner.bundle, observation.features
-    generator = torch.Generator().manual_seed(seed)
-    yaw = observation.pose[2]
-    clock = [time.perf_counter()]
-    vcom = np.asarray(features.vcom, dtype=float)
-    subgoal = subgoal_change(vcom, yaw, TARGET_XY, yaw + TARGET_ROTATION, cfg)
-    subgoal_mask = transform_mask(observation.mask, planner.camera, *subgoal, vcom, planner.plane_z)
-    crops = torch.as_tensor(planner.crop(observation.mask, subgoal_mask, vcom)[None])
-    clock.append(time.perf_counter())
-    pcom_rel = (np.asarray(pcom, dtype=float) - vcom)[None]
-    cap = bundle.cap
-    mixture = cap.model(crops_tensor(crops), cap.normalizer.normalize('pcom_rel', as_tensor(pcom_rel)))
-    sampled = mixture.sample(num_samples, generator=generator)[0]
-    action_rel = cap.normalizer.denormalize('action_rel', sampled).double().numpy()
-    clock.append(time.perf_counter())
-    actions = action_rel + np.tile(vcom, 2)
-    starts, ends = actions[:, :2], actions[:, 2:]
-    contact = contact_features(features.contour, starts, ends, cfg.pusher_radius)
-    lengths = np.linalg.norm(ends - starts, axis=1)
-    valid = (contact.in_contact & ~contact.overlapping_start & (lengths > 1e-3)
-             & (start_clearance(features.contour, starts, cfg.pusher_radius) >= cfg.start_clearance)
-             & np.all(np.abs(actions) <= cfg.table_half_size, axis=1))
-    clock.append(time.perf_counter())
-    count = len(actions)
-    fde = bundle.fde
-    x = fde_inputs(fde.normalizer, action_rel=action_rel,
-                   contact_rel=np.where(valid[:, None], contact.point, vcom) - vcom,
-                   normal=np.where(valid[:, None], contact.normal, 0.0), vcom=np.tile(vcom, (count, 1)),
-                   pcom_rel=np.tile(pcom_rel, (count, 1)), area=np.full((count, 1), features.area))
-    predicted = fde.normalizer.denormalize('delta_pose', fde.model(x)).double().numpy()
-    scale = np.array([cfg.subgoal_translation, cfg.subgoal_translation, cfg.subgoal_rotation])
-    error = np.sum(((predicted - np.array(subgoal)) / scale) ** 2, axis=1)
-    error[~valid] = np.inf
-    chosen = int(np.argmin(error)) if valid.any() else -1
-    clock.append(time.perf_counter())
-    return chosen, np.diff(clock)
+                               num_samples, torch.Generator().manual_seed(seed), timings=timings)
 
 
 def time_calls(function, repeats, warmup):
@@ -129,18 +85,21 @@ def time_calls(function, repeats, warmup):
 
 
 def benchmark(planner, observation, pcom, samples, repeats, warmup):
-    """{N: {'median_ms', 'p90_ms', 'stages_ms' {stage: median}, 'valid', 'same_choice'}}."""
+    """{N: {'median_ms', 'p90_ms', 'stages_ms' {stage: median}, 'valid_fraction'}}."""
     results = {}
     for n in samples:
         total = time_calls(lambda seed: decide(planner, observation, pcom, n, seed), repeats, warmup)
-        staged = [staged_decision(planner, observation, pcom, n, seed) for seed in range(warmup + repeats)][warmup:]
-        stage_ms = np.median(np.array([seconds for _, seconds in staged]), axis=0) * 1e3
+        # choose_push's own stage clock, on separate calls so the totals stay unperturbed.
+        per_call = []
+        for seed in range(warmup, warmup + repeats):
+            timings = {}
+            decide(planner, observation, pcom, n, seed, timings)
+            per_call.append([timings.get(stage, 0.0) for stage in STAGES])
+        stage_ms = np.median(np.array(per_call), axis=0) * 1e3
         checks = [decide(planner, observation, pcom, n, seed) for seed in range(warmup, warmup + min(repeats, 5))]
-        same = all((d.chosen if d else -1) == staged[i][0] for i, d in enumerate(checks))
         results[n] = {'median_ms': float(np.median(total) * 1e3), 'p90_ms': float(np.percentile(total, 90) * 1e3),
                       'stages_ms': dict(zip(STAGES, map(float, stage_ms))),
-                      'valid_fraction': float(np.mean([d.valid.mean() for d in checks if d is not None])),
-                      'same_choice': same}
+                      'valid_fraction': float(np.mean([d.valid.mean() for d in checks if d is not None]))}
     return results
 
 
@@ -152,9 +111,7 @@ def format_table(results, header):
         stages = ' '.join(f'{row["stages_ms"][s]:>{w}.2f}' for s, w in zip(STAGES, widths))
         lines.append(f'{n:>5} {row["median_ms"]:>10.2f} {row["p90_ms"]:>8.2f} | {stages} | '
                      f'{row["valid_fraction"]:>5.2f}')
-    lines.append('(stage columns: median ms of each part, measured on a staged copy of choose_push'
-                 + ('' if all(r['same_choice'] for r in results.values()) else
-                    '; WARNING: the staged copy chose differently from choose_push, update it') + ')')
+    lines.append('(stage columns: median ms of each part, from choose_push\'s own stage clock)')
     if TARGET_SAMPLES in results:
         median = results[TARGET_SAMPLES]['median_ms']
         lines.append(f'target <= {TARGET_MS:.0f} ms at N={TARGET_SAMPLES}: '

@@ -19,7 +19,7 @@ def _fde_row(label, block):
             f'{block["orientation_deg_mean"]:.2f} | {block["orientation_deg_median"]:.2f} | {block["count"]} |')
 
 
-def model_card(weights, closed_loop=None):
+def model_card(weights, closed_loop=()):
     weights = pathlib.Path(weights)
     checkpoints = {name: load_checkpoint(weights / f'{name}.pt')
                    for name in ('cap', 'ppe', 'fde', 'fde_vcom') if (weights / f'{name}.pt').is_file()}
@@ -43,7 +43,12 @@ def model_card(weights, closed_loop=None):
         f'- crops: {data["crop"]["width_m"]} m of table around VCOM at {data["crop"]["size"]} px', '',
         '## Commands', '', '```',
         f'python -m push_planner.dataset.collect --out data/paper --sequences {counts.get("sequences", 57000)}',
-        *[entry['command'] for entry in log.values()], '```', '',
+        *[entry['command'] for entry in log.values()],
+        '# then copied to ros2_ws/src/push_planner/weights/, and the closed-loop figures below:',
+        'python -m push_planner.evaluation.closed_loop --experiment full --samples 50 --trials 20 --seed S '
+        '--out weights/closed_loop_full_n50_seedS.json',
+        'python -m push_planner.evaluation.model_card --weights ros2_ws/src/push_planner/weights '
+        '--closed-loop ros2_ws/src/push_planner/weights/closed_loop_*.json', '```', '',
         '## Training', '', '| model | epochs | best epoch | steps | time | code version |', '| --- | --- | --- | --- | --- | --- |',
     ]
     for name, checkpoint in checkpoints.items():
@@ -65,10 +70,11 @@ def model_card(weights, closed_loop=None):
     if 'fde_vcom' in checkpoints:
         lines.append(_fde_row('VCOM (fde_vcom.pt)', checkpoints['fde_vcom']['metrics']['validation']['vcom']))
     if closed_loop:
-        report = json.loads(pathlib.Path(closed_loop).read_text())
         lines += ['', '## Closed loop (novel shapes, ground-truth success within 5 cm and 10 deg)', '']
+    for path in closed_loop:
+        report = json.loads(pathlib.Path(path).read_text())
         for key, block in report.items():
-            lines += [f'`{key}` ({block["seconds"]:.0f} s):', '',
+            lines += [f'`{key}` from `{pathlib.Path(path).name}` ({block["seconds"]:.0f} s):', '',
                       '| shape | trials | success | stage-2 pushes p10/median/p90 | stage-1 pushes (mean) |',
                       '| --- | --- | --- | --- | --- |']
             for shape, row in block['table'].items():
@@ -83,7 +89,7 @@ def model_card(weights, closed_loop=None):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--weights', required=True)
-    parser.add_argument('--closed-loop', default=None, help='JSON written by closed_loop --out')
+    parser.add_argument('--closed-loop', nargs='*', default=[], help='JSON files written by closed_loop --out')
     parser.add_argument('--out', default=None, help='default: WEIGHTS/MODEL_CARD.md')
     args = parser.parse_args(argv)
     out = pathlib.Path(args.out or pathlib.Path(args.weights) / 'MODEL_CARD.md')

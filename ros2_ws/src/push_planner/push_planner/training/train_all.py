@@ -24,6 +24,8 @@ def main(argv=None):
     parser.add_argument('--cap-epochs', type=int, default=6)
     parser.add_argument('--ppe-epochs', type=int, default=40)
     parser.add_argument('--fde-epochs', type=int, default=60)
+    parser.add_argument('--fde-vcom-epochs', type=int, default=None,
+                        help='epochs of the VCOM-input FDE (Fig. 10 comparison only; default: --fde-epochs)')
     parser.add_argument('--patience', type=int, default=5)
     parser.add_argument('--no-progress', action='store_true')
     parser.add_argument('--force', action='store_true',
@@ -39,7 +41,8 @@ def main(argv=None):
         ('ppe', train_ppe.main, ['--out', str(out / 'ppe.pt'), '--cap', str(out / 'cap.pt'),
                                  '--epochs', str(args.ppe_epochs)]),
         ('fde', train_fde.main, ['--out', str(out / 'fde.pt'), '--epochs', str(args.fde_epochs)]),
-        ('fde_vcom', train_fde.main, ['--out', str(out / 'fde_vcom.pt'), '--epochs', str(args.fde_epochs),
+        ('fde_vcom', train_fde.main, ['--out', str(out / 'fde_vcom.pt'),
+                                      '--epochs', str(args.fde_vcom_epochs or args.fde_epochs),
                                       '--pcom-source', 'vcom']),
     ]
     log_path = out / 'training_log.json'
@@ -62,6 +65,7 @@ def main(argv=None):
         log[name] = {'command': command, 'seconds': time.monotonic() - started,
                      'result': result.as_metrics()}
         log_path.write_text(json.dumps(log, indent=2))   # after each model: resumable
+    log_path.write_text(json.dumps(log, indent=2))
     print(f'[train_all] done: {out}')
     return 0
 
