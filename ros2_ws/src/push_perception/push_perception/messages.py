@@ -13,6 +13,11 @@ from .observation import Observation
 from .segmentation import ObservationStatus
 
 
+def stamp_key(stamp):
+    """(sec, nanosec) of a builtin_interfaces/Time: a dict key that matches messages of one image."""
+    return stamp.sec, stamp.nanosec
+
+
 def camera_from_messages(camera_info, camera_pose) -> CameraModel:
     """CameraModel from sensor_msgs/CameraInfo and the optical frame's PoseStamped in `table`."""
     p, q = camera_pose.pose.position, camera_pose.pose.orientation

@@ -28,7 +28,7 @@ from sensor_msgs.msg import Image
 
 from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectObservation
 from push_perception.camera_listener import CameraListener
-from push_perception.messages import mask_to_image_fields
+from push_perception.messages import mask_to_image_fields, stamp_key
 from push_perception.contacts import PUSHER_RADIUS, contact_features
 from push_perception.observation import Perceiver
 from push_perception.segmentation import ObservationStatus
@@ -41,9 +41,6 @@ OBSERVATION_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
 CHANNELS = {'rgb8': 3, 'bgr8': 3, 'rgba8': 4, 'bgra8': 4}
 
-
-def stamp_key(stamp):
-    return stamp.sec, stamp.nanosec
 
 
 def image_array(msg):

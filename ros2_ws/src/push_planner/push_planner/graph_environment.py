@@ -20,16 +20,13 @@ from geometry_msgs.msg import PointStamped
 
 from push_msgs.action import ExecutePush
 from push_msgs.msg import Episode, ObjectObservation, Push
-from push_perception.messages import observation_from_message
+from push_perception.messages import observation_from_message, stamp_key
 from push_planner.episode import EpisodeAborted, Environment, PushRejected
 
 RELIABLE = QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
-
-def stamp_key(stamp):
-    return stamp.sec, stamp.nanosec
 
 
 class StampedLatest:

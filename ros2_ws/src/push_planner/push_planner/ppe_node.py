@@ -25,7 +25,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectObservation
 from push_perception.camera_listener import CameraListener
-from push_perception.messages import mask_from_image
+from push_perception.messages import mask_from_image, stamp_key
 from push_planner.models.bundle import load_bundle
 from push_planner.pcom_estimator import PcomEstimator
 
@@ -36,9 +36,6 @@ CATCH_UP_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
 HISTORY = 50
 
-
-def stamp_key(stamp):
-    return stamp.sec, stamp.nanosec
 
 
 class PpeNode(Node):

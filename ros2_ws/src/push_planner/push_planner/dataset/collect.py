@@ -16,7 +16,6 @@ a progress bar and a dataset card.
 import argparse
 import dataclasses
 import math
-import multiprocessing
 import os
 import sys
 import time
@@ -28,6 +27,7 @@ from push_perception.camera import CameraModel
 from push_perception.contacts import contact_features
 from push_perception.observation import Perceiver
 from push_planner.dataset.card import write_dataset_card
+from push_planner.parallel import imap_in_workers
 from push_planner.dataset.format import MAX_PUSHES, MIN_PUSHES, DatasetReader, DatasetWriter, Sequence
 from push_planner.version import code_version
 from push_sim import scenes, shapes
@@ -239,14 +239,13 @@ def collect(out, sequences, seed=0, processes=None, world_config=None, config=Co
     failures = 0
     bar = tqdm(total=sequences, initial=done, unit='seq', desc='collecting', disable=not progress,
                dynamic_ncols=True)
-    with multiprocessing.get_context('fork').Pool(
-            processes, initializer=_init_worker, initargs=(world_config, config, seed)) as pool:
-        for _, sequence in pool.imap(sequence_for_index, range(done, sequences), chunksize=8):
-            if sequence is None:
-                failures += 1
-            else:
-                writer.append(sequence)
-            bar.update(1)
+    for _, sequence in imap_in_workers(sequence_for_index, range(done, sequences), processes,
+                                       _init_worker, (world_config, config, seed), chunksize=8):
+        if sequence is None:
+            failures += 1
+        else:
+            writer.append(sequence)
+        bar.update(1)
     bar.close()
     writer.close()
     elapsed = time.monotonic() - started

@@ -14,7 +14,6 @@ import argparse
 import dataclasses
 import json
 import math
-import multiprocessing
 import os
 import sys
 import time
@@ -22,6 +21,7 @@ import time
 import numpy as np
 from tqdm import tqdm
 
+from push_planner.parallel import imap_in_workers
 from push_planner.episode import Goal, Mode, run_episode
 from push_planner.models.bundle import load_bundle
 from push_planner.planner import Configuration, TwoStagePlanner
@@ -109,10 +109,9 @@ def evaluate(experiment='full', num_samples=50, trials=20, configuration=Configu
     names = shapes_to_run or sorted(shapes.NOVEL_SHAPES)
     jobs = [(make_trial(name, i, mode, seed), goal, seed * 100_003 + i) for name in names for i in range(trials)]
     processes = processes or os.cpu_count() or 1
-    with multiprocessing.get_context('fork').Pool(processes, _init, (weights, world_config or WorldConfig())) as pool:
-        results = list(tqdm(pool.imap(_run, jobs), total=len(jobs), desc=f'{experiment} N={num_samples}',
-                            disable=not progress, dynamic_ncols=True))
-    return results
+    return list(tqdm(imap_in_workers(_run, jobs, processes, _init, (weights, world_config or WorldConfig())),
+                     total=len(jobs), desc=f'{experiment} N={num_samples}', disable=not progress,
+                     dynamic_ncols=True))
 
 
 def summarise(results):
