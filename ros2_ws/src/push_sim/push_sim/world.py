@@ -426,15 +426,19 @@ class PushWorld:
         # Place the pusher at the start (it is parked, so nothing is in the way).
         c.resetBasePositionAndOrientation(self._pusher, [s[0], s[1], z], [0, 0, 0, 1])
         touched = False
+        # Bound to this client once: BulletClient's per-call attribute lookup costs as
+        # much as a short push's physics (profiled: ~0.7 ms of ~7 ms per push).
+        cid = c._client
+        step, change, contacts = pb.stepSimulation, pb.changeConstraint, pb.getContactPoints
         for travelled in self._push_profile(float(np.linalg.norm(e - s)), speed):
             target = s + (e - s) * travelled
-            c.changeConstraint(self._constraint, [target[0], target[1], z],
-                               maxForce=cfg.pusher_max_force)
-            c.stepSimulation()
+            change(self._constraint, [target[0], target[1], z], maxForce=cfg.pusher_max_force,
+                   physicsClientId=cid)
+            step(physicsClientId=cid)
             self._steps += 1
             # Bullet also lists points that are merely close: require a normal force.
             if not touched and any(pt[9] > 0.0 for pt in
-                                   c.getContactPoints(self._pusher, self._object)):
+                                   contacts(self._pusher, self._object, physicsClientId=cid)):
                 touched = True
 
         # Lift clear: park it far above the table, out of the camera's view.
@@ -463,12 +467,12 @@ class PushWorld:
     def _settle(self) -> Tuple[int, bool]:
         """Step until the object is at rest for a few steps in a row (or has fallen
         off the table, or max_settle_steps). Returns (steps, came to rest)."""
-        cfg, c = self.config, self._client
+        cfg, cid = self.config, self._client._client
         calm = 0
         for step in range(1, cfg.max_settle_steps + 1):
-            c.stepSimulation()
+            pb.stepSimulation(physicsClientId=cid)
             self._steps += 1
-            lin, ang = c.getBaseVelocity(self._object)
+            lin, ang = pb.getBaseVelocity(self._object, physicsClientId=cid)
             if (math.hypot(*lin) < cfg.settle_linear_speed
                     and math.hypot(*ang) < cfg.settle_angular_speed):
                 calm += 1
@@ -476,7 +480,9 @@ class PushWorld:
                     return step, True
             else:
                 calm = 0
-            if self._fell_off():
+            # Every 12 steps (50 ms) is soon enough to notice a fall; every step cost
+            # ~0.5 ms per push.
+            if step % 12 == 0 and self._fell_off():
                 return step, False
         return cfg.max_settle_steps, False
 
