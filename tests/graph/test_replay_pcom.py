@@ -25,10 +25,16 @@ PUSHES = [((-0.10, 0.012), (-0.07, 0.012)), ((-0.095, -0.01), (-0.065, -0.005)),
 
 
 def recorded_pcom(bag):
+    """/pcom of the pushed episode (the last one): the sim's start-up episode, over before
+    any push, may be superseded on replay before the fresh PPE has seen its image."""
     with open(bag, 'rb') as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
-        return {(m.header.stamp.sec, m.header.stamp.nanosec): (m.point.x, m.point.y)
-                for _, channel, _, m in reader.iter_decoded_messages(topics=['/pcom'])}
+        messages = list(reader.iter_decoded_messages(topics=['/pcom', '/sim/episode']))
+    reset = max((m.header.stamp.sec, m.header.stamp.nanosec)
+                for _, channel, _, m in messages if channel.topic == '/sim/episode')
+    return {(m.header.stamp.sec, m.header.stamp.nanosec): (m.point.x, m.point.y)
+            for _, channel, _, m in messages
+            if channel.topic == '/pcom' and (m.header.stamp.sec, m.header.stamp.nanosec) >= reset}
 
 
 @pytest.fixture(scope='module')

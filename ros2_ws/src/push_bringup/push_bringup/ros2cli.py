@@ -134,15 +134,22 @@ def _echo_qos(graph, topic, args):
     return qos
 
 
+def _message_class_or_report(graph, topic, args):
+    """The topic's message class, or None after printing why it cannot be had."""
+    try:
+        return _message_class(graph, topic, args.message_type, args.spin_time)
+    except (LookupError, UnknownMessageType) as error:
+        print(f'error: {error}', file=sys.stderr)
+        return None
+
+
 def cmd_topic_echo(args):
     topic = _full_name(args.topic_name)
     truncate = None if args.full_length else args.truncate_length
     fields = args.field.split('.') if args.field else []
     with _Graph() as graph:
-        try:
-            message_class = _message_class(graph, topic, args.message_type, args.spin_time)
-        except (LookupError, UnknownMessageType) as error:
-            print(f'error: {error}', file=sys.stderr)
+        message_class = _message_class_or_report(graph, topic, args)
+        if message_class is None:
             return 1
         pending, printed = [], 0
         graph.node.create_subscription(message_class, topic, pending.append, _echo_qos(graph, topic, args))
@@ -186,10 +193,8 @@ def cmd_topic_hz(args):
     from rclpy.qos import qos_profile_sensor_data
     topic = _full_name(args.topic_name)
     with _Graph() as graph:
-        try:
-            message_class = _message_class(graph, topic, args.message_type, args.spin_time)
-        except (LookupError, UnknownMessageType) as error:
-            print(f'error: {error}', file=sys.stderr)
+        message_class = _message_class_or_report(graph, topic, args)
+        if message_class is None:
             return 1
         arrivals, counts = [], {'received': 0, 'reported': 0}
 

@@ -14,7 +14,8 @@ from typing import Callable, Optional
 import numpy as np
 import torch
 
-from push_planner.planner import Configuration, Decision, TwoStagePlanner, wrap_angle
+from push_perception.geometry import wrap_angle
+from push_planner.planner import Configuration, Decision, TwoStagePlanner
 
 MAX_SAMPLES = 5000
 

@@ -163,9 +163,6 @@ class GraphEnvironment(Environment):
         self._pcom_at(key)
         return self.current[1]
 
-    def current_stamp(self):
-        return self.current[0].header.stamp
-
     def estimated_pcom(self):
         msg = self.pcoms.wait_for(stamp_key(self.current[0].header.stamp), self.pcom_timeout)
         if msg is None:

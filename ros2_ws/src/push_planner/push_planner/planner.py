@@ -21,7 +21,7 @@ import torch
 
 from push_perception.contacts import contact_features
 from push_perception.crops import transform_mask
-from push_perception.geometry import closest_points_on_segments, polygon_edges
+from push_perception.geometry import closest_points_on_segments, polygon_edges, wrap_angle
 from push_planner.dataset.transitions import crop_fn_for_camera
 from push_planner.models.inputs import as_tensor, crops_tensor, fde_inputs
 
@@ -87,10 +87,6 @@ class Decision:
     valid: np.ndarray = None            # (N,) executable and touching the object
     predicted: np.ndarray = None        # (N, 3) FDE's predicted change
     chosen: int = -1
-
-
-def wrap_angle(angle):
-    return math.remainder(angle, 2 * math.pi)
 
 
 def subgoal_change(vcom, yaw, target_xy, target_yaw, config):

@@ -40,6 +40,7 @@ import numpy as np
 
 from push_perception.camera import DEFAULT_PLANE_Z, CameraModel
 from push_perception.crops import object_centred_crop
+from push_perception.geometry import wrap_angle
 from push_planner.dataset.format import CAMERA_KEYS, DatasetArrays, Sequence
 
 CROP_WIDTH_M = 0.2  # m of table across a crop: the largest training object plus a push
@@ -53,11 +54,6 @@ CropFn = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 TRANSITION_FIELDS = ("crops", "action_rel", "contact_rel", "normal", "vcom", "dvcom", "area",
                      "pcom_rel_t", "pcom_rel_t1", "delta_pose", "in_contact", "sequence", "step")
-
-
-def wrap_angle(angle):
-    """Wrap radians to [-pi, pi) (numpy, elementwise)."""
-    return np.mod(np.asarray(angle) + np.pi, 2.0 * np.pi) - np.pi
 
 
 def rotate(yaw: np.ndarray, vectors: np.ndarray) -> np.ndarray:
