@@ -10,15 +10,15 @@ from push_planner.evaluation import benchmark_decision, closed_loop
 
 def test_closed_loop_cli_prints_the_table(weights_dir, tmp_path, capsys):
     out = tmp_path / "results.json"
-    assert closed_loop.main(["--trials", "1", "--shapes", "object1", "--weights", str(weights_dir),
+    assert closed_loop.main(["--trials", "1", "--shapes", "dev_wedge", "--weights", str(weights_dir),
                              "--processes", "1", "--out", str(out)]) == 0
     lines = capsys.readouterr().out.strip().splitlines()
-    assert lines[0].startswith("full/proposed/N=50 (")
+    assert lines[0].startswith("full/proposed-n50 (")
     assert lines[1].split() == ["shape", "trials", "success", "steps", "p10/med/p90", "stage1"]
     row = lines[2].split()
-    assert row[:2] == ["object1", "1"] and len(lines) == 3 and row[2] in ("0.00", "1.00")
-    (result,) = json.loads(out.read_text())["full/proposed/N=50"]["results"]
-    assert result["shape"] == "object1" and result["stage2_steps"] <= 20
+    assert row[:2] == ["dev_wedge", "1"] and len(lines) == 3 and row[2] in ("0.00", "1.00")
+    (result,) = json.loads(out.read_text())["full/proposed-n50"]["results"]
+    assert result["shape"] == "dev_wedge" and result["stage2_steps"] <= 20
     assert result["stage1_steps"] == float(row[-1])
     assert (row[2] == "1.00") == result["success"]
 
@@ -27,6 +27,17 @@ def test_closed_loop_cli_rejects_unknown_shapes(weights_dir, capsys):
     with pytest.raises(SystemExit):
         closed_loop.main(["--shapes", "square", "--weights", str(weights_dir)])
     assert "unknown ['square']" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--shapes", "object1"], "unknown ['object1'] in the dev split"),   # novel shapes are the test split's
+    (["--seed", "9000"], "reserved for the test split"),
+    (["--split", "test", "--seed", "0"], "is not a test seed"),
+])
+def test_closed_loop_cli_keeps_the_test_split_apart(weights_dir, capsys, args, message):
+    with pytest.raises(SystemExit):
+        closed_loop.main([*args, "--weights", str(weights_dir)])
+    assert message in capsys.readouterr().err
 
 
 def test_benchmark_runs_and_prints_its_table(weights_dir, capsys):

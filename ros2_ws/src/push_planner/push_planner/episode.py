@@ -9,13 +9,14 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
+import time
 from typing import Callable, Optional
 
 import numpy as np
 import torch
 
 from push_perception.geometry import wrap_angle
-from push_planner.planner import Configuration, Decision, TwoStagePlanner
+from push_planner.planner import Configuration, Decision, Stage2, TwoStagePlanner
 
 MAX_SAMPLES = 5000
 
@@ -83,6 +84,8 @@ class StepRecord:
     orientation_error: float
     pcom: tuple                  # the PCOM the push was planned with
     decision: Optional[Decision] = None
+    decision_seconds: float = math.nan   # wall time of choosing this push (one planner call)
+    fallback: bool = False       # stage 2 had no usable candidate and pushed greedily instead
 
 
 @dataclasses.dataclass
@@ -165,7 +168,7 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
         return EpisodeResult(success, counts[Stage.GREEDY], counts[Stage.CAP_FDE], position, orientation,
                              message, steps)
 
-    def execute(stage, decision, pcom):
+    def execute(stage, decision, pcom, decision_seconds, fallback=False):
         nonlocal observation
         start, end = np.asarray(decision.start, dtype=float), np.asarray(decision.end, dtype=float)
         direction = (end - start) / max(float(np.linalg.norm(end - start)), 1e-9)
@@ -182,7 +185,7 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
         counts[stage] += 1
         position, orientation = errors(observation, target_xy, target_yaw, goal.mode)
         record = StepRecord(stage, counts[stage], tuple(decision.start), tuple(decision.end),
-                            position, orientation, tuple(pcom), decision)
+                            position, orientation, tuple(pcom), decision, decision_seconds, fallback)
         steps.append(record)
         if on_step is not None:
             on_step(record)
@@ -212,11 +215,12 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
                 if stop:
                     return finish(False, stop)
                 pcom = pcom_for(goal.configuration, environment, observation)
+                started = time.perf_counter()
                 decision = planner.greedy_push(observation.features.contour, pcom, target_xy, remaining,
                                                vcom=observation.features.vcom)
                 if decision is None:
                     break       # no greedy push starts on the table: stage 2 takes over
-                execute(Stage.GREEDY, decision, pcom)
+                execute(Stage.GREEDY, decision, pcom, time.perf_counter() - started)
         # Stage 2: CAP + FDE through sub-goals.
         while not within_tolerance():
             if counts[Stage.CAP_FDE] >= goal.max_steps:
@@ -227,14 +231,18 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
             if stop:
                 return finish(False, stop)
             pcom = pcom_for(goal.configuration, environment, observation)
+            started = time.perf_counter()
             decision = None
-            for _ in range(planner.config.sample_rounds):
-                decision = planner.choose_push(
-                    observation.mask, observation.features, observation.pose[2], pcom, target_xy, target_yaw,
-                    goal.num_samples, generator, use_fde=goal.configuration != Configuration.NO_FDE)
-                if decision is not None:
-                    break
-            if decision is None:   # no usable CAP sample: translate greedily this step
+            if planner.config.stage2 == Stage2.CAP_FDE:
+                for _ in range(planner.config.sample_rounds):
+                    decision = planner.choose_push(
+                        observation.mask, observation.features, observation.pose[2], pcom, target_xy, target_yaw,
+                        goal.num_samples, generator, use_fde=goal.configuration != Configuration.NO_FDE)
+                    if decision is not None:
+                        break
+            # No usable CAP sample (or the greedy baseline): translate greedily this step.
+            fallback = decision is None and planner.config.stage2 == Stage2.CAP_FDE
+            if decision is None:
                 remaining = errors(observation, target_xy, target_yaw, goal.mode)[0]
                 decision = planner.greedy_push(observation.features.contour, pcom, target_xy,
                                                max(remaining, planner.config.stage1_travel / 2),
@@ -242,7 +250,7 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
             if decision is None:
                 return finish(False, f'none of {planner.config.sample_rounds} x {goal.num_samples} sampled '
                                      'pushes, nor a greedy push, can be executed')
-            execute(Stage.CAP_FDE, decision, pcom)
+            execute(Stage.CAP_FDE, decision, pcom, time.perf_counter() - started, fallback)
     except EpisodeAborted as error:
         return finish(False, f'aborted: {error}')
     return finish(within_tolerance(margin=False),

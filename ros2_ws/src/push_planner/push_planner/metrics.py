@@ -26,16 +26,23 @@ def _summary(values: np.ndarray, prefix: str) -> dict:
 
 
 @torch.no_grad()
-def fde_errors(model: ForwardDynamicsEstimator, normalizer: Normalizer, transitions: TransitionSet,
-               pcom_source: str = "pcom") -> dict:
-    """Pose-change prediction errors over `transitions`: position (mm) and orientation (deg)."""
+def fde_error_arrays(model: ForwardDynamicsEstimator, normalizer: Normalizer, transitions: TransitionSet,
+                     pcom_source: str = "pcom") -> tuple[np.ndarray, np.ndarray]:
+    """Per push: (position error in mm, orientation error in deg) of the predicted pose change."""
     model.eval()
     x, _ = fde_batch(transitions, normalizer, pcom_source=pcom_source)
     predicted = normalizer.denormalize("delta_pose", model(x)).numpy().astype(np.float64)
     truth = transitions.delta_pose
     position_mm = 1000.0 * np.linalg.norm(predicted[:, :2] - truth[:, :2], axis=1)
     orientation_deg = np.degrees(np.abs(wrap_angle(predicted[:, 2] - truth[:, 2])))
-    return {"pcom_source": pcom_source, "count": int(len(truth)),
+    return position_mm, orientation_deg
+
+
+def fde_errors(model: ForwardDynamicsEstimator, normalizer: Normalizer, transitions: TransitionSet,
+               pcom_source: str = "pcom") -> dict:
+    """Pose-change prediction errors over `transitions`: position (mm) and orientation (deg)."""
+    position_mm, orientation_deg = fde_error_arrays(model, normalizer, transitions, pcom_source)
+    return {"pcom_source": pcom_source, "count": int(len(position_mm)),
             **_summary(position_mm, "position_mm"), **_summary(orientation_deg, "orientation_deg")}
 
 

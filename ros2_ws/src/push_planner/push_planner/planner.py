@@ -24,6 +24,21 @@ from push_perception.crops import transform_mask
 from push_perception.geometry import closest_points_on_segments, polygon_edges, wrap_angle
 from push_planner.dataset.transitions import crop_fn_for_camera
 from push_planner.models.inputs import as_tensor, crops_tensor, fde_inputs
+from push_planner.proposals import contour_pushes
+
+
+class Proposal(str, enum.Enum):
+    """Where stage 2's N candidate pushes come from."""
+
+    CAP = 'cap'             # sampled from CAP's mixture (the paper)
+    UNIFORM = 'uniform'     # baseline: uniform around the perceived contour (Push-Net-style)
+
+
+class Stage2(str, enum.Enum):
+    """What plans once stage 1 hands over."""
+
+    CAP_FDE = 'cap_fde'     # the paper's stage 2 (or a random candidate, Configuration.NO_FDE)
+    GREEDY = 'greedy'       # baseline: stage 1's greedy pushes continued to the end
 
 
 class Configuration(enum.IntEnum):
@@ -60,8 +75,13 @@ class PlannerConfig:
     stop_margin_position: float = 0.005
     stop_margin_orientation: float = math.radians(1.5)
     # Add CAP's component means to the N samples (notes/mdn.md: for planning consider the
-    # means too): C more candidates, the most likely pushes of each mode.
-    include_component_means: bool = True
+    # means too): C more candidates, the most likely pushes of each mode. Off by default:
+    # the paper's N is exactly N candidates; with it on, a step scores N + C.
+    include_component_means: bool = False
+    # Stage 2's candidates and planner (the paper's: CAP, CAP + FDE); the others are the
+    # evaluation's baselines.
+    proposal: Proposal = Proposal.CAP
+    stage2: Stage2 = Stage2.CAP_FDE
     # Rounds of num_samples CAP samples drawn before a step gives up on stage 2 and
     # falls back to a greedy push (all candidates can be unusable near the table edge).
     sample_rounds: int = 3
@@ -74,6 +94,11 @@ class PlannerConfig:
     # m: pushes may start and end this far past the table edge (as the sim allows), to
     # turn an object that overhangs it.
     pusher_reach_beyond_table: float = 0.03
+
+    def __post_init__(self):
+        # Accept the enums' values ('uniform', 'greedy') as well as their members.
+        object.__setattr__(self, 'proposal', Proposal(self.proposal))
+        object.__setattr__(self, 'stage2', Stage2(self.stage2))
 
 
 @dataclasses.dataclass
@@ -174,16 +199,23 @@ class TwoStagePlanner:
         clock = StageClock(timings)
         vcom = np.asarray(features.vcom, dtype=float)
         subgoal = subgoal_change(vcom, yaw, target_xy, target_yaw, cfg)
-        subgoal_mask = transform_mask(mask, self.camera, subgoal[0], subgoal[1], subgoal[2], vcom, self.plane_z)
-        crops = torch.as_tensor(self.crop(mask, subgoal_mask, vcom)[None])
-        clock.lap('subgoal mask + crop')
         pcom_rel = (np.asarray(pcom, dtype=float) - vcom)[None]
-        cap = self.bundle.cap
-        mixture = cap.model(crops_tensor(crops), cap.normalizer.normalize('pcom_rel', as_tensor(pcom_rel)))
-        sampled = mixture.sample(num_samples, generator=generator)[0]
-        if cfg.include_component_means:
-            sampled = torch.cat([sampled, mixture.component_means()[0][0]])
-        action_rel = cap.normalizer.denormalize('action_rel', sampled).double().numpy()
+        if cfg.proposal == Proposal.UNIFORM:
+            # No masks needed. numpy draws, seeded from the episode's generator.
+            rng = np.random.default_rng(int(torch.randint(2 ** 62, (1,), generator=generator)))
+            starts, ends = contour_pushes(features.contour, num_samples, rng, cfg.push_length,
+                                          pusher_radius=cfg.pusher_radius)
+            action_rel = np.hstack([starts, ends]) - np.tile(vcom, 2)
+        else:
+            subgoal_mask = transform_mask(mask, self.camera, subgoal[0], subgoal[1], subgoal[2], vcom, self.plane_z)
+            crops = torch.as_tensor(self.crop(mask, subgoal_mask, vcom)[None])
+            clock.lap('subgoal mask + crop')
+            cap = self.bundle.cap
+            mixture = cap.model(crops_tensor(crops), cap.normalizer.normalize('pcom_rel', as_tensor(pcom_rel)))
+            sampled = mixture.sample(num_samples, generator=generator)[0]
+            if cfg.include_component_means:
+                sampled = torch.cat([sampled, mixture.component_means()[0][0]])
+            action_rel = cap.normalizer.denormalize('action_rel', sampled).double().numpy()
         clock.lap('CAP forward + sampling')
         actions = action_rel + np.tile(vcom, 2)
         starts, ends = actions[:, :2], actions[:, 2:]

@@ -14,12 +14,12 @@ PACKAGE_VERSION = "0.1.0"
 
 
 @functools.lru_cache(maxsize=1)
-def code_version() -> str:
-    """`"<package version>+g<short commit>[.dirty]"` in a git checkout, else the package version."""
+def git_state() -> dict | None:
+    """{'commit': full hash, 'clean': no tracked file modified} of the source checkout, or None."""
     here = pathlib.Path(__file__).resolve().parent
     try:
         commit = subprocess.run(
-            ["git", "-C", str(here), "rev-parse", "--short", "HEAD"],
+            ["git", "-C", str(here), "rev-parse", "HEAD"],
             capture_output=True, text=True, timeout=5, check=True,
         ).stdout.strip()
         dirty = subprocess.run(
@@ -27,7 +27,13 @@ def code_version() -> str:
             capture_output=True, text=True, timeout=5, check=True,
         ).stdout.strip()
     except (OSError, subprocess.SubprocessError):
+        return None
+    return {"commit": commit, "clean": not dirty} if commit else None
+
+
+def code_version() -> str:
+    """`"<package version>+g<short commit>[.dirty]"` in a git checkout, else the package version."""
+    state = git_state()
+    if state is None:
         return PACKAGE_VERSION
-    if not commit:
-        return PACKAGE_VERSION
-    return f"{PACKAGE_VERSION}+g{commit}" + (".dirty" if dirty else "")
+    return f"{PACKAGE_VERSION}+g{state['commit'][:7]}" + ("" if state["clean"] else ".dirty")

@@ -6,7 +6,8 @@ that "a random pose" and "a random PCOM" mean the same everywhere.
 import math
 
 import numpy as np
-from shapely.geometry import Point, Polygon
+from shapely import constrained_delaunay_triangles
+from shapely.geometry import Polygon, box
 
 TABLE_HALF_SIZE = 0.3        # m
 POSITION_RANGE = 0.28        # m: paper §IV samples positions in [-0.28, 0.28]
@@ -47,17 +48,36 @@ def random_pose(polygon, rng, position_range=POSITION_RANGE, yaw=None, max_tries
                      f'on the table after {max_tries} tries; use a smaller range')
 
 
-def random_pcom_offset(polygon, rng, box_fraction=PCOM_BOX_FRACTION, max_tries=200,
-                       min_edge_distance=PCOM_MIN_EDGE_DISTANCE):
-    """A PCOM offset (object frame, relative to VCOM) uniform in the box of
-    `box_fraction` times the bounding box, about its centre, inside the polygon and at
-    least `min_edge_distance` from its outline."""
+def pcom_region(polygon, box_fraction=PCOM_BOX_FRACTION, min_edge_distance=PCOM_MIN_EDGE_DISTANCE):
+    """Where a PCOM may lie (object frame): inside the polygon at least
+    `min_edge_distance` from its outline, and within the box of `box_fraction` times its
+    bounding box about the box's centre (paper §IV). A Shapely geometry, maybe empty."""
     polygon = np.asarray(polygon, dtype=float)
     low, high = polygon.min(axis=0), polygon.max(axis=0)
     centre, half = (low + high) / 2, (high - low) / 2 * box_fraction
-    shape = Polygon(polygon)
-    for _ in range(max_tries):
-        offset = centre + rng.uniform(-half, half)
-        if shape.contains(Point(offset)) and shape.exterior.distance(Point(offset)) >= min_edge_distance:
-            return float(offset[0]), float(offset[1])
-    return 0.0, 0.0
+    inner = Polygon(polygon).buffer(-min_edge_distance, join_style='mitre')
+    return inner.intersection(box(*(centre - half), *(centre + half)))
+
+
+def random_pcom_offset(polygon, rng, box_fraction=PCOM_BOX_FRACTION, min_edge_distance=PCOM_MIN_EDGE_DISTANCE):
+    """A PCOM offset (object frame, relative to VCOM) uniform over `pcom_region`.
+
+    Drawn from the region directly (a triangle chosen by area, then a uniform point in
+    it), so thin or hooked polygons, whose region is a small part of the box, get the
+    same uniform density as any other; a polygon with no region is refused.
+    """
+    region = pcom_region(polygon, box_fraction, min_edge_distance)
+    triangles = [np.asarray(t.exterior.coords)[:3] for t in constrained_delaunay_triangles(region).geoms] \
+        if region.area > 0 else []
+    if not triangles:
+        raise ValueError(f'pcom_offset: this polygon has no point at least {min_edge_distance * 1000:.1f} mm '
+                         f'inside its outline within {box_fraction:g} of its bounding box; nowhere to put a PCOM')
+    triangles = np.asarray(triangles)                       # (T, 3, 2)
+    edges_1, edges_2 = triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0]
+    areas = np.abs(edges_1[:, 0] * edges_2[:, 1] - edges_1[:, 1] * edges_2[:, 0])
+    chosen = int(rng.choice(len(triangles), p=areas / areas.sum()))
+    u, v = rng.uniform(size=2)
+    if u + v > 1:                                           # reflect into the triangle
+        u, v = 1 - u, 1 - v
+    offset = triangles[chosen, 0] + u * edges_1[chosen] + v * edges_2[chosen]
+    return float(offset[0]), float(offset[1])

@@ -9,7 +9,10 @@ Two disjoint sets ship with the package:
 * ``TRAINING_SHAPES`` (9): the shapes the dataset is collected on (the paper's Fig. 5
   has nine training objects);
 * ``NOVEL_SHAPES`` (7, ``object1`` .. ``object7``): never seen in training, used to
-  evaluate (the paper's Tables I-III), areas 14-60 cm^2.
+  evaluate (the paper's Tables I-III), areas 14-60 cm^2: the evaluation's TEST split,
+  run to report, never to tune (docs/evaluation.md);
+* ``DEV_SHAPES`` (7, ``dev_*``): never seen in training either, and not the novel ones:
+  the evaluation's development split, on which planner settings are tuned.
 
 No shape has a rotational symmetry, so an object's orientation is observable from its
 mask (a square would be ambiguous every 90 degrees, a rectangle every 180).
@@ -151,17 +154,34 @@ _NOVEL_CM = {
 }
 
 
+# The development split's shapes: the same size range as the novel ones (17-58 cm^2),
+# three non-convex, none rotationally symmetric, none a scaled training or novel shape.
+_DEV_CM = {
+    "dev_wedge": [(0, 0), (8, 0), (8, 1.5), (0, 4)],                         # 22 cm^2
+    "dev_thin_triangle": [(0, 0), (9, 1), (2, 4)],                           # 17
+    "dev_notched_block": [(0, 0), (8, 0), (8, 5), (5, 5), (4, 3), (3, 5),
+                          (0, 5)],                                           # 38
+    "dev_hook": [(0, 0), (8, 0), (8, 6), (4, 6), (4, 4.5), (6, 4.5), (6, 3),
+                 (0, 3)],                                                    # 33
+    "dev_pentagon": [(0, 0), (5, 0), (6, 4), (2.5, 7), (-0.5, 4)],           # 32.8
+    "dev_big_quad": [(0, 0), (10, -1), (9, 4.5), (1, 6.5)],                  # 54
+    "dev_cross": [(2, 0), (3.5, 0), (3.5, 2), (7, 2), (7, 4), (3.5, 4),
+                  (3.5, 5), (2, 5), (2, 4), (0, 4), (0, 2), (2, 2)],         # 18.5
+}
+
+
 def _build(table: Dict[str, list]) -> Dict[str, np.ndarray]:
     return {name: centred(np.asarray(v, float) * _CM) for name, v in table.items()}
 
 
 TRAINING_SHAPES: Dict[str, np.ndarray] = _build(_TRAINING_CM)
 NOVEL_SHAPES: Dict[str, np.ndarray] = _build(_NOVEL_CM)
-ALL_SHAPES: Dict[str, np.ndarray] = {**TRAINING_SHAPES, **NOVEL_SHAPES}
+DEV_SHAPES: Dict[str, np.ndarray] = _build(_DEV_CM)
+ALL_SHAPES: Dict[str, np.ndarray] = {**TRAINING_SHAPES, **NOVEL_SHAPES, **DEV_SHAPES}
 
 
 def get_shape(name: str) -> np.ndarray:
-    """The polygon (a copy) of a shipped shape, training or novel."""
+    """The polygon (a copy) of a shipped shape: training, novel or development."""
     try:
         return ALL_SHAPES[name].copy()
     except KeyError:

@@ -28,6 +28,7 @@ from push_perception.contacts import contact_features
 from push_perception.observation import Perceiver
 from push_planner.dataset.card import write_dataset_card
 from push_planner.parallel import imap_in_workers
+from push_planner.proposals import APPROACH_ANGLE, GAP_RANGE, PUSH_LENGTH, contour_pushes
 from push_planner.dataset.format import MAX_PUSHES, MIN_PUSHES, DatasetReader, DatasetWriter, Sequence
 from push_planner.version import code_version
 from push_sim import scenes, shapes
@@ -40,12 +41,12 @@ PAPER_SEQUENCES = 57_000
 class CollectionConfig:
     """How scenes and pushes are drawn. Defaults follow paper §IV where it says."""
 
-    push_length: float = 0.025          # m (paper: 2.5 cm)
+    push_length: float = PUSH_LENGTH    # m (paper: 2.5 cm)
     scale_range: tuple = (0.8, 1.25)    # random object size
     aspect_range: tuple = (0.75, 1.33)  # random ratio of its dimensions (log-uniform)
     position_range: float = 0.25        # m: initial VCOM in [-r, r]^2 (sequences end at the edge)
-    approach_angle: float = math.radians(60)   # push direction within this of the inward normal
-    gap_range: tuple = (0.001, 0.012)   # m between pusher disc and contour at the start
+    approach_angle: float = APPROACH_ANGLE     # push direction within this of the inward normal
+    gap_range: tuple = GAP_RANGE        # m between pusher disc and contour at the start
     min_pose_change: tuple = (5e-4, math.radians(0.3))  # (m, rad): below both, "no change"
     # rad: an object tilted more than this has tipped onto its side (PyBullet does that
     # to ~2 % of scenes, at spawn or on a push; flat objects stay below 0.1 deg), so its
@@ -74,26 +75,10 @@ def perceive(perceiver, image):
 
 
 def sample_push(contour, rng, config, table_half):
-    """A random push of `config.push_length` that the perceived contour says will touch.
-
-    A contact point is drawn uniformly along the contour; the push runs toward the
-    object within `approach_angle` of the inward normal there, starting a random gap
-    before the contour. Uniform contact points cover pushes near corners and edges
-    (which rotate) as well as pushes through the middle (which translate).
-    """
-    closed = np.vstack([contour, contour[:1]])
-    edges = np.diff(closed, axis=0)
-    lengths = np.hypot(edges[:, 0], edges[:, 1])
-    cumulative = np.concatenate([[0.0], np.cumsum(lengths)])
-    where = rng.uniform(0, cumulative[-1])
-    edge = min(int(np.searchsorted(cumulative, where, side='right')) - 1, len(edges) - 1)
-    point = closed[edge] + edges[edge] * (where - cumulative[edge]) / max(lengths[edge], 1e-12)
-    outward = np.array([edges[edge, 1], -edges[edge, 0]]) / max(lengths[edge], 1e-12)  # CCW contour
-    angle = math.atan2(-outward[1], -outward[0]) + rng.uniform(-config.approach_angle, config.approach_angle)
-    direction = np.array([math.cos(angle), math.sin(angle)])
-    gap = rng.uniform(*config.gap_range)
-    start = point - direction * (gap + 0.005 + 0.002)   # pusher radius + margin + gap
-    end = start + direction * config.push_length
+    """A random push of `config.push_length` that the perceived contour says will touch
+    (push_planner.proposals.contour_pushes, one at a time), or None."""
+    starts, ends = contour_pushes(contour, 1, rng, config.push_length, config.approach_angle, config.gap_range)
+    start, end = starts[0], ends[0]
     if np.any(np.abs(start) > table_half) or np.any(np.abs(end) > table_half):
         return None
     contact = contact_features(contour, start[None], end[None])

@@ -1,14 +1,15 @@
-"""Closed-loop pushing experiments of paper §IV, in-process, on the 7 novel shapes.
+"""Closed-loop pushing experiments of paper §IV, in-process.
 
 Experiment `full` (Table I / Fig. 7): initial and target positions random in
 [-0.28, 0.28] m, a 180 degree reorientation, stage 1 then at most 20 stage-2 pushes.
 Experiments `rotate` (Table II / Fig. 8) and `translate` (Table III / Fig. 9): stage 2
 only, the object at the table centre rotated 180 degrees in place, or moved from a
 random position to the centre keeping its orientation. Success is judged by ground
-truth: within 5 cm and 10 degrees. The same trial index gives the same scene (pose,
-PCOM, target) for every configuration and sample count, as in the paper.
+truth: within 5 cm and 10 degrees. Trials come from a split (trials.py): the same trial
+index gives the same scene for every configuration and sample count, as in the paper.
 
     python -m push_planner.evaluation.closed_loop --experiment full --samples 50 --trials 20
+    (the dev split; `python -m push_planner.evaluation.reproduce` runs the whole evaluation)
 """
 import argparse
 import dataclasses
@@ -21,39 +22,16 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from push_planner.parallel import imap_in_workers
-from push_planner.episode import Goal, Mode, run_episode
+from push_planner.episode import Mode, Stage, run_episode
 from push_planner.models.bundle import load_bundle
+from push_planner.parallel import imap_in_workers
 from push_planner.planner import Configuration, TwoStagePlanner
 from push_planner.world_environment import WorldEnvironment
-from push_sim import scenes, shapes
+from push_planner.evaluation.trials import SPLITS, Trial, check_seed, make_trial  # noqa: F401 (re-exported)
+from push_planner.evaluation.variants import Variant
 from push_sim.world import PushWorld, WorldConfig
 
 EXPERIMENTS = {'full': Mode.FULL, 'rotate': Mode.ROTATE, 'translate': Mode.TRANSLATE}
-
-
-@dataclasses.dataclass(frozen=True)
-class Trial:
-    shape: str
-    index: int
-    pose: tuple
-    pcom_offset: tuple
-    target_xy: tuple
-
-
-def make_trial(shape, index, mode, seed=0):
-    """The scene of trial `index` for `shape`: deterministic in (seed, shape, index)."""
-    rng = np.random.default_rng([seed, sorted(shapes.NOVEL_SHAPES).index(shape), index])
-    polygon = shapes.get_shape(shape)
-    pcom = scenes.random_pcom_offset(polygon, rng)
-    if mode == Mode.ROTATE:
-        pose, target = (0.0, 0.0, float(rng.uniform(-math.pi, math.pi))), (0.0, 0.0)
-    elif mode == Mode.TRANSLATE:
-        pose, target = scenes.random_pose(polygon, rng), (0.0, 0.0)
-    else:
-        pose = scenes.random_pose(polygon, rng)
-        target = tuple(float(v) for v in rng.uniform(-scenes.POSITION_RANGE, scenes.POSITION_RANGE, 2))
-    return Trial(shape, index, pose, pcom, target)
 
 
 def ground_truth_errors(world, trial, goal, start_yaw):
@@ -63,18 +41,31 @@ def ground_truth_errors(world, trial, goal, start_yaw):
     return math.hypot(x - target_xy[0], y - target_xy[1]), abs(math.remainder(yaw - start_yaw - rotation, 2 * math.pi))
 
 
-def run_trial(world, environment, planner, trial, goal, seed):
-    """One episode; returns a plain dict (success by ground truth, steps, errors)."""
+def run_trial(world, environment, planner, trial, goal, seed=None):
+    """One episode; returns a plain dict: success by ground truth, pushes, errors, and
+    under 'timing' the only fields that differ between two runs of the same trial."""
+    started = time.perf_counter()
     world.reset(trial.shape, pose=trial.pose, pcom_offset=trial.pcom_offset)
     start_yaw = world.object_pose()[2]
     environment.start()
-    result = run_episode(environment, planner, dataclasses.replace(goal, target_xy=trial.target_xy), seed=seed)
+    goal = dataclasses.replace(goal, target_xy=trial.target_xy)
+    result = run_episode(environment, planner, goal, seed=trial.episode_seed if seed is None else seed)
     position, orientation = ground_truth_errors(world, trial, goal, start_yaw)
     success = position <= goal.position_tolerance and orientation <= goal.orientation_tolerance
+    stage2 = [s for s in result.steps if s.stage == Stage.CAP_FDE]
+    valid = [float(np.mean(s.decision.valid)) for s in stage2
+             if s.decision is not None and s.decision.valid is not None]
     return {'shape': trial.shape, 'trial': trial.index, 'success': bool(success),
             'planner_success': result.success, 'stage1_steps': result.stage1_steps,
             'stage2_steps': result.stage2_steps, 'position_error': position,
-            'orientation_error_deg': math.degrees(orientation), 'message': result.message}
+            'orientation_error_deg': math.degrees(orientation), 'message': result.message,
+            'start_distance': math.hypot(trial.pose[0] - trial.target_xy[0], trial.pose[1] - trial.target_xy[1]),
+            'stage2_fallbacks': sum(s.fallback for s in stage2),
+            'valid_fraction_mean': float(np.mean(valid)) if valid else None,
+            'timing': {'stage2_decision_ms': [round(s.decision_seconds * 1e3, 3) for s in stage2],
+                       'stage1_decision_ms': [round(s.decision_seconds * 1e3, 3) for s in result.steps
+                                              if s.stage == Stage.GREEDY],
+                       'episode_s': round(time.perf_counter() - started, 3)}}
 
 
 _worker = {}
@@ -85,8 +76,7 @@ def _init(weights, world_config):
     world = PushWorld(world_config)
     bundle = load_bundle(weights)
     environment = WorldEnvironment(world, bundle)
-    _worker.update(world=world, environment=environment,
-                   planner=TwoStagePlanner(bundle, environment.perceiver.camera))
+    _worker.update(world=world, environment=environment, bundle=bundle, planners={})
 
 
 def torch_threads():
@@ -94,24 +84,42 @@ def torch_threads():
     torch.set_num_threads(1)
 
 
+def _planner_for(config):
+    planners = _worker['planners']
+    if config not in planners:
+        planners[config] = TwoStagePlanner(_worker['bundle'], _worker['environment'].perceiver.camera, config)
+    return planners[config]
+
+
 def _run(job):
-    trial, goal, seed = job
-    return run_trial(_worker['world'], _worker['environment'], _worker['planner'], trial, goal, seed)
+    tag, trial, goal, config = job
+    return tag, run_trial(_worker['world'], _worker['environment'], _planner_for(config), trial, goal)
 
 
-def evaluate(experiment='full', num_samples=50, trials=20, configuration=Configuration.PROPOSED,
-             shapes_to_run=None, seed=0, processes=None, weights=None, world_config=None, progress=True):
-    """Run the experiment; returns the list of per-trial dicts."""
-    mode = EXPERIMENTS[experiment]
-    goal = Goal(mode=mode, target_rotation=0.0 if mode == Mode.TRANSLATE else math.pi,
-                num_samples=num_samples, configuration=configuration)
+def run_jobs(jobs, processes, weights=None, world_config=None):
+    """Yield (tag, result) for each (tag, trial, goal, planner_config) job, in order."""
+    yield from imap_in_workers(_run, jobs, processes, _init, (weights, world_config or WorldConfig()))
+
+
+def trials_for(experiment, split='dev', trials=20, shapes_to_run=None, seed=None):
+    """The split's trials of an experiment, shape by shape."""
+    seed = SPLITS[split].seed if seed is None else seed
+    check_seed(split, seed)
+    names = shapes_to_run or SPLITS[split].shapes
+    return [make_trial(name, i, EXPERIMENTS[experiment], seed) for name in names for i in range(trials)]
+
+
+def evaluate(experiment='full', variant=Variant(), trials=20, split='dev', shapes_to_run=None, seed=None,
+             processes=None, weights=None, world_config=None, progress=True):
+    """Run one experiment with one variant; returns the list of per-trial dicts."""
+    goal = variant.goal(EXPERIMENTS[experiment])
     goal.validate()
-    names = shapes_to_run or sorted(shapes.NOVEL_SHAPES)
-    jobs = [(make_trial(name, i, mode, seed), goal, seed * 100_003 + i) for name in names for i in range(trials)]
+    config = variant.planner_config()
+    jobs = [(None, trial, goal, config) for trial in trials_for(experiment, split, trials, shapes_to_run, seed)]
     processes = processes or os.cpu_count() or 1
-    return list(tqdm(imap_in_workers(_run, jobs, processes, _init, (weights, world_config or WorldConfig())),
-                     total=len(jobs), desc=f'{experiment} N={num_samples}', disable=not progress,
-                     dynamic_ncols=True))
+    return [result for _, result in tqdm(run_jobs(jobs, processes, weights, world_config), total=len(jobs),
+                                         desc=f'{experiment} {variant.key}', disable=not progress,
+                                         dynamic_ncols=True)]
 
 
 def summarise(results):
@@ -120,7 +128,8 @@ def summarise(results):
     for name in sorted({r['shape'] for r in results}):
         rows = [r for r in results if r['shape'] == name]
         steps = [r['stage2_steps'] for r in rows if r['success']]
-        table[name] = {'trials': len(rows), 'success_rate': sum(r['success'] for r in rows) / len(rows),
+        table[name] = {'trials': len(rows), 'successes': sum(r['success'] for r in rows),
+                       'success_rate': sum(r['success'] for r in rows) / len(rows),
                        'stage2_steps_median': float(np.median(steps)) if steps else None,
                        'stage2_steps_p10': float(np.percentile(steps, 10)) if steps else None,
                        'stage2_steps_p90': float(np.percentile(steps, 90)) if steps else None,
@@ -129,11 +138,11 @@ def summarise(results):
 
 
 def format_table(table, title):
-    lines = [title, f'{"shape":<10} {"trials":>6} {"success":>8} {"steps p10/med/p90":>18} {"stage1":>7}']
+    lines = [title, f'{"shape":<18} {"trials":>6} {"success":>8} {"steps p10/med/p90":>18} {"stage1":>7}']
     for name, row in table.items():
         steps = ('-' if row['stage2_steps_median'] is None else
                  f'{row["stage2_steps_p10"]:.0f}/{row["stage2_steps_median"]:.0f}/{row["stage2_steps_p90"]:.0f}')
-        lines.append(f'{name:<10} {row["trials"]:>6} {row["success_rate"]:>8.2f} {steps:>18} '
+        lines.append(f'{name:<18} {row["trials"]:>6} {row["success_rate"]:>8.2f} {steps:>18} '
                      f'{row["stage1_steps_mean"]:>7.1f}')
     return '\n'.join(lines)
 
@@ -142,29 +151,40 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument('--experiment', choices=sorted(EXPERIMENTS), default='full')
-    parser.add_argument('--samples', type=int, nargs='+', default=[50], help='CAP samples per stage-2 step')
+    parser.add_argument('--samples', type=int, nargs='+', default=[50], help='CAP samples per stage-2 step (N)')
     parser.add_argument('--configuration', choices=[c.name.lower() for c in Configuration], nargs='+',
                         default=['proposed'])
+    parser.add_argument('--component-means', action='store_true',
+                        help="add CAP's 8 component means to the N samples (an extension, not the paper's N)")
+    parser.add_argument('--split', choices=sorted(SPLITS), default='dev',
+                        help='dev: tune here; test: the novel shapes, report only (docs/evaluation.md)')
     parser.add_argument('--trials', type=int, default=20, help='trials per shape (paper: 100)')
-    parser.add_argument('--shapes', nargs='+', default=None, help='novel shapes (default: all 7)')
-    parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--shapes', nargs='+', default=None, help="a subset of the split's shapes (default: all)")
+    parser.add_argument('--seed', type=int, default=None, help="default: the split's seed")
     parser.add_argument('--processes', type=int, default=None)
     parser.add_argument('--weights', default=None, help='directory with cap.pt, fde.pt, ppe.pt (default: shipped)')
     parser.add_argument('--out', default=None, help='write all results as JSON here')
     args = parser.parse_args(argv)
-    unknown = set(args.shapes or []) - set(shapes.NOVEL_SHAPES)
+    split = SPLITS[args.split]
+    unknown = set(args.shapes or []) - set(split.shapes)
     if unknown:
-        parser.error(f'--shapes: unknown {sorted(unknown)}; novel shapes are {sorted(shapes.NOVEL_SHAPES)}')
+        parser.error(f'--shapes: unknown {sorted(unknown)} in the {split.name} split; its shapes are '
+                     f'{list(split.shapes)}')
     if args.trials < 1:
         parser.error('--trials must be >= 1')
+    try:
+        check_seed(split.name, split.seed if args.seed is None else args.seed)
+    except ValueError as error:
+        parser.error(f'--{error}')
     report = {}
     for configuration in args.configuration:
         for samples in args.samples:
+            variant = Variant(Configuration[configuration.upper()], samples, component_means=args.component_means)
             started = time.monotonic()
-            results = evaluate(args.experiment, samples, args.trials, Configuration[configuration.upper()],
-                               args.shapes, args.seed, args.processes, args.weights)
+            results = evaluate(args.experiment, variant, args.trials, split.name, args.shapes, args.seed,
+                               args.processes, args.weights)
             table = summarise(results)
-            key = f'{args.experiment}/{configuration}/N={samples}'
+            key = f'{args.experiment}/{variant.key}'
             report[key] = {'table': table, 'results': results, 'seconds': time.monotonic() - started}
             print(format_table(table, f'{key} ({time.monotonic() - started:.0f} s)'))
     if args.out:

@@ -1,0 +1,100 @@
+"""Paper Fig. 10: FDE's pose-change error with PCOM and with VCOM on a held-out set.
+
+The held-out set is collected afresh by the dataset collector (the training shapes,
+the paper's §IV distribution) with its own seed, `HELDOUT_SEED`, so none of its
+sequences was trained on. Three series: FDE trained and evaluated with the true PCOM
+(`fde.pt`), FDE trained and evaluated with PCOM at VCOM (`fde_vcom.pt`, the paper's
+comparison), and `fde.pt` fed VCOM in place of PCOM. Each is stored as its mean and
+its percentiles 0..100, in OUT/cells/fig10-fde.json with its provenance.
+
+    python -m push_planner.evaluation.fde_accuracy --out docs/results [--sequences 2000]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import sys
+import time
+
+import numpy as np
+
+from push_planner.dataset.collect import collect
+from push_planner.dataset.format import DatasetReader
+from push_planner.dataset.transitions import build_transitions
+from push_planner.metrics import fde_error_arrays
+from push_planner.models.bundle import default_weights_dir
+from push_planner.models.checkpoint import load_model
+from push_planner.evaluation.provenance import now, run_record
+
+MODULE = 'push_planner.evaluation.fde_accuracy'
+HELDOUT_SEED = 57_001          # the training data used seed 0: another stream of scenes
+HELDOUT_SEQUENCES = 2000
+CELL_KEY = 'fig10-fde'
+SERIES = (('fde.pt', 'pcom', 'FDE with PCOM (fde.pt)'),
+          ('fde_vcom.pt', 'vcom', 'FDE with VCOM (fde_vcom.pt, trained with PCOM at VCOM)'),
+          ('fde.pt', 'vcom', 'fde.pt fed VCOM in place of PCOM'))
+PERCENTILES = list(range(101))
+
+
+def series_stats(values):
+    return {'mean': float(np.mean(values)), 'median': float(np.median(values)),
+            'percentiles': [float(v) for v in np.percentile(values, PERCENTILES)]}
+
+
+def run(out, sequences=HELDOUT_SEQUENCES, processes=None, weights=None, argv=(), progress=True):
+    """Collect (or resume) the held-out set under OUT/heldout_data, evaluate, write the cell file."""
+    out = pathlib.Path(out)
+    processes = processes or os.cpu_count() or 1
+    started = time.monotonic()
+    data = out / 'heldout_data'
+    collect(data, sequences, seed=HELDOUT_SEED, processes=processes, progress=progress)
+    reader = DatasetReader(data)
+    transitions = build_transitions(reader.load_all(), None)
+    weights_dir = pathlib.Path(weights) if weights else default_weights_dir()
+    series = []
+    for file, source, label in SERIES:
+        if not (weights_dir / file).is_file():
+            continue
+        model, normalizer, _ = load_model(weights_dir / file)
+        position_mm, orientation_deg = fde_error_arrays(model, normalizer, transitions, source)
+        series.append({'weights': file, 'pcom_input': source, 'label': label, 'count': int(len(position_mm)),
+                       'position_mm': series_stats(position_mm), 'orientation_deg': series_stats(orientation_deg)})
+    document = {
+        'cell': {'key': CELL_KEY, 'table': 'fig10', 'label': 'FDE pose-change error on a held-out set'},
+        'context': {'heldout_seed': HELDOUT_SEED, 'sequences': sequences,
+                    'stored_sequences': len(reader), 'pushes': int(len(transitions))},
+        'provenance': {'runs': [run_record(MODULE if not argv else 'push_planner.evaluation.reproduce',
+                                           list(argv), processes, weights)],
+                       'finished': now(), 'seconds': round(time.monotonic() - started, 1),
+                       'reproduce_command': f'python -m {MODULE} --sequences {sequences} --out DIR',
+                       'dataset_code_version': reader.metadata.get('code_version')},
+        'series': series,
+    }
+    path = out / 'cells' / f'{CELL_KEY}.json'
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(document, indent=1) + '\n')
+    return path
+
+
+def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument('--out', required=True, help='results folder')
+    parser.add_argument('--sequences', type=int, default=HELDOUT_SEQUENCES, help='held-out sequences to collect')
+    parser.add_argument('--processes', type=int, default=None)
+    parser.add_argument('--weights', default=None, help='directory with fde.pt and fde_vcom.pt (default: shipped)')
+    args = parser.parse_args(argv)
+    if args.sequences < 1:
+        parser.error('--sequences must be >= 1')
+    path = run(args.out, args.sequences, args.processes, args.weights)
+    for row in json.loads(path.read_text())['series']:
+        print(f'{row["label"]}: position {row["position_mm"]["mean"]:.2f} mm, orientation '
+              f'{row["orientation_deg"]["mean"]:.2f} deg (mean over {row["count"]} pushes)')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

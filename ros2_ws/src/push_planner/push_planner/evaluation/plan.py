@@ -1,0 +1,44 @@
+"""The evaluation's plan: its cells (one experiment x one planning variant), in order.
+
+* Table I / Fig. 7: experiment `full`, the proposed model at N = 3, 10, 50, ..., 500;
+* Tables II and III / Figs. 8 and 9: `rotate` and `translate`, the proposed model and
+  test models 1-3 at N = 50;
+* baselines on `full`: uniform pushes around the perceived contour + FDE at N = 50, 200,
+  1000 (Push-Net-style sampling), and stage 1 alone continued to the end;
+* an extension row: the proposed model with CAP's component means added to N = 50.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+from push_planner.evaluation.variants import Variant
+from push_planner.planner import Configuration, Proposal, Stage2
+
+TABLE1_SAMPLES = (3, 10, 50, 100, 200, 300, 400, 500)     # paper Table I's columns
+PAPER_TRIALS = 100                                          # per shape and cell (paper §IV)
+UNIFORM_SAMPLES = (50, 200, 1000)
+
+
+@dataclasses.dataclass(frozen=True)
+class Cell:
+    table: str          # 'table1', 'table2', 'table3', 'baselines', 'extensions'
+    experiment: str     # closed_loop.EXPERIMENTS
+    variant: Variant
+
+    @property
+    def key(self):
+        return f'{self.experiment}-{self.variant.key}'
+
+
+def all_cells():
+    """Every cell of the evaluation, in the order they run (the paper's tables first)."""
+    cells = [Cell('table1', 'full', Variant(num_samples=n)) for n in TABLE1_SAMPLES]
+    for table, experiment in (('table2', 'rotate'), ('table3', 'translate')):
+        cells += [Cell(table, experiment, Variant(configuration=c)) for c in Configuration]
+    cells += [Cell('baselines', 'full', Variant(num_samples=n, proposal=Proposal.UNIFORM)) for n in UNIFORM_SAMPLES]
+    cells.append(Cell('baselines', 'full', Variant(stage2=Stage2.GREEDY)))
+    cells.append(Cell('extensions', 'full', Variant(component_means=True)))
+    return cells
+
+
+CELLS = {cell.key: cell for cell in all_cells()}

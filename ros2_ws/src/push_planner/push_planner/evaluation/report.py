@@ -1,0 +1,307 @@
+"""The evaluation report: Markdown tables beside the paper's numbers, and the figures.
+
+Reads OUT/cells/*.json (written by reproduce) and writes OUT/REPORT.md and
+OUT/fig7_full_steps.png, fig8_rotate_steps.png, fig9_translate_steps.png,
+fig10_fde_errors.png. Every number in them comes from those files.
+
+    python -m push_planner.evaluation.report --results docs/results
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import pathlib
+import sys
+
+import numpy as np
+
+from push_planner.evaluation import paper_results
+from push_planner.evaluation.plan import CELLS
+
+Z_95 = 1.959964
+
+
+def wilson_interval(successes, trials, z=Z_95):
+    """95 % Wilson score interval of a success rate."""
+    if trials == 0:
+        return math.nan, math.nan
+    p = successes / trials
+    centre = (p + z * z / (2 * trials)) / (1 + z * z / trials)
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / (1 + z * z / trials)
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def load_cells(results):
+    """{key: cell document}, in the plan's order (then any others by name)."""
+    cells = {}
+    for path in sorted(pathlib.Path(results, 'cells').glob('*.json')):
+        document = json.loads(path.read_text())
+        cells[document['cell']['key']] = document
+    order = {key: k for k, key in enumerate(CELLS)}
+    return dict(sorted(cells.items(), key=lambda item: (order.get(item[0], len(order)), item[0])))
+
+
+def row_key(cell):
+    """Table I rows are keyed by N, Tables II/III by configuration."""
+    variant = cell['cell']['variant']
+    return variant['num_samples'] if cell['cell']['table'] == 'table1' else variant['configuration']
+
+
+def pooled(trials):
+    return sum(t['success'] for t in trials), len(trials)
+
+
+def steps_text(trials, field='stage2_steps'):
+    steps = [t[field] for t in trials if t['success']]
+    if not steps:
+        return '–'
+    p10, median, p90 = np.percentile(steps, [10, 50, 90])
+    return f'{median:.0f} ({p10:.0f}–{p90:.0f})'
+
+
+def rate_row(label, trials, paper):
+    successes, count = pooled(trials)
+    low, high = wilson_interval(successes, count)
+    rate = successes / count
+    paper_text = '–' if paper is None else f'{paper:.2f}'
+    diff = '–' if paper is None else f'{rate - paper:+.2f}'
+    stage1 = np.mean([t['stage1_steps'] for t in trials])
+    return (f'| {label} | {count} | {rate:.2f} | {low:.2f}–{high:.2f} | {paper_text} | {diff} | '
+            f'{steps_text(trials)} | {stage1:.1f} |')
+
+
+RATE_HEADER = ['| | trials | success | 95 % Wilson | paper | difference | stage-2 pushes of successes, '
+               'median (p10–p90) | stage-1 pushes, mean |', '| --- | --- | --- | --- | --- | --- | --- | --- |']
+
+
+def paper_table(cells, table, title, row_name):
+    """A compact matrix (ours / paper) and a detailed table per row key and shape."""
+    chosen = [c for c in cells.values() if c['cell']['table'] == table]
+    if not chosen:
+        return [f'## {title}', '', '(not run yet)', '']
+    shapes = sorted({t['shape'] for c in chosen for t in c['trials']})
+    lines = [f'## {title}', '', f'Success rate, ours / paper ({chosen[0]["context"]["trials"]} trials per shape '
+             f'and {row_name}, paper 100; split `{chosen[0]["context"]["split"]}`):', '',
+             f'| {row_name} | ' + ' | '.join(shapes) + ' | pooled |', '| --- |' + ' --- |' * (len(shapes) + 1)]
+    for cell in chosen:
+        key = row_key(cell)
+        cols = []
+        for shape in shapes:
+            rows = [t for t in cell['trials'] if t['shape'] == shape]
+            paper = paper_results.paper_rate(table, key, shape)
+            cols.append(f'{pooled(rows)[0] / len(rows):.2f} / ' + ('–' if paper is None else f'{paper:.2f}'))
+        papers = [paper_results.paper_rate(table, key, s) for s in shapes]
+        paper_pool = None if None in papers else float(np.mean(papers))
+        s, n = pooled(cell['trials'])
+        cols.append(f'**{s / n:.2f}** / ' + ('–' if paper_pool is None else f'{paper_pool:.2f}'))
+        lines.append(f'| {cell["cell"]["label"]} | ' + ' | '.join(cols) + ' |')
+    lines += ['', 'In detail (the paper\'s pooled rate is the mean of its seven 100-trial rates):', '', *RATE_HEADER]
+    for cell in chosen:
+        key = row_key(cell)
+        papers = [paper_results.paper_rate(table, key, s) for s in shapes]
+        for shape in shapes:
+            rows = [t for t in cell['trials'] if t['shape'] == shape]
+            lines.append(rate_row(f'{cell["cell"]["label"]}: {shape}', rows, paper_results.paper_rate(table, key, shape)))
+        lines.append(rate_row(f'**{cell["cell"]["label"]}: pooled**', cell['trials'],
+                              None if None in papers else float(np.mean(papers))))
+    return lines + ['']
+
+
+def decision_ms(trials):
+    values = [v for t in trials for v in t['timing']['stage2_decision_ms']]
+    if not values:
+        return '–'
+    return f'{np.median(values):.2f} / {np.percentile(values, 90):.2f}'
+
+
+def comparison_table(cells, title, intro, keys):
+    lines = [f'## {title}', '', intro, '',
+             '| variant | experiment | trials | success | 95 % Wilson | stage-2 pushes of successes, median (p10–p90) '
+             '| final orientation error, median (deg) | stage-2 decision ms per step, median / p90 '
+             '| executable candidates (mean share) | greedy fallbacks per trial |',
+             '| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |']
+    for key in keys:
+        if key not in cells:
+            lines.append(f'| `{key}` | | | (not run yet) | | | | | | |')
+            continue
+        cell = cells[key]
+        trials = cell['trials']
+        s, n = pooled(trials)
+        low, high = wilson_interval(s, n)
+        valid = [t['valid_fraction_mean'] for t in trials if t['valid_fraction_mean'] is not None]
+        lines.append(f'| {cell["cell"]["label"]} | {cell["cell"]["experiment"]} | {n} | {s / n:.2f} | '
+                     f'{low:.2f}–{high:.2f} | {steps_text(trials)} | '
+                     f'{np.median([t["orientation_error_deg"] for t in trials]):.1f} | {decision_ms(trials)} | '
+                     f'{(f"{np.mean(valid):.2f}" if valid else "–")} | '
+                     f'{np.mean([t["stage2_fallbacks"] for t in trials]):.2f} |')
+    return lines + ['']
+
+
+def fig10_section(cells):
+    cell = cells.get('fig10-fde')
+    lines = ['## Fig. 10: FDE on a held-out set', '']
+    if cell is None:
+        return lines + ['(not run yet)', '']
+    context = cell['context']
+    lines += [f'{context["stored_sequences"]} sequences ({context["pushes"]} pushes) collected afresh with seed '
+              f'{context["heldout_seed"]} (the training data used seed 0; the training shapes, the paper\'s §IV '
+              'distribution). Mean (median) error of the predicted pose change:', '',
+              '| FDE input | position, mm | orientation, deg | paper: position, mm | paper: orientation, deg |',
+              '| --- | --- | --- | --- | --- |']
+    for row in cell['series']:
+        paper = paper_results.FIG10.get(row['pcom_input'] if row['weights'] != 'fde.pt' or
+                                        row['pcom_input'] == 'pcom' else None)
+        lines.append(f'| {row["label"]} | {row["position_mm"]["mean"]:.2f} ({row["position_mm"]["median"]:.2f}) | '
+                     f'{row["orientation_deg"]["mean"]:.2f} ({row["orientation_deg"]["median"]:.2f}) | '
+                     f'{paper["position_mm"] if paper else "–"} | {paper["orientation_deg"] if paper else "–"} |')
+    return lines + ['', '![Fig. 10](fig10_fde_errors.png)', '']
+
+
+def provenance_section(cells, results):
+    lines = ['## How these numbers were made', '']
+    runs = {}
+    for cell in cells.values():
+        for run in cell['provenance']['runs']:
+            runs.setdefault((run['command'], run['started']), run)
+    weights = {}
+    for run in runs.values():
+        weights.update(run['weights_sha256'])
+    commits = sorted({(r['code']['commit'], r['code']['clean']) for r in runs.values()}, key=str)
+    machines = sorted({(r['machine']['cpu_model'], r['machine']['cores'], r['machine']['processes'],
+                        r['machine']['torch_threads_per_process']) for r in runs.values()})
+    lines += [f'- code: ' + ', '.join(f'`{c}` ({"clean tree" if clean else "DIRTY tree"})' for c, clean in commits)]
+    lines += ['- weights (SHA-256): ' + ', '.join(f'`{k}` {v[:16]}…' for k, v in sorted(weights.items()))]
+    lines += [f'- machine: {m[0]}, {m[1]} cores, {m[2]} worker processes of {m[3]} torch thread(s)' for m in machines]
+    runs_file = pathlib.Path(results) / 'runs.json'
+    if runs_file.is_file():
+        for entry in json.loads(runs_file.read_text()):
+            lines.append(f'- run `{entry["command"]}`: started {entry["started"]}, {entry["elapsed_s"] / 60:.1f} min'
+                         f' wall, {entry["trials_run"]} trials run')
+    lines += ['', 'Each cell file in `cells/` holds its trials (per-trial JSON), its configuration and its '
+              'provenance; rerun one with `python -m push_planner.evaluation.reproduce --split SPLIT --trials T '
+              '--cells KEY --out THIS_FOLDER --verify`, which compares every trial field by field.', '',
+              '| cell | trials | worker time, min | run(s) |', '| --- | --- | --- | --- |']
+    for key, cell in cells.items():
+        if 'trials' in cell:
+            started = ', '.join(run['started'] for run in cell['provenance']['runs'])
+            lines.append(f'| `{key}` | {len(cell["trials"])} | {cell["provenance"]["worker_seconds"] / 60:.1f} | '
+                         f'{started} |')
+    return lines + ['']
+
+
+def box_figure(cells, table, path, title, group_label):
+    import matplotlib
+    matplotlib.use('Agg')
+    from matplotlib import pyplot as plt
+    chosen = [c for c in cells.values() if c['cell']['table'] == table]
+    if not chosen:
+        return None
+    shapes = sorted({t['shape'] for c in chosen for t in c['trials']})
+    width = 0.8 / len(chosen)
+    figure, axes = plt.subplots(figsize=(max(8, 1.4 * len(shapes) * max(1, len(chosen) / 4)), 4.2))
+    colours = plt.get_cmap('viridis')(np.linspace(0, 0.9, len(chosen)))
+    for k, cell in enumerate(chosen):
+        data = [[t['stage2_steps'] for t in cell['trials'] if t['shape'] == s and t['success']] or [np.nan]
+                for s in shapes]
+        positions = np.arange(len(shapes)) + (k - (len(chosen) - 1) / 2) * width
+        parts = axes.boxplot(data, positions=positions, widths=width * 0.85, whis=(10, 90), showfliers=False,
+                             patch_artist=True, manage_ticks=False)
+        for box in parts['boxes']:
+            box.set_facecolor(colours[k])
+        axes.plot([], [], 's', color=colours[k], label=str(row_key(cell)))
+    axes.set_xticks(np.arange(len(shapes)), shapes)
+    axes.set_ylabel('stage-2 pushes of successful trials')
+    axes.set_title(title + ' (whiskers: 10th and 90th percentiles)')
+    axes.legend(title=group_label, fontsize=8, ncol=min(len(chosen), 8), loc='upper right')
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+    return path
+
+
+def fig10_figure(cells, path):
+    cell = cells.get('fig10-fde')
+    if cell is None:
+        return None
+    import matplotlib
+    matplotlib.use('Agg')
+    from matplotlib import pyplot as plt
+    figure, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for axis, field, unit in ((axes[0], 'position_mm', 'position error, mm'),
+                              (axes[1], 'orientation_deg', 'orientation error, deg')):
+        stats = []
+        for row in cell['series']:
+            q = row[field]['percentiles']
+            stats.append({'med': q[50], 'q1': q[25], 'q3': q[75], 'whislo': q[10], 'whishi': q[90],
+                          'mean': row[field]['mean'], 'label': row['label'].split(' (')[0]})
+        axis.bxp(stats, showmeans=True, showfliers=False)
+        for k, row in enumerate(cell['series']):
+            paper = paper_results.FIG10.get(row['pcom_input']) if row['weights'] != 'fde.pt' or \
+                row['pcom_input'] == 'pcom' else None
+            if paper:
+                axis.plot(k + 1, paper[field], 'rx', markersize=9, label='paper mean' if k == 0 else None)
+        axis.set_ylabel(unit)
+        axis.tick_params(axis='x', labelsize=7)
+    axes[0].legend(fontsize=8)
+    figure.suptitle('FDE error on the held-out set (box 25–75 %, whiskers 10–90 %, triangle: mean)')
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+    return path
+
+
+BASELINE_KEYS = ('full-proposed-n50', 'full-uniform-fde-n50', 'full-uniform-fde-n200', 'full-uniform-fde-n1000',
+                 'full-stage1-only', 'rotate-no_fde-n50', 'translate-no_fde-n50')
+EXTENSION_KEYS = ('full-proposed-n50', 'full-proposed-n50-means')
+
+
+def render(results):
+    cells = load_cells(results)
+    trial_cells = {k: c for k, c in cells.items() if 'trials' in c}
+    any_cell = next(iter(trial_cells.values()), None)
+    split = any_cell['context']['split'] if any_cell else '?'
+    lines = ['# Evaluation report', '',
+             f'Generated by `python -m push_planner.evaluation.report` from the cell files in `cells/`. Split: '
+             f'**{split}** (docs/evaluation.md). Success is judged by ground truth: within 5 cm and 10° after at '
+             'most 20 stage-2 pushes (paper §IV). N is exactly N candidates from CAP.', '']
+    lines += paper_table(trial_cells, 'table1', 'Table I: push to a pose (experiment 1)', 'N')
+    lines += ['![Fig. 7](fig7_full_steps.png)', '']
+    lines += paper_table(trial_cells, 'table2', 'Table II: pure rotation', 'configuration')
+    lines += ['![Fig. 8](fig8_rotate_steps.png)', '']
+    lines += paper_table(trial_cells, 'table3', 'Table III: pure translation', 'configuration')
+    lines += ['![Fig. 9](fig9_translate_steps.png)', '']
+    lines += comparison_table(trial_cells, 'Baselines, same trials',
+                              'Does CAP need fewer samples than uniform sampling (the paper\'s claim)? Uniform '
+                              'pushes around the perceived contour (the collector\'s distribution) scored by FDE, '
+                              'stage 1 alone, and CAP without FDE (test model 3). Decision times are per stage-2 '
+                              'step, one torch thread per worker process.', BASELINE_KEYS)
+    lines += comparison_table(trial_cells, 'Extension: CAP\'s component means added to the N samples',
+                              'Not the paper\'s N: each step scores N + 8 candidates.', EXTENSION_KEYS)
+    lines += fig10_section(cells)
+    lines += provenance_section(trial_cells, results)
+    return '\n'.join(lines) + '\n', cells
+
+
+def write_report(results):
+    results = pathlib.Path(results)
+    text, cells = render(results)
+    box_figure(cells, 'table1', results / 'fig7_full_steps.png', 'Fig. 7: push to a pose, by N', 'N')
+    box_figure(cells, 'table2', results / 'fig8_rotate_steps.png', 'Fig. 8: pure rotation', 'configuration')
+    box_figure(cells, 'table3', results / 'fig9_translate_steps.png', 'Fig. 9: pure translation', 'configuration')
+    fig10_figure(cells, results / 'fig10_fde_errors.png')
+    path = results / 'REPORT.md'
+    path.write_text(text)
+    return path
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--results', required=True, help='folder written by reproduce')
+    args = parser.parse_args(argv)
+    print(f'report: {write_report(args.results)}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

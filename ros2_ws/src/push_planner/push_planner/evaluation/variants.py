@@ -1,0 +1,60 @@
+"""The evaluation's method side: a way of planning, run on the same trials as every other.
+
+A Variant is the paper's test-model configuration and sample count N, plus the
+switches of the baselines and extensions (where stage 2's candidates come from, what
+plans in stage 2, whether CAP's component means join the N samples). Its `key` names
+its rows and result files.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from push_planner.episode import Goal, Mode
+from push_planner.planner import Configuration, PlannerConfig, Proposal, Stage2
+
+
+@dataclasses.dataclass(frozen=True)
+class Variant:
+    configuration: Configuration = Configuration.PROPOSED
+    num_samples: int = 50
+    proposal: Proposal = Proposal.CAP
+    stage2: Stage2 = Stage2.CAP_FDE
+    component_means: bool = False
+
+    @property
+    def key(self):
+        """e.g. 'proposed-n50', 'known_pcom-n50', 'uniform-fde-n1000', 'stage1-only', 'proposed-n50-means'."""
+        if self.stage2 == Stage2.GREEDY:
+            return 'stage1-only'
+        if self.proposal == Proposal.UNIFORM:
+            return f'uniform-{"fde" if self.configuration != Configuration.NO_FDE else "random"}-n{self.num_samples}'
+        return (f'{self.configuration.name.lower()}-n{self.num_samples}'
+                + ('-means' if self.component_means else ''))
+
+    @property
+    def label(self):
+        """A row label for the report."""
+        if self.stage2 == Stage2.GREEDY:
+            return 'stage 1 alone, continued to the end (greedy through PCOM)'
+        if self.proposal == Proposal.UNIFORM:
+            return f'uniform pushes around the contour + FDE, N = {self.num_samples}'
+        names = {Configuration.PROPOSED: 'proposed', Configuration.KNOWN_PCOM: 'test model 1 (known PCOM)',
+                 Configuration.PCOM_IS_VCOM: 'test model 2 (PCOM = VCOM)',
+                 Configuration.NO_FDE: 'test model 3 (no FDE)'}
+        return (f'{names[self.configuration]}, N = {self.num_samples}'
+                + (' + the 8 component means' if self.component_means else ''))
+
+    def planner_config(self, base: PlannerConfig = PlannerConfig()) -> PlannerConfig:
+        return dataclasses.replace(base, include_component_means=self.component_means,
+                                   proposal=self.proposal, stage2=self.stage2)
+
+    def goal(self, mode: Mode) -> Goal:
+        """The paper's goal for the experiment: 180 degrees (none in translation), 5 cm / 10 deg, 20 pushes."""
+        return Goal(mode=mode, target_rotation=0.0 if mode == Mode.TRANSLATE else math.pi,
+                    num_samples=self.num_samples, configuration=self.configuration)
+
+    def as_dict(self):
+        return {'key': self.key, 'configuration': self.configuration.name.lower(), 'num_samples': self.num_samples,
+                'proposal': self.proposal.value, 'stage2': self.stage2.value,
+                'component_means': self.component_means}
