@@ -11,7 +11,9 @@ from push_sim import shapes
 def test_sets_sizes_and_disjoint():
     assert len(shapes.TRAINING_SHAPES) == 9
     assert len(shapes.NOVEL_SHAPES) == 7
+    assert len(shapes.DEV_SHAPES) == 7
     assert not set(shapes.TRAINING_SHAPES) & set(shapes.NOVEL_SHAPES)
+    assert not set(shapes.DEV_SHAPES) & (set(shapes.TRAINING_SHAPES) | set(shapes.NOVEL_SHAPES))
     polys = list(shapes.ALL_SHAPES.values())
     for i, a in enumerate(polys):
         for b in polys[i + 1:]:

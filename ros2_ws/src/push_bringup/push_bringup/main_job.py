@@ -33,7 +33,7 @@ from push_msgs.action import PushToPose
 from push_msgs.srv import ResetScene
 from push_perception.messages import camera_from_messages
 from push_planner.episode import Mode
-from push_planner.evaluation.closed_loop import make_trial
+from push_planner.evaluation.trials import TEST_SEEDS, make_trial
 from push_sim import scenes, shapes
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -216,6 +216,9 @@ def main(argv=None):
         parser.error(f'--shape: {args.shape!r} is not a novel shape; choose from {names}')
     if not 1 <= args.samples <= 5000:
         parser.error('--samples must be in 1..5000')
+    if args.seed in TEST_SEEDS or args.seed < 0:
+        parser.error(f'--seed: {args.seed}; use a seed >= 0 outside {TEST_SEEDS.start}..{TEST_SEEDS.stop - 1}, '
+                     'which is reserved for the evaluation\'s test split (docs/evaluation.md)')
     code, bag = run_job(args)
     if bag.exists():
         print(f'[job] recorded: {bag}')

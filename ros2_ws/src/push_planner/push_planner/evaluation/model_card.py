@@ -2,15 +2,17 @@
 
 Dataset, seeds, the commands that produced the weights (training_log.json written by
 train_all), training times, the held-out metrics stored in each checkpoint, and the
-closed-loop results of push_planner.evaluation.closed_loop --out (JSON), if given.
+evaluation's test-split results (the cell files of push_planner.evaluation.reproduce),
+if given. Nothing in it is typed by hand.
 
-    python -m push_planner.evaluation.model_card --weights DIR [--closed-loop results.json]
+    python -m push_planner.evaluation.model_card --weights DIR [--results docs/results]
 """
 import argparse
 import json
 import pathlib
 import sys
 
+from push_planner.evaluation import report
 from push_planner.models.checkpoint import load_checkpoint
 
 
@@ -19,7 +21,7 @@ def _fde_row(label, block):
             f'{block["orientation_deg_mean"]:.2f} | {block["orientation_deg_median"]:.2f} | {block["count"]} |')
 
 
-def model_card(weights, closed_loop=()):
+def model_card(weights, results=None):
     weights = pathlib.Path(weights)
     checkpoints = {name: load_checkpoint(weights / f'{name}.pt')
                    for name in ('cap', 'ppe', 'fde', 'fde_vcom') if (weights / f'{name}.pt').is_file()}
@@ -44,17 +46,19 @@ def model_card(weights, closed_loop=()):
         '## Commands', '', '```',
         f'python -m push_planner.dataset.collect --out data/paper --sequences {counts.get("sequences", 57000)}',
         *[entry['command'] for entry in log.values()],
-        '# then copied to ros2_ws/src/push_planner/weights/, and the closed-loop figures below:',
-        'python -m push_planner.evaluation.closed_loop --experiment full --samples 50 --trials 20 --seed S '
-        '--out weights/closed_loop_full_n50_seedS.json',
-        'python -m push_planner.evaluation.model_card --weights ros2_ws/src/push_planner/weights '
-        '--closed-loop ros2_ws/src/push_planner/weights/closed_loop_*.json', '```', '',
+        '# then copied to ros2_ws/src/push_planner/weights/',
+        *evaluation_commands(results), '```', '',
         '## Training', '', '| model | epochs | best epoch | steps | time | code version |', '| --- | --- | --- | --- | --- | --- |',
     ]
     for name, checkpoint in checkpoints.items():
         m = checkpoint['metrics']
         lines.append(f'| {name} | {m["epochs_run"]} | {m["best_epoch"]} | {m["steps"]} | '
                      f'{m["seconds"] / 60:.1f} min | {checkpoint["code_version"]} |')
+    dirty = [name for name, checkpoint in checkpoints.items() if str(checkpoint['code_version']).endswith('.dirty')]
+    if dirty:
+        lines += ['', f'**Provenance gap:** {", ".join(dirty)} were trained from a tree with uncommitted changes '
+                  '(`.dirty`), so their code cannot be traced to a commit exactly; `train_all` now refuses a dirty '
+                  'tree, and the next retraining replaces them.']
     lines += ['', '## Held-out metrics', '',
               f'- CAP validation NLL: {cap["metrics"]["validation"]["nll_normalised"]:.3f} (normalised actions), '
               f'{cap["metrics"]["validation"]["nll_metres"]:.2f} (actions in metres)']
@@ -69,31 +73,44 @@ def model_card(weights, closed_loop=()):
               _fde_row('PCOM (fde.pt)', checkpoints['fde']['metrics']['validation']['pcom'])]
     if 'fde_vcom' in checkpoints:
         lines.append(_fde_row('VCOM (fde_vcom.pt)', checkpoints['fde_vcom']['metrics']['validation']['vcom']))
-    if closed_loop:
-        lines += ['', '## Closed loop (novel shapes, ground-truth success within 5 cm and 10 deg)', '']
-    for path in closed_loop:
-        report = json.loads(pathlib.Path(path).read_text())
-        for key, block in report.items():
-            lines += [f'`{key}` from `{pathlib.Path(path).name}` ({block["seconds"]:.0f} s):', '',
-                      '| shape | trials | success | stage-2 pushes p10/median/p90 | stage-1 pushes (mean) |',
-                      '| --- | --- | --- | --- | --- |']
-            for shape, row in block['table'].items():
-                steps = ('-' if row['stage2_steps_median'] is None else
-                         f'{row["stage2_steps_p10"]:.0f}/{row["stage2_steps_median"]:.0f}/{row["stage2_steps_p90"]:.0f}')
-                lines.append(f'| {shape} | {row["trials"]} | {row["success_rate"]:.2f} | {steps} | '
-                             f'{row["stage1_steps_mean"]:.1f} |')
-            lines.append('')
-    return '\n'.join(lines) + '\n'
+    if results is not None:
+        lines += ['', *results_summary(results, heading='##')]
+    return '\n'.join(lines).rstrip('\n') + '\n'
+
+
+def evaluation_commands(results):
+    """The evaluation commands as recorded in the results folder's runs.json."""
+    if results is None or not (pathlib.Path(results) / 'runs.json').is_file():
+        return []
+    runs = json.loads((pathlib.Path(results) / 'runs.json').read_text())
+    return ['# the evaluation (docs/results), as recorded:', *dict.fromkeys(run['command'] for run in runs)]
+
+
+def results_summary(results, heading='###'):
+    """Markdown: the test-split tables (ours / paper) and Fig. 10, from the cell files."""
+    cells = report.load_cells(results)
+    trial_cells = {k: c for k, c in cells.items() if 'trials' in c}
+    lines = []
+    for table, title, row_name in (('table1', 'Table I: push to a pose, by N', 'N'),
+                                   ('table2', 'Table II: pure rotation', 'configuration'),
+                                   ('table3', 'Table III: pure translation', 'configuration')):
+        if not any(c['cell']['table'] == table for c in trial_cells.values()):
+            continue
+        lines += [f'{heading} {title}', '', f'Success rate, ours / paper; {report.trials_phrase(trial_cells, table)}:',
+                  '', *report.compact_matrix(trial_cells, table, row_name), '']
+    fig10 = report.fig10_section(cells)
+    lines += [f'{heading} ' + fig10[0].lstrip('# '), *[line for line in fig10[1:] if not line.startswith('![')]]
+    return lines
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--weights', required=True)
-    parser.add_argument('--closed-loop', nargs='*', default=[], help='JSON files written by closed_loop --out')
+    parser.add_argument('--results', default=None, help='a results folder written by reproduce (its cells/)')
     parser.add_argument('--out', default=None, help='default: WEIGHTS/MODEL_CARD.md')
     args = parser.parse_args(argv)
     out = pathlib.Path(args.out or pathlib.Path(args.weights) / 'MODEL_CARD.md')
-    out.write_text(model_card(args.weights, args.closed_loop))
+    out.write_text(model_card(args.weights, args.results))
     print(f'model card: {out}')
     return 0
 

@@ -75,15 +75,12 @@ RATE_HEADER = ['| | trials | success | 95 % Wilson | paper | difference | stage-
                'median (p10–p90) | stage-1 pushes, mean |', '| --- | --- | --- | --- | --- | --- | --- | --- |']
 
 
-def paper_table(cells, table, title, row_name):
-    """A compact matrix (ours / paper) and a detailed table per row key and shape."""
+def compact_matrix(cells, table, row_name):
+    """Markdown rows: success ours / paper per shape and pooled, one row per cell of `table`."""
     chosen = [c for c in cells.values() if c['cell']['table'] == table]
-    if not chosen:
-        return [f'## {title}', '', '(not run yet)', '']
     shapes = sorted({t['shape'] for c in chosen for t in c['trials']})
-    lines = [f'## {title}', '', f'Success rate, ours / paper ({chosen[0]["context"]["trials"]} trials per shape '
-             f'and {row_name}, paper 100; split `{chosen[0]["context"]["split"]}`):', '',
-             f'| {row_name} | ' + ' | '.join(shapes) + ' | pooled |', '| --- |' + ' --- |' * (len(shapes) + 1)]
+    lines = [f'| {row_name} | ' + ' | '.join(shapes) + ' | pooled (95 % Wilson) |',
+             '| --- |' + ' --- |' * (len(shapes) + 1)]
     for cell in chosen:
         key = row_key(cell)
         cols = []
@@ -94,8 +91,28 @@ def paper_table(cells, table, title, row_name):
         papers = [paper_results.paper_rate(table, key, s) for s in shapes]
         paper_pool = None if None in papers else float(np.mean(papers))
         s, n = pooled(cell['trials'])
-        cols.append(f'**{s / n:.2f}** / ' + ('–' if paper_pool is None else f'{paper_pool:.2f}'))
+        low, high = wilson_interval(s, n)
+        cols.append(f'**{s / n:.2f}** / ' + ('–' if paper_pool is None else f'{paper_pool:.2f}')
+                    + f' ({low:.2f}–{high:.2f})')
         lines.append(f'| {cell["cell"]["label"]} | ' + ' | '.join(cols) + ' |')
+    return lines
+
+
+def trials_phrase(cells, table):
+    chosen = [c for c in cells.values() if c['cell']['table'] == table]
+    context = chosen[0]['context']
+    return (f'{context["trials"]} trials per shape and row (paper: 100), split `{context["split"]}` '
+            f'(seed {context["seed"]}), each cell {len(chosen[0]["trials"])} trials')
+
+
+def paper_table(cells, table, title, row_name):
+    """A compact matrix (ours / paper) and a detailed table per row key and shape."""
+    chosen = [c for c in cells.values() if c['cell']['table'] == table]
+    if not chosen:
+        return [f'## {title}', '', '(not run yet)', '']
+    shapes = sorted({t['shape'] for c in chosen for t in c['trials']})
+    lines = [f'## {title}', '', f'Success rate, ours / paper; {trials_phrase(cells, table)}:', '',
+             *compact_matrix(cells, table, row_name)]
     lines += ['', 'In detail (the paper\'s pooled rate is the mean of its seven 100-trial rates):', '', *RATE_HEADER]
     for cell in chosen:
         key = row_key(cell)

@@ -12,6 +12,7 @@ import time
 
 from push_planner.models.checkpoint import load_checkpoint
 from push_planner.training import train_cap, train_fde, train_ppe
+from push_planner.version import git_state
 
 
 def main(argv=None):
@@ -31,7 +32,14 @@ def main(argv=None):
     parser.add_argument('--force', action='store_true',
                         help='retrain models whose checkpoint exists (default: keep them, so an interrupted '
                              'run resumes with the next model)')
+    parser.add_argument('--allow-dirty', action='store_true',
+                        help='train although tracked files have uncommitted changes (the checkpoints then say '
+                             '".dirty" and cannot be traced to a commit; never for weights that ship)')
     args = parser.parse_args(argv)
+    state = git_state()
+    if state is not None and not state['clean'] and not args.allow_dirty:
+        parser.error('the source tree has uncommitted changes: commit them first, so that each checkpoint names '
+                     'the code that trained it (or pass --allow-dirty for a throwaway run)')
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     common = ['--data', args.data, '--seed', str(args.seed), '--threads', str(args.threads),

@@ -1,0 +1,64 @@
+"""The evaluation's splits and trials: stable draws, a test seed range kept apart."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from push_planner.episode import Mode
+from push_planner.evaluation import trials
+from push_planner.evaluation.plan import CELLS, TABLE1_SAMPLES
+from push_sim import scenes, shapes
+
+
+def test_splits_are_the_dev_and_novel_shapes():
+    assert set(trials.SPLITS['test'].shapes) == set(shapes.NOVEL_SHAPES)
+    assert set(trials.SPLITS['dev'].shapes) == set(shapes.DEV_SHAPES)
+    assert not set(shapes.DEV_SHAPES) & (set(shapes.NOVEL_SHAPES) | set(shapes.TRAINING_SHAPES))
+    assert trials.SPLITS['test'].seed in trials.TEST_SEEDS and trials.SPLITS['dev'].seed not in trials.TEST_SEEDS
+
+
+def test_test_seeds_only_for_the_test_split():
+    trials.check_seed('test', trials.TEST_SEED)
+    trials.check_seed('dev', 0)
+    with pytest.raises(ValueError, match='reserved for the test split'):
+        trials.check_seed('dev', trials.TEST_SEED + 5)
+    with pytest.raises(ValueError, match='not a test seed'):
+        trials.check_seed('test', 1)
+
+
+def test_a_trial_depends_on_its_shape_name_not_on_the_set():
+    first = trials.make_trial('dev_hook', 4, Mode.FULL, seed=3)
+    assert trials.make_trial('dev_hook', 4, Mode.FULL, seed=3) == first
+    assert trials.make_trial('dev_hook', 5, Mode.FULL, seed=3) != first
+    assert trials.make_trial('dev_hook', 4, Mode.FULL, seed=4) != first
+    # The key is fixed by the name (crc32), so adding shapes to a split changes no trial.
+    assert trials.shape_key('dev_hook') == __import__('zlib').crc32(b'dev_hook')
+    assert len({trials.shape_key(name) for name in shapes.ALL_SHAPES}) == len(shapes.ALL_SHAPES)
+
+
+@pytest.mark.parametrize('mode', list(Mode))
+def test_trials_follow_the_paper(mode):
+    for index in range(20):
+        trial = trials.make_trial('dev_cross', index, mode, seed=1)
+        polygon = shapes.get_shape(trial.shape)
+        assert scenes.fits_on_table(polygon, trial.pose)
+        assert max(abs(v) for v in trial.target_xy) <= scenes.POSITION_RANGE
+        if mode == Mode.ROTATE:
+            assert trial.pose[:2] == (0.0, 0.0) == trial.target_xy
+        elif mode == Mode.TRANSLATE:
+            assert trial.target_xy == (0.0, 0.0)
+        assert -math.pi <= trial.pose[2] <= math.pi and 0 <= trial.episode_seed < 2 ** 31
+
+
+def test_the_plan_has_the_papers_cells():
+    table1 = [c for c in CELLS.values() if c.table == 'table1']
+    assert [c.variant.num_samples for c in table1] == list(TABLE1_SAMPLES) == [3, 10, 50, 100, 200, 300, 400, 500]
+    for table, experiment in (('table2', 'rotate'), ('table3', 'translate')):
+        rows = {c.variant.configuration.name.lower() for c in CELLS.values() if c.table == table}
+        assert rows == {'proposed', 'known_pcom', 'pcom_is_vcom', 'no_fde'}
+        assert all(c.experiment == experiment and c.variant.num_samples == 50
+                   for c in CELLS.values() if c.table == table)
+    assert {'full-uniform-fde-n50', 'full-uniform-fde-n200', 'full-uniform-fde-n1000', 'full-stage1-only',
+            'full-proposed-n50-means'} <= set(CELLS)
+    assert not any(c.variant.component_means for c in CELLS.values() if c.table.startswith('table'))
