@@ -17,7 +17,10 @@ def test_closed_loop_cli_prints_the_table(weights_dir, tmp_path, capsys):
     assert lines[1].split() == ["shape", "trials", "success", "steps", "p10/med/p90", "stage1"]
     row = lines[2].split()
     assert row[:2] == ["dev_wedge", "1"] and len(lines) == 3 and row[2] in ("0.00", "1.00")
-    (result,) = json.loads(out.read_text())["full/proposed-n50"]["results"]
+    document = json.loads(out.read_text())
+    (result,) = document["experiments"]["full/proposed-n50"]["results"]
+    assert document["provenance"]["command"].startswith("python -m push_planner.evaluation.closed_loop --trials 1")
+    assert document["split"] == "dev" and document["planner"]["full/proposed-n50"]["proposal"] == "cap"
     assert result["shape"] == "dev_wedge" and result["stage2_steps"] <= 20
     assert result["stage1_steps"] == float(row[-1])
     assert (row[2] == "1.00") == result["success"]

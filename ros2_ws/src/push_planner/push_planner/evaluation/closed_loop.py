@@ -28,6 +28,7 @@ from push_planner.parallel import imap_in_workers
 from push_planner.planner import Configuration, TwoStagePlanner
 from push_planner.world_environment import WorldEnvironment
 from push_planner.evaluation.trials import SPLITS, Trial, check_seed, make_trial  # noqa: F401 (re-exported)
+from push_planner.evaluation.provenance import run_record
 from push_planner.evaluation.variants import Variant
 from push_sim.world import PushWorld, WorldConfig
 
@@ -148,6 +149,7 @@ def format_table(table, title):
 
 
 def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument('--experiment', choices=sorted(EXPERIMENTS), default='full')
@@ -176,7 +178,7 @@ def main(argv=None):
         check_seed(split.name, split.seed if args.seed is None else args.seed)
     except ValueError as error:
         parser.error(f'--{error}')
-    report = {}
+    report, planner_configs = {}, {}
     for configuration in args.configuration:
         for samples in args.samples:
             variant = Variant(Configuration[configuration.upper()], samples, component_means=args.component_means)
@@ -185,11 +187,18 @@ def main(argv=None):
                                args.processes, args.weights)
             table = summarise(results)
             key = f'{args.experiment}/{variant.key}'
+            planner_configs[key] = variant.planner_config()
             report[key] = {'table': table, 'results': results, 'seconds': time.monotonic() - started}
             print(format_table(table, f'{key} ({time.monotonic() - started:.0f} s)'))
     if args.out:
+        provenance = run_record('push_planner.evaluation.closed_loop', argv, args.processes or os.cpu_count() or 1,
+                                args.weights)
+        document = {'provenance': provenance, 'split': split.name, 'seed': split.seed if args.seed is None else args.seed,
+                    'trials_per_shape': args.trials, 'world': dataclasses.asdict(WorldConfig()),
+                    'planner': {key: dataclasses.asdict(config) for key, config in planner_configs.items()},
+                    'experiments': report}
         with open(args.out, 'w') as handle:
-            json.dump(report, handle, indent=1)
+            json.dump(document, handle, indent=1, default=lambda value: getattr(value, 'value', str(value)))
     return 0
 
 

@@ -131,9 +131,19 @@ class CellStore:
             'trials': trials,
         }
         self.final.parent.mkdir(parents=True, exist_ok=True)
-        self.final.write_text(json.dumps(document, indent=1) + '\n')
+        self.final.write_text(dump_cell(document))
         self.partial.unlink(missing_ok=True)
         return True
+
+
+def dump_cell(document):
+    """A cell file's text: indented JSON, one line per trial (readable, and a rerun diffs by trial)."""
+    head = {k: v for k, v in document.items() if k != 'trials'}
+    text = json.dumps(head, indent=1)
+    if 'trials' not in document:
+        return text + '\n'
+    trials = ',\n'.join('  ' + json.dumps(trial) for trial in document['trials'])
+    return text[:-2] + ',\n "trials": [\n' + trials + '\n ]\n}\n'
 
 
 def _plain(mapping):
