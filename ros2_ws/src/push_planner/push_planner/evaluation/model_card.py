@@ -98,6 +98,11 @@ def results_summary(results, heading='###'):
             continue
         lines += [f'{heading} {title}', '', f'Success rate, ours / paper; {report.trials_phrase(trial_cells, table)}:',
                   '', *report.compact_matrix(trial_cells, table, row_name), '']
+    if any(key in trial_cells for key in report.BASELINE_KEYS[1:]):
+        baselines = report.comparison_table(trial_cells, 'Baselines on the same trials', 'The proposed model beside '
+                                            'uniform contour pushes + FDE, stage 1 alone and test model 3:',
+                                            report.BASELINE_KEYS)
+        lines += [f'{heading} ' + baselines[0].lstrip('# '), *baselines[1:]]
     fig10 = report.fig10_section(cells)
     lines += [f'{heading} ' + fig10[0].lstrip('# '), *[line for line in fig10[1:] if not line.startswith('![')]]
     return lines

@@ -171,7 +171,7 @@ def fig10_section(cells):
                                         row['pcom_input'] == 'pcom' else None)
         lines.append(f'| {row["label"]} | {row["position_mm"]["mean"]:.2f} ({row["position_mm"]["median"]:.2f}) | '
                      f'{row["orientation_deg"]["mean"]:.2f} ({row["orientation_deg"]["median"]:.2f}) | '
-                     f'{paper["position_mm"] if paper else "–"} | {paper["orientation_deg"] if paper else "–"} |')
+                     + (f'{paper["position_mm"]:.2f} | {paper["orientation_deg"]:.2f} |' if paper else '– | – |'))
     return lines + ['', '![Fig. 10](fig10_fde_errors.png)', '']
 
 
@@ -230,7 +230,8 @@ def box_figure(cells, table, path, title, group_label):
     axes.set_xticks(np.arange(len(shapes)), shapes)
     axes.set_ylabel('stage-2 pushes of successful trials')
     axes.set_title(title + ' (whiskers: 10th and 90th percentiles)')
-    axes.legend(title=group_label, fontsize=8, ncol=min(len(chosen), 8), loc='upper right')
+    axes.legend(title=group_label, fontsize=8, ncol=min(len(chosen), 8), loc='upper center',
+                bbox_to_anchor=(0.5, -0.1), frameon=False)
     figure.tight_layout()
     figure.savefig(path, dpi=110)
     plt.close(figure)
@@ -251,7 +252,7 @@ def fig10_figure(cells, path):
         for row in cell['series']:
             q = row[field]['percentiles']
             stats.append({'med': q[50], 'q1': q[25], 'q3': q[75], 'whislo': q[10], 'whishi': q[90],
-                          'mean': row[field]['mean'], 'label': row['label'].split(' (')[0]})
+                          'mean': row[field]['mean'], 'label': f"{row['pcom_input'].upper()} into {row['weights']}"})
         axis.bxp(stats, showmeans=True, showfliers=False)
         for k, row in enumerate(cell['series']):
             paper = paper_results.FIG10.get(row['pcom_input']) if row['weights'] != 'fde.pt' or \
