@@ -72,6 +72,10 @@ def test_a_run_resumes_where_it_stopped_and_a_cell_reruns_bit_for_bit(quick, cap
     capsys.readouterr()
     assert reproduce.main(args + ['--verify', '--cells', 'translate-proposed-n50']) == 0
     assert 'verify translate-proposed-n50: 2/2 trials identical, summary identical' in capsys.readouterr().out
+    (record,) = json.loads((out / 'verifications.json').read_text())
+    assert record['cells'] == [{'cell': 'translate-proposed-n50', 'trials': 2, 'identical_trials': 2,
+                                'summary_identical': True, 'stored_by': [record['code']['commit']]}]
+    assert '2/2 trials identical' in reproduce.report.render(out)[0]
     # A stored result that the rerun does not reproduce is reported.
     path = out / 'cells' / 'translate-proposed-n50.json'
     document = json.loads(path.read_text())

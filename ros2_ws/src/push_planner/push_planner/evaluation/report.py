@@ -195,6 +195,13 @@ def provenance_section(cells, results):
         for entry in json.loads(runs_file.read_text()):
             lines.append(f'- run `{entry["command"]}`: started {entry["started"]}, {entry["elapsed_s"] / 60:.1f} min'
                          f' wall, {entry["trials_run"]} trials run')
+    verifications = pathlib.Path(results) / 'verifications.json'
+    if verifications.is_file():
+        for entry in json.loads(verifications.read_text()):
+            for cell in entry['cells']:
+                lines.append(f'- rerun `{cell["cell"]}` at `{entry["code"]["commit"][:12]}` ({entry["started"]}): '
+                             f'{cell["identical_trials"]}/{cell["trials"]} trials identical field by field, summary '
+                             f'{"identical" if cell["summary_identical"] else "DIFFERENT"}')
     lines += ['', 'Each cell file in `cells/` holds its trials (per-trial JSON), its configuration and its '
               'provenance; rerun one with `python -m push_planner.evaluation.reproduce --split SPLIT --trials T '
               '--cells KEY --out THIS_FOLDER --verify`, which compares every trial field by field.', '',

@@ -185,9 +185,9 @@ def run_cells(out, cells, split, trials, shapes, processes, weights, argv, progr
 
 def verify(out, cells, split, trials, shapes, processes, weights, argv):
     """Rerun `cells` in a scratch folder; compare each trial with OUT's, field by field."""
-    failures = 0
+    failures, outcomes = 0, []
     with tempfile.TemporaryDirectory() as scratch:
-        run_cells(scratch, cells, split, trials, shapes, processes, weights, argv)
+        _, _, run = run_cells(scratch, cells, split, trials, shapes, processes, weights, argv)
         for cell in cells:
             stored = json.loads((pathlib.Path(out) / 'cells' / f'{cell.key}.json').read_text())
             rerun = json.loads((pathlib.Path(scratch) / 'cells' / f'{cell.key}.json').read_text())
@@ -197,6 +197,15 @@ def verify(out, cells, split, trials, shapes, processes, weights, argv):
             failures += not ok
             print(f'verify {cell.key}: {same}/{len(stored["trials"])} trials identical, summary '
                   f'{"identical" if stored["summary"] == rerun["summary"] else "DIFFERS"}')
+            outcomes.append({'cell': cell.key, 'trials': len(stored['trials']), 'identical_trials': same,
+                             'summary_identical': stored['summary'] == rerun['summary'],
+                             'stored_by': [r['code']['commit'] for r in stored['provenance']['runs']]})
+    # Each verification is recorded beside the results it checked.
+    log = pathlib.Path(out) / 'verifications.json'
+    entries = json.loads(log.read_text()) if log.is_file() else []
+    entries.append({'command': run['command'], 'started': run['started'], 'code': run['code'],
+                    'machine': run['machine'], 'cells': outcomes})
+    log.write_text(json.dumps(entries, indent=1) + '\n')
     return failures
 
 
