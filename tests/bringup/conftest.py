@@ -15,7 +15,8 @@ import pytest
 # The helpers of the ROS tests (NodeProcess, spin_until, SimClient) serve these tests too.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
 
-from ros_helpers import NodeProcess  # noqa: E402
+from ros_helpers import NodeProcess, python_process  # noqa: E402
+from push_bringup import recorder as recorder_module  # noqa: E402
 
 SIM_PARAMS = {'image_size': 64, 'publish_rate': 10.0}
 
@@ -52,8 +53,9 @@ def recordings(sim, tmp_path_factory, bringup_logs):
     from sim_client import SimClient
     out = tmp_path_factory.mktemp('bags')
     finalised = ros2('bag', 'record', '-a', '-o', out / 'run', log_dir=bringup_logs)
-    killed = ros2('bag', 'record', '/camera/image_raw', '/camera/camera_info', '--flush-period', '0.3',
-                  '-o', out / 'killed.mcap', log_dir=bringup_logs)
+    # --flush-period is the project recorder's (rosbag2 has no such flag).
+    killed = python_process(recorder_module.__file__, '/camera/image_raw', '/camera/camera_info',
+                            '--flush-period', '0.3', '-o', str(out / 'killed.mcap'), log_dir=bringup_logs)
     client = SimClient('bringup_test_client')
     try:
         for recorder in (finalised, killed):

@@ -1,5 +1,6 @@
 """Bags the player and `ros2 bag info` refuse: one line naming the file or type, exit 1."""
 import subprocess
+import sys
 
 import pytest
 from mcap.writer import Writer
@@ -37,8 +38,12 @@ def test_a_truncated_file_is_refused_unless_allowed(recordings, tmp_path):
     path = tmp_path / 'cut.mcap'
     path.write_bytes(data[:len(data) * 2 // 3])
     line = one_line_error(ros2('bag', 'play', path))
-    assert str(path) in line and 'truncated' in line and '--allow-truncated' in line
-    assert ros2('bag', 'play', path, '--rate', '20', '--allow-truncated').returncode == 0
+    assert str(path) in line and 'truncated' in line and 'python -m push_bringup.player --allow-truncated' in line
+    # --allow-truncated is the project's player's, not a rosbag2 flag: `ros2 bag play` lacks it.
+    assert ros2('bag', 'play', path, '--allow-truncated').returncode == 2
+    played = subprocess.run([sys.executable, '-m', 'push_bringup.player', str(path), '--rate', '20',
+                             '--allow-truncated'], capture_output=True, text=True, timeout=60)
+    assert played.returncode == 0, played.stderr
     info = ros2('bag', 'info', path)
     assert info.returncode == 0 and 'truncated' in info.stderr
 

@@ -97,11 +97,11 @@ def test_statistics_count_what_is_in_the_file(bag):
     assert statistics.chunk_count >= 1
 
 
-def test_rosbag2_metadata_is_written_at_open_and_at_close(bag, recordings):
-    records = [m for m in bag['metadata'] if m.name == 'rosbag2']
-    assert len(records) == 2
-    at_open, at_close = (parse_metadata_yaml(r.metadata['serialized_metadata']) for r in records)
-    assert at_open['message_count'] == 0
+def test_rosbag2_metadata_is_written_once_at_close_with_the_counts(bag, recordings):
+    # No record at open: one with zero counts would make a reader that takes the first
+    # record see an empty bag.
+    (record,) = [m for m in bag['metadata'] if m.name == 'rosbag2']
+    at_close = parse_metadata_yaml(record.metadata['serialized_metadata'])
     statistics = bag['summary'].statistics
     assert at_close['version'] == 9 and at_close['storage_identifier'] == 'mcap'
     assert at_close['ros_distro'] == 'jazzy'

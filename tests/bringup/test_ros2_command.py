@@ -134,4 +134,4 @@ def test_run_names_a_missing_executable():
 
 def test_record_without_topics_is_refused(tmp_path):
     result = ros2('bag', 'record', '-o', tmp_path / 'x')
-    assert result.returncode == 2 and 'give topics' in result.stderr
+    assert result.returncode == 2 and 'Need to specify at least one option out of --all' in result.stderr

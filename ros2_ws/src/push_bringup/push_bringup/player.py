@@ -12,12 +12,17 @@ Errors name the file (and the type): a file that is not MCAP, a truncated file (
 killed recording: refused unless allow_truncated, then played up to its last complete
 chunk), a type that is not installed here.
 
-CLI (also `ros2 bag play` of the project's ros2 command):
+CLI: `ros2 bag play` of the project's ros2 command takes the rosbag2 (jazzy) flags this
+player honours, with rosbag2's names, types and defaults; `python -m push_bringup.player`
+takes the same plus `--allow-truncated`, which rosbag2 does not have:
 
-    python -m push_bringup.player runs/episode1
-    python -m push_bringup.player run.mcap --rate 2 --topics /camera/image_raw --remap /camera/image_raw:=/replay/image
+    ros2 bag play runs/episode1
+    ros2 bag play run.mcap --rate 2 --topics /camera/image_raw --remap /camera/image_raw:=/replay/image
+    ros2 bag play run.mcap -e '^/camera/' --exclude-topics /camera/pose
+    python -m push_bringup.player killed.mcap --allow-truncated
 """
 import argparse
+import re
 import signal
 import sys
 import threading
@@ -45,11 +50,14 @@ def parse_remaps(remaps):
 class BagPlayer:
     """Publishes a bag's messages on `node` with their original timing (scaled by `rate`).
 
-    topics: play only these recorded topics; remap: {recorded topic: topic to publish on};
+    topics: play only these recorded topics; regex: only the topics it matches (re.search;
+    with topics, either selects); exclude_regex, exclude_topics: never these;
+    remap: {recorded topic: topic to publish on};
     allow_truncated: play a killed recording up to its last complete chunk.
     """
 
-    def __init__(self, node, bag, rate=1.0, topics=None, remap=None, allow_truncated=False):
+    def __init__(self, node, bag, rate=1.0, topics=None, remap=None, allow_truncated=False, regex=None,
+                 exclude_regex=None, exclude_topics=None):
         if not rate > 0:
             raise ValueError(f'rate: must be > 0, got {rate}')
         self.node, self.rate = node, float(rate)
@@ -60,7 +68,12 @@ class BagPlayer:
         missing = sorted(set(topics or ()) - recorded)
         if missing:
             node.get_logger().warning(f"{self.reader.path}: no topic {', '.join(missing)} in the bag")
-        self.topics = sorted(recorded if topics is None else recorded & set(topics))
+        regex = re.compile(regex) if regex else None
+        exclude_regex = re.compile(exclude_regex) if exclude_regex else None
+        selected = recorded if topics is None and regex is None else (
+            recorded & set(topics or ()) | {t for t in recorded if regex and regex.search(t)})
+        self.topics = sorted(t for t in selected if t not in set(exclude_topics or ())
+                             and not (exclude_regex and exclude_regex.search(t)))
         self.publishers = {}       # recorded topic -> publisher
         self.published = 0
         for channel in channels.values():
@@ -111,25 +124,45 @@ class BagPlayer:
 
 
 # -------------------------------------------------------------------- CLI
-def add_arguments(parser):
-    """The options of `ros2 bag play` this player supports."""
-    parser.add_argument('bag', help='a .mcap file or a bag directory')
-    parser.add_argument('-r', '--rate', type=float, default=1.0, help='playback speed factor (default 1)')
-    parser.add_argument('--topics', nargs='+', help='play only these topics')
+def _positive_float(text):
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f'must be > 0, got {text}')
+    return value
+
+
+def _non_negative_float(text):
+    value = float(text)
+    if not value >= 0:
+        raise argparse.ArgumentTypeError(f'must be >= 0, got {text}')
+    return value
+
+
+def add_arguments(parser, project_options=True):
+    """The options of `ros2 bag play` (rosbag2 jazzy names, types and defaults) this player
+    honours; project_options adds `--allow-truncated`, which rosbag2 lacks."""
+    parser.add_argument('bag_path', help='bag to open: a .mcap file or a bag directory')
+    parser.add_argument('-s', '--storage', default='mcap', choices=['mcap'], help="storage identifier (default 'mcap')")
+    parser.add_argument('-r', '--rate', type=_positive_float, default=1.0,
+                        help='rate at which to play back messages (> 0, default 1)')
+    parser.add_argument('--topics', nargs='+', default=[], metavar='topic', help='space-delimited list of topics to play')
+    parser.add_argument('-e', '--regex', default='', help='play only the topics matching this regular expression')
+    parser.add_argument('-x', '--exclude-regex', default='', help='exclude the topics matching this regular expression')
+    parser.add_argument('--exclude-topics', nargs='+', default=[], metavar='topic', help='topics not to play')
     parser.add_argument('-m', '--remap', nargs='+', default=[], metavar='FROM:=TO',
-                        help='publish a recorded topic under another name')
-    parser.add_argument('-d', '--delay', type=float, default=0.0,
-                        help='seconds to wait before playing, e.g. for subscribers to connect')
-    parser.add_argument('--allow-truncated', action='store_true',
-                        help='play a file without summary (a killed recording) up to its last complete chunk')
+                        help='topics to remap: old_topic1:=new_topic1 old_topic2:=new_topic2 ...')
+    parser.add_argument('-d', '--delay', type=_non_negative_float, default=0.0,
+                        help='sleep duration before play, in seconds (e.g. for subscribers to connect)')
+    if project_options:
+        parser.add_argument('--allow-truncated', action='store_true',
+                            help='play a file without summary (a killed recording) up to its last complete chunk '
+                            '(not a rosbag2 option)')
 
 
 def run(args):
     """Play the bag; return the exit code (1 with a one-line message on a bad bag)."""
     try:
         remap = parse_remaps(args.remap)
-        if not args.rate > 0:
-            raise ValueError(f'--rate: must be > 0, got {args.rate}')
     except ValueError as error:
         print(f'error: {error}', file=sys.stderr)
         return 2
@@ -139,8 +172,9 @@ def run(args):
     node = rclpy.create_node('rosbag2_player')
     player = None
     try:
-        player = BagPlayer(node, args.bag, rate=args.rate, topics=args.topics, remap=remap,
-                           allow_truncated=args.allow_truncated)
+        player = BagPlayer(node, args.bag_path, rate=args.rate, topics=args.topics or None, remap=remap,
+                           allow_truncated=getattr(args, 'allow_truncated', False), regex=args.regex or None,
+                           exclude_regex=args.exclude_regex or None, exclude_topics=args.exclude_topics)
         node.get_logger().info(f'Playing {player.reader.path} ({len(player.topics)} topics) at rate {args.rate}')
         if args.delay > 0:
             stop.wait(args.delay)
@@ -148,7 +182,7 @@ def run(args):
         node.get_logger().info(f'Played {count} messages')
         return 0
     except TruncatedBag as error:
-        print(f'error: {error} (--allow-truncated plays it)', file=sys.stderr)
+        print(f'error: {error} (python -m push_bringup.player --allow-truncated plays it)', file=sys.stderr)
         return 1
     except BagError as error:
         print(f'error: {error}', file=sys.stderr)

@@ -9,9 +9,12 @@ writes with `mcap.writer.Writer`:
   `cdr`, metadata `offered_qos_profiles` and `topic_type_hash` of its publishers);
 - each Message with log time = receive time and publish time = the publisher's source
   timestamp (nanoseconds since the epoch), sequence 0;
-- zstd chunks with message indexes, statistics and summary (the writer's defaults), and
-  the bag metadata in a Metadata record `rosbag2` / `serialized_metadata`, written at
-  open and again at close.
+- chunks with message indexes, statistics and summary, uncompressed unless a storage
+  preset profile or storage config file says otherwise (`storage_options`, as rosbag2's
+  MCAP plugin); the bag metadata in a Metadata record `rosbag2` / `serialized_metadata`,
+  written once, at close, when its counts and times are known (rosbag2 also writes one
+  at open, with zero counts; a reader that took the first record would see an empty
+  bag, so this recorder leaves it out).
 
 Crash safety: the chunk in progress is closed and the file flushed every
 `flush_period` seconds (and whenever a chunk reaches `chunk_size`), so a recorder killed
@@ -22,11 +25,16 @@ Output: a path ending in `.mcap` is written as that single file (which `ros2 bag
 and `ros2 bag play` accept); any other path becomes a rosbag2 bag directory,
 `<path>/<name>_0.mcap` plus `metadata.yaml`, as `ros2 bag record -o <path>` makes.
 
-CLI (also `ros2 bag record` of the project's ros2 command):
+CLI: `ros2 bag record` of the project's ros2 command takes rosbag2's (jazzy) flags
+with rosbag2's types and defaults (`-p/--polling-interval` in integer milliseconds,
+default 100; uncompressed unless `--storage-preset-profile`/`--storage-config-file`);
+`python -m push_bringup.recorder` takes the same plus `--flush-period` (seconds between
+flushes, the most a crash can lose), which rosbag2 does not have:
 
-    python -m push_bringup.recorder -a -o runs/episode1
-    python -m push_bringup.recorder /camera/image_raw /push/executed -o run.mcap
-    python -m push_bringup.recorder -e '^/sim/' -o sim_only
+    ros2 bag record -a -o runs/episode1
+    ros2 bag record --topics /camera/image_raw /push/executed -o run.mcap --storage-preset-profile zstd_fast
+    ros2 bag record -e '^/sim/' -o sim_only
+    python -m push_bringup.recorder -a -o run.mcap --flush-period 0.3
 """
 import argparse
 import re
@@ -37,22 +45,26 @@ import time
 from pathlib import Path
 
 import rclpy
-from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
+from mcap.writer import LIBRARY_IDENTIFIER, Writer
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
-from push_bringup import bag_metadata, qos_yaml
+from push_bringup import bag_metadata, qos_yaml, storage_options
 from push_bringup.bag_metadata import TopicSummary
 from push_bringup.message_definitions import (UnknownMessageType, import_message_type,
                                               message_definition)
 
-DEFAULT_CHUNK_SIZE = 1024 * 1024
 DEFAULT_FLUSH_PERIOD = 1.0
-DEFAULT_DISCOVERY_PERIOD = 0.5
+# rosbag2's --polling-interval default: 100 ms between looks for new topics.
+DEFAULT_POLLING_INTERVAL_MS = 100
 # Subscription depth: deep enough that a burst (an image per push plus re-sends) is not
 # dropped while the writer compresses a chunk.
 DEFAULT_DEPTH = 100
-COMPRESSIONS = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4, 'none': CompressionType.NONE}
+
+
+def full_name(topic):
+    """A topic name made absolute ('pcom' -> '/pcom'), as the CLI tools take them."""
+    return topic if topic.startswith('/') else '/' + topic
 
 
 def is_hidden(topic):
@@ -73,23 +85,23 @@ class BagRecorder:
 
     topics: exact topic names to record; regex: record the topics it matches (re.search);
     neither: record all topics. Hidden topics only when listed or include_hidden.
-    exclude_regex: topics it matches are never recorded.
+    exclude_regex, exclude_topics: topics they match are never recorded.
+    writer_options: keyword arguments of mcap.writer.Writer (`storage_options.writer_options`;
+    default: rosbag2's, uncompressed chunks of 768 KiB).
     """
 
-    def __init__(self, node, output, topics=None, regex=None, exclude_regex=None,
-                 include_hidden=False, chunk_size=DEFAULT_CHUNK_SIZE, compression='zstd',
-                 flush_period=DEFAULT_FLUSH_PERIOD, discovery_period=DEFAULT_DISCOVERY_PERIOD,
-                 depth=DEFAULT_DEPTH):
+    def __init__(self, node, output, topics=None, regex=None, exclude_regex=None, exclude_topics=None,
+                 include_hidden=False, writer_options=None, flush_period=DEFAULT_FLUSH_PERIOD,
+                 discovery_period=DEFAULT_POLLING_INTERVAL_MS / 1000.0, depth=DEFAULT_DEPTH):
         self.node = node
         self.path, self.metadata_path = bag_paths(output)
-        self.topic_names = None if topics is None else {t if t.startswith('/') else '/' + t for t in topics}
+        self.topic_names = None if topics is None else {full_name(t) for t in topics}
+        self.exclude_topics = {full_name(t) for t in exclude_topics or ()}
         self.regex = re.compile(regex) if regex else None
         self.exclude_regex = re.compile(exclude_regex) if exclude_regex else None
         self.include_hidden = include_hidden
-        if compression not in COMPRESSIONS:
-            raise ValueError(f"compression: must be one of {', '.join(COMPRESSIONS)}, got {compression!r}")
-        self.compression = COMPRESSIONS[compression]
-        self.chunk_size, self.flush_period = int(chunk_size), float(flush_period)
+        self.writer_options = dict(writer_options or storage_options.writer_options())
+        self.flush_period = float(flush_period)
         self.discovery_period, self.depth = float(discovery_period), int(depth)
         self.topics = {}            # topic name -> TopicSummary
         self.message_count = 0
@@ -105,15 +117,14 @@ class BagRecorder:
 
     # ---------------------------------------------------------------- lifecycle
     def start(self):
-        """Open the file, write header and metadata, subscribe to what is there now."""
+        """Open the file, write the header, subscribe to what is there now."""
         target = self.path if self.metadata_path is None else self.path.parent
         if target.exists():
             raise FileExistsError(f"output '{target}' already exists")
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.path, 'wb')
-        self._writer = Writer(self._file, chunk_size=self.chunk_size, compression=self.compression)
+        self._writer = Writer(self._file, **self.writer_options)
         self._writer.start(profile='ros2', library=f'push_bringup recorder; {LIBRARY_IDENTIFIER}')
-        self._write_metadata()
         self._file.flush()
         self.discover()
         self._timers = [self.node.create_timer(self.discovery_period, self.discover),
@@ -121,7 +132,7 @@ class BagRecorder:
         return self
 
     def close(self):
-        """Finalise the file: last chunk, metadata again, summary and footer. Idempotent."""
+        """Finalise the file: last chunk, the bag metadata, summary and footer. Idempotent."""
         with self._lock:
             if self.closed or self._writer is None:
                 self.closed = True
@@ -145,7 +156,7 @@ class BagRecorder:
 
     # ---------------------------------------------------------------- discovery
     def wanted(self, topic):
-        if self.exclude_regex and self.exclude_regex.search(topic):
+        if topic in self.exclude_topics or (self.exclude_regex and self.exclude_regex.search(topic)):
             return False
         if self.topic_names is not None and topic in self.topic_names:
             return True
@@ -238,44 +249,82 @@ class BagRecorder:
 
 
 # -------------------------------------------------------------------- CLI
-def add_arguments(parser):
-    """The options of `ros2 bag record` this recorder supports."""
-    parser.add_argument('topics', nargs='*', help='topics to record')
-    parser.add_argument('-a', '--all', action='store_true', help='record all topics')
-    parser.add_argument('-e', '--regex', help='record the topics matching this regular expression')
-    parser.add_argument('-x', '--exclude-regex', help='never record topics matching this regular expression')
+def add_arguments(parser, project_options=True):
+    """The options of `ros2 bag record` (rosbag2 jazzy names, types and defaults) this
+    recorder honours; project_options adds `--flush-period`, which rosbag2 lacks."""
+    parser.add_argument('-o', '--output', help='destination: a bag directory, or one file ending in .mcap '
+                        '(default: a timestamped folder rosbag2_YYYY_MM_DD-HH_MM_SS)')
+    parser.add_argument('-s', '--storage', default='mcap', choices=['mcap'], help="storage identifier (default 'mcap')")
+    topics = parser.add_mutually_exclusive_group()
+    topics.add_argument('topics_positional', nargs='*', default=[], metavar='[Topic ...]',
+                        help='space-delimited list of topics to record (deprecated: use --topics)')
+    topics.add_argument('--topics', nargs='+', default=[], metavar='Topic', help='space-delimited list of topics to record')
+    parser.add_argument('-a', '--all', action='store_true', help='record all topics (hidden ones excluded)')
+    parser.add_argument('--all-topics', action='store_true', help='record all topics (hidden ones excluded)')
+    parser.add_argument('-e', '--regex', default='', help='record only the topics matching this regular expression')
+    parser.add_argument('--exclude-regex', default='', help='exclude the topics matching this regular expression')
+    parser.add_argument('--exclude-topics', nargs='+', default=[], metavar='Topic', help='topics not to record')
     parser.add_argument('--include-hidden-topics', action='store_true',
                         help='also record hidden topics (e.g. action internals)')
-    parser.add_argument('-o', '--output', help='bag directory, or a file ending in .mcap '
-                        '(default: rosbag2_YYYY_MM_DD-HH_MM_SS)')
-    parser.add_argument('-s', '--storage', default='mcap', choices=['mcap'], help='storage id')
-    parser.add_argument('--compression', default='zstd', choices=sorted(COMPRESSIONS),
-                        help='chunk compression (default zstd)')
-    parser.add_argument('--chunk-size', type=int, default=DEFAULT_CHUNK_SIZE,
-                        help='bytes per chunk before it is written (default 1 MiB)')
-    parser.add_argument('--flush-period', type=float, default=DEFAULT_FLUSH_PERIOD,
-                        help='seconds between flushes: what a crash can lose at most (default 1)')
-    parser.add_argument('-p', '--polling-interval', type=float, default=DEFAULT_DISCOVERY_PERIOD,
-                        help='seconds between looks for new topics (default 0.5)')
+    parser.add_argument('-p', '--polling-interval', type=int, default=DEFAULT_POLLING_INTERVAL_MS,
+                        help='time in ms to wait between querying available topics for recording (default 100)')
+    parser.add_argument('--node-name', default='rosbag2_recorder', help='the recorder node name (default rosbag2_recorder)')
+    parser.add_argument('--storage-preset-profile', default='none', choices=storage_options.PRESET_PROFILES,
+                        help="MCAP writer preset: 'zstd_fast' and 'zstd_small' compress chunks with zstd "
+                        "(default 'none': uncompressed, as rosbag2)")
+    parser.add_argument('--storage-config-file',
+                        help='YAML file of MCAP writer options (chunkSize, compression, noChunking, ...) '
+                        'overlaid on the preset')
+    parser.add_argument('--compression-mode', default='none', choices=storage_options.COMPRESSION_MODES,
+                        help="only 'none' (the default) with MCAP here: use a storage preset for chunk compression")
+    parser.add_argument('--compression-format', default='', choices=storage_options.COMPRESSION_FORMATS,
+                        help='compression algorithm; needs a compression mode')
+    if project_options:
+        parser.add_argument('--flush-period', type=float, default=DEFAULT_FLUSH_PERIOD,
+                            help='seconds between flushes: what a crash can lose at most (default 1; not a rosbag2 option)')
+
+
+def _validate(args):
+    """rosbag2's checks of the parsed arguments: an error text, or None."""
+    topics = args.topics or args.topics_positional
+    everything = args.all or args.all_topics
+    if not (everything or topics or args.regex):
+        return 'Need to specify at least one option out of --all, --all-topics, --topics or --regex'
+    if (args.exclude_regex or args.exclude_topics) and not (everything or args.regex):
+        return '--exclude-regex and --exclude-topics require either --all, --all-topics or --regex'
+    if args.polling_interval <= 0:
+        return f'--polling-interval: must be a positive number of milliseconds, got {args.polling_interval}'
+    if getattr(args, 'flush_period', DEFAULT_FLUSH_PERIOD) <= 0:
+        return f'--flush-period: must be > 0 seconds, got {args.flush_period}'
+    return None
 
 
 def run(args):
     """Record until SIGINT or SIGTERM; return the exit code."""
-    if not (args.all or args.topics or args.regex):
-        print('error: give topics to record, -a/--all or -e/--regex', file=sys.stderr)
+    problem = _validate(args)
+    if problem is None:
+        try:
+            writer_options = storage_options.writer_options(
+                args.storage_preset_profile, args.storage_config_file, args.compression_mode, args.compression_format)
+        except storage_options.StorageOptionsError as error:
+            problem = str(error)
+    if problem is not None:
+        print(f'error: {problem}', file=sys.stderr)
         return 2
+    everything = args.all or args.all_topics
+    topics = None if everything else ((args.topics or args.topics_positional) or None)
     output = args.output or time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
     stop = threading.Event()
     # rclpy's own handler would shut the context down under our feet; we stop the loop
     # ourselves so the file is finalised on Ctrl-C and on `kill` alike.
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
-    node = rclpy.create_node('rosbag2_recorder')
-    recorder = BagRecorder(node, output, topics=None if args.all else (args.topics or None),
-                           regex=args.regex, exclude_regex=args.exclude_regex,
-                           include_hidden=args.include_hidden_topics, chunk_size=args.chunk_size,
-                           compression=args.compression, flush_period=args.flush_period,
-                           discovery_period=args.polling_interval)
+    node = rclpy.create_node(args.node_name)
+    recorder = BagRecorder(node, output, topics=topics, regex=None if everything else (args.regex or None),
+                           exclude_regex=args.exclude_regex or None, exclude_topics=args.exclude_topics,
+                           include_hidden=args.include_hidden_topics, writer_options=writer_options,
+                           flush_period=getattr(args, 'flush_period', DEFAULT_FLUSH_PERIOD),
+                           discovery_period=args.polling_interval / 1000.0)
     try:
         try:
             recorder.start()

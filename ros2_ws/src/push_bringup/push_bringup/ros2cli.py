@@ -288,10 +288,10 @@ def make_parser():
     bag = verbs.add_parser('bag', help='record, play and inspect MCAP bags').add_subparsers(
         dest='verb', metavar='{record,play,info}', required=True)
     record = bag.add_parser('record', help='record topics to a bag')
-    recorder.add_arguments(record)
+    recorder.add_arguments(record, project_options=False)
     record.set_defaults(handler=recorder.run)
     play = bag.add_parser('play', help='play a bag back')
-    player.add_arguments(play)
+    player.add_arguments(play, project_options=False)
     play.set_defaults(handler=player.run)
     info = bag.add_parser('info', help='summary of a bag')
     info.add_argument('bag_path')
