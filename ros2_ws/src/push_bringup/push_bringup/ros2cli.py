@@ -146,7 +146,10 @@ def _message_class_or_report(graph, topic, args):
 def cmd_topic_echo(args):
     topic = _full_name(args.topic_name)
     truncate = None if args.full_length else args.truncate_length
-    fields = args.field.split('.') if args.field else []
+    fields = [name for name in (args.field or '').split('.') if name]
+    if args.field is not None and not fields:
+        print(f"error: invalid field value '{args.field}'", file=sys.stderr)
+        return 1
     with _Graph() as graph:
         message_class = _message_class_or_report(graph, topic, args)
         if message_class is None:
