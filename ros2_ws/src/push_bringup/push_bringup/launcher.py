@@ -23,6 +23,17 @@ def parameter_arguments(parameters):
     return [a for name, value in parameters.items() for a in ('-p', f'{name}:={value}')]
 
 
+def node_name_remap(spec):
+    """The remap that names the node of `spec`, scoped to that node.
+
+    A bare `__node:=NAME` renames every node of the process: the planner's helper node
+    (`planner_push_client`) would become a second /planner, serving /planner's parameter
+    services too, so `ros2 param set /planner ...` could reach either. Scoped to the
+    node's own name (each executable's node is named as the executable), it renames only
+    the node it is meant for."""
+    return f'{spec.executable}:__node:={spec.name}'
+
+
 class Launcher:
     """The graph's processes; a context manager that always stops them."""
 
@@ -38,8 +49,8 @@ class Launcher:
     def start(self):
         width = max(len(n.name) for n in self.nodes)
         for spec in self.nodes:
-            command = [str(find_executable(spec.package, spec.executable)), '--ros-args', '-r', f'__node:={spec.name}',
-                       *parameter_arguments(spec.parameters)]
+            command = [str(find_executable(spec.package, spec.executable)), '--ros-args',
+                       '-r', node_name_remap(spec), *parameter_arguments(spec.parameters)]
             process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=self.env,
                                        text=True, bufsize=1)
             self.processes.append((spec, process))

@@ -51,6 +51,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from push_bringup import bag_metadata, qos_yaml, storage_options
 from push_bringup.bag_metadata import TopicSummary
+from push_bringup.cli_graph import absolute as full_name
 from push_bringup.message_definitions import (UnknownMessageType, import_message_type,
                                               message_definition)
 
@@ -60,11 +61,6 @@ DEFAULT_POLLING_INTERVAL_MS = 100
 # Subscription depth: deep enough that a burst (an image per push plus re-sends) is not
 # dropped while the writer compresses a chunk.
 DEFAULT_DEPTH = 100
-
-
-def full_name(topic):
-    """A topic name made absolute ('pcom' -> '/pcom'), as the CLI tools take them."""
-    return topic if topic.startswith('/') else '/' + topic
 
 
 def is_hidden(topic):

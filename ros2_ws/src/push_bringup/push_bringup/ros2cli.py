@@ -7,9 +7,13 @@ It offers the verbs this project uses, with ros2cli's (jazzy) arguments and outp
     ros2 topic echo TOPIC [TYPE] [--once] [--field a.b] [--qos-reliability R] ...
                                         each message as block YAML, then '---'
     ros2 topic hz TOPIC [--window N]    'average rate: X' and min/max/std dev/window, each second
-    ros2 bag record [-a | TOPIC...] [-e REGEX] -o OUT
+    ros2 topic info TOPIC [-v] / ros2 topic pub TOPIC TYPE [VALUES] [-1]
+    ros2 bag record [-a | --topics T...] [-e REGEX] [-o OUT] [-p MS] [--storage-preset-profile P]
     ros2 bag play BAG [--rate R] [--topics T...] [--remap FROM:=TO...]
     ros2 bag info BAG
+    ros2 node list|info, ros2 param list|get|set|dump, ros2 service list|call,
+    ros2 action list|info|send_goal [--feedback], ros2 interface list|show
+                                        (push_bringup.ros2cli_verbs)
 
 Unknown verbs and bad arguments print the usage on stderr and exit 2. The bag verbs are
 the CLIs of `push_bringup.recorder` and `push_bringup.player` (the libraries
@@ -31,7 +35,8 @@ import statistics
 import sys
 import time
 
-from push_bringup import message_yaml, player, qos_yaml, recorder
+from push_bringup import message_yaml, player, qos_yaml, recorder, ros2cli_verbs
+from push_bringup.cli_graph import CliGraph, absolute
 from push_bringup.bag_metadata import format_info
 from push_bringup.bag_reader import BagError, BagReader
 from push_bringup.executables import ExecutableNotFound, find_executable
@@ -52,46 +57,8 @@ def cmd_run(args):
 
 
 # -------------------------------------------------------------------- topic
-class _Graph:
-    """An rclpy context and node for one command, shut down on exit."""
-
-    def __init__(self):
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-        self.rclpy = rclpy
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node(f'_ros2cli_{os.getpid()}', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-
-    def spin_for(self, seconds, until=lambda: False):
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline and not until():
-            self.executor.spin_once(timeout_sec=min(0.05, max(deadline - time.monotonic(), 0)))
-        return until()
-
-    def topic_types(self, topic):
-        return dict(self.node.get_topic_names_and_types()).get(topic)
-
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.rclpy.try_shutdown(context=self.context)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *_):
-        self.close()
-
-
-def _full_name(topic):
-    return topic if topic.startswith('/') else '/' + topic
-
-
 def cmd_topic_list(args):
-    with _Graph() as graph:
+    with CliGraph() as graph:
         graph.spin_for(args.spin_time)
         topics = sorted(graph.node.get_topic_names_and_types())
     if not args.include_hidden_topics:
@@ -144,13 +111,13 @@ def _message_class_or_report(graph, topic, args):
 
 
 def cmd_topic_echo(args):
-    topic = _full_name(args.topic_name)
+    topic = absolute(args.topic_name)
     truncate = None if args.full_length else args.truncate_length
     fields = [name for name in (args.field or '').split('.') if name]
     if args.field is not None and not fields:
         print(f"error: invalid field value '{args.field}'", file=sys.stderr)
         return 1
-    with _Graph() as graph:
+    with CliGraph() as graph:
         message_class = _message_class_or_report(graph, topic, args)
         if message_class is None:
             return 1
@@ -194,8 +161,8 @@ def hz_line(arrivals_ns):
 
 def cmd_topic_hz(args):
     from rclpy.qos import qos_profile_sensor_data
-    topic = _full_name(args.topic_name)
-    with _Graph() as graph:
+    topic = absolute(args.topic_name)
+    with CliGraph() as graph:
         message_class = _message_class_or_report(graph, topic, args)
         if message_class is None:
             return 1
@@ -246,7 +213,8 @@ def cmd_bag_info(args):
 # -------------------------------------------------------------------- parser
 def make_parser():
     parser = argparse.ArgumentParser(prog='ros2', description='ros2 for the wheel install of this project')
-    verbs = parser.add_subparsers(dest='command', metavar='{run,topic,bag}', required=True)
+    verbs = parser.add_subparsers(dest='command', required=True,
+                                  metavar='{run,topic,bag,node,param,service,action,interface}')
 
     run = verbs.add_parser('run', help='run an executable of a package')
     run.add_argument('--prefix', help='prefix command, e.g. "gdb -ex run --args"')
@@ -256,7 +224,7 @@ def make_parser():
     run.set_defaults(handler=cmd_run)
 
     topic = verbs.add_parser('topic', help='topics of the graph').add_subparsers(
-        dest='verb', metavar='{list,echo,hz}', required=True)
+        dest='verb', metavar='{list,echo,hz,info,pub}', required=True)
     listing = topic.add_parser('list', help='list the topics')
     listing.add_argument('-t', '--show-types', action='store_true')
     listing.add_argument('-c', '--count-topics', action='store_true')
@@ -299,12 +267,20 @@ def make_parser():
     info = bag.add_parser('info', help='summary of a bag')
     info.add_argument('bag_path')
     info.set_defaults(handler=cmd_bag_info)
+    ros2cli_verbs.add_parsers(verbs, topic)
     return parser
 
 
 def main(argv=None):
     args = make_parser().parse_args(argv)
-    return args.handler(args)
+    try:
+        return args.handler(args)
+    except ros2cli_verbs.CommandError as error:
+        # ros2cli's form: the command's error text on stderr, exit code 1.
+        print(error, file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 0
 
 
 if __name__ == '__main__':

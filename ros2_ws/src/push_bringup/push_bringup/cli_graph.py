@@ -1,0 +1,90 @@
+"""The rclpy side of the wheel install's `ros2` command: one hidden node per command.
+
+ros2cli asks its daemon, which has been watching the graph all along; without a daemon
+a fresh process must discover the graph first. `CliGraph.discover` spins until what the
+command asks about is there (a node, a topic, an action) and then a short settling time
+more, so that the endpoints of what was found are known too (Fast DDS announces a
+participant's endpoints right after the participant); without a target it spins the
+`--spin-time` the user gave.
+"""
+import os
+import time
+
+# How long to keep listening once the target of a command has been seen.
+SETTLE_TIME = 0.5
+
+
+class CliGraph:
+    """An rclpy context, a hidden node and an executor for one command."""
+
+    def __init__(self, node_name=None):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        self.rclpy = rclpy
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node(node_name or f'_ros2cli_{os.getpid()}', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin_for(self, seconds, until=lambda: False):
+        """Spin until `until()` is true or `seconds` passed; return until()."""
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline and not until():
+            self.executor.spin_once(timeout_sec=min(0.05, max(deadline - time.monotonic(), 0)))
+        return until()
+
+    def spin_until_done(self, future):
+        """Spin until the future is done (Ctrl-C interrupts); return its result."""
+        while not future.done():
+            self.executor.spin_once(timeout_sec=0.1)
+        return future.result()
+
+    def discover(self, spin_time, present=None):
+        """Spin spin_time seconds; with `present`, until it is true (then settle a little).
+        Return whether `present` held (True without one)."""
+        if present is None:
+            self.spin_for(spin_time)
+            return True
+        found = self.spin_for(spin_time, present)
+        if found:
+            self.spin_for(SETTLE_TIME)
+        return found
+
+    def node_names(self, include_hidden=False):
+        """Full names ('/ns/name') of the nodes in the graph, unsorted, duplicates kept."""
+        names = []
+        for name, namespace in self.node.get_node_names_and_namespaces():
+            if not include_hidden and (not name or name.startswith('_')):
+                continue
+            names.append(namespace + ('' if namespace.endswith('/') else '/') + name)
+        return names
+
+    def has_node(self, full_name, include_hidden=False):
+        return full_name in self.node_names(include_hidden)
+
+    def topic_types(self, topic):
+        return dict(self.node.get_topic_names_and_types()).get(topic)
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.rclpy.try_shutdown(context=self.context)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *_):
+        self.close()
+
+
+def split_node_name(full_name):
+    """(name, namespace) of '/ns/name' (a name without '/' is in the root namespace)."""
+    full_name = full_name if full_name.startswith('/') else '/' + full_name
+    namespace, name = full_name.rsplit('/', 1)
+    return name, namespace or '/'
+
+
+def absolute(name):
+    """'/name' of 'name' (node, topic, service and action names on the command line)."""
+    return name if name.startswith('/') else '/' + name
