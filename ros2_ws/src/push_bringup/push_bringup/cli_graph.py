@@ -2,16 +2,16 @@
 
 ros2cli asks its daemon, which has been watching the graph all along; without a daemon
 a fresh process must discover the graph first. `CliGraph.discover` spins until what the
-command asks about is there (a node, a topic, an action) and then a short settling time
-more, so that the endpoints of what was found are known too (Fast DDS announces a
-participant's endpoints right after the participant); without a target it spins the
-`--spin-time` the user gave.
+command asks about is there (a node, a topic, an action) and then until what the command
+will print of it has not changed for SETTLE_TIME (its endpoints are announced right after
+it, but on a loaded machine not at once); without a target it spins the `--spin-time`
+the user gave.
 """
 import os
 import time
 
 # How long to keep listening once the target of a command has been seen.
-SETTLE_TIME = 0.5
+SETTLE_TIME = 1.0
 
 
 class CliGraph:
@@ -40,16 +40,39 @@ class CliGraph:
             self.executor.spin_once(timeout_sec=0.1)
         return future.result()
 
-    def discover(self, spin_time, present=None):
-        """Spin spin_time seconds; with `present`, until it is true (then settle a little).
-        Return whether `present` held (True without one)."""
+    def discover(self, spin_time, present=None, snapshot=None):
+        """Spin spin_time seconds; with `present`, until it is true, then until `snapshot()`
+        (default: the graph's names and types) stays the same for SETTLE_TIME, at most
+        spin_time more. Return whether `present` held (True without one)."""
         if present is None:
             self.spin_for(spin_time)
             return True
-        found = self.spin_for(spin_time, present)
-        if found:
+        if not self.spin_for(spin_time, present):
+            return False
+        snapshot = snapshot or self._graph_snapshot
+        deadline = time.monotonic() + spin_time
+        last = snapshot()
+        while time.monotonic() < deadline:
             self.spin_for(SETTLE_TIME)
-        return found
+            current = snapshot()
+            if current == last:
+                break
+            last = current
+        return True
+
+    def _graph_snapshot(self):
+        """Every node and its endpoints, as far as discovered."""
+        node = self.node
+        snapshot = []
+        for name, namespace in sorted(node.get_node_names_and_namespaces()):
+            try:
+                snapshot.append((name, namespace, node.get_publisher_names_and_types_by_node(name, namespace),
+                                 node.get_subscriber_names_and_types_by_node(name, namespace),
+                                 node.get_service_names_and_types_by_node(name, namespace),
+                                 node.get_client_names_and_types_by_node(name, namespace)))
+            except RuntimeError:    # NodeNameNonExistentError: it left between the two calls
+                snapshot.append((name, namespace))
+        return snapshot
 
     def node_names(self, include_hidden=False):
         """Full names ('/ns/name') of the nodes in the graph, unsorted, duplicates kept."""

@@ -325,7 +325,8 @@ def _action_endpoints(graph, action_name):
 def cmd_action_info(args):
     action_name = absolute(args.action_name)
     with CliGraph() as graph:
-        graph.discover(args.spin_time, lambda: any(_action_endpoints(graph, action_name)))
+        # An action is there for a user once it has a server (clients alone wait spin_time).
+        graph.discover(args.spin_time, lambda: _action_endpoints(graph, action_name)[1])
         clients, servers = _action_endpoints(graph, action_name)
     print(f'Action: {args.action_name}')
     for title, endpoints in (('Action clients', clients), ('Action servers', servers)):
@@ -410,7 +411,8 @@ def cmd_interface_show(args):
 def cmd_topic_info(args):
     topic = absolute(args.topic_name)
     with CliGraph() as graph:
-        graph.discover(args.spin_time, lambda: graph.topic_types(topic))
+        # A topic is there once it has a publisher (one with subscribers only waits spin_time).
+        graph.discover(args.spin_time, lambda: graph.node.count_publishers(topic))
         types = graph.topic_types(topic)
         if not types:
             raise CommandError(f"Unknown topic '{args.topic_name}'")

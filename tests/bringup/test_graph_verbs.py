@@ -1,0 +1,226 @@
+"""The wheel install's `ros2` verbs against the launched graph (the four nodes, separate
+processes over DDS): node, param, service, action, topic info/pub, in ros2cli jazzy's
+output forms; and a whole episode driven from the shell alone."""
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+from geometry_msgs.msg import PointStamped
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'graph'))
+from graph_client import GraphClient  # noqa: E402
+from ros_helpers import spin_until  # noqa: E402
+
+from push_bringup.executables import find_executable  # noqa: E402
+from push_bringup.graph import graph_nodes  # noqa: E402
+from push_bringup.launcher import Launcher  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[2]
+# The graph, and this test's own client node.
+NODES = ['/graph_test_client', '/perception', '/planner', '/planner_push_client', '/ppe', '/sim']
+# Discovery from a fresh process (there is no daemon) on a loaded machine.
+SPIN = ['--spin-time', '5']
+
+
+def ros2(*args, timeout=120, stdin=None):
+    command = [str(find_executable('push_bringup', 'ros2')), *map(str, args)]
+    return subprocess.run(command, capture_output=True, text=True, timeout=timeout, input=stdin)
+
+
+@pytest.fixture(scope='module')
+def graph(tmp_path_factory):
+    log = open(tmp_path_factory.mktemp('verbs') / 'graph.log', 'w')
+    nodes = graph_nodes(sim_parameters={'publish_rate': 1.0}, planner_parameters={'push_timeout': 25.0})
+    launcher = Launcher(nodes, output=log).start()
+    client = GraphClient()
+    assert client.wait_graph(120), open(log.name).read()
+    yield client
+    client.close()
+    codes = launcher.stop()
+    log.close()
+    assert all(code == 0 for code in codes.values()), codes
+
+
+def test_node_list_names_each_node_once(graph):
+    result = ros2('node', 'list', *SPIN)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout == ''.join(f'{name}\n' for name in NODES)
+    assert 'share an exact name' not in result.stderr
+    count = ros2('node', 'list', '-c', *SPIN)
+    assert count.stdout == f'{len(NODES)}\n'
+
+
+def test_node_info_lists_the_endpoints_by_section(graph):
+    result = ros2('node', 'info', '/planner')
+    assert result.returncode == 0, result.stderr
+    text = result.stdout
+    sections = re.findall(r'^  (\w[\w ]*):$', text, re.MULTILINE)
+    assert text.startswith('/planner\n  Subscribers:\n')
+    assert sections == ['Subscribers', 'Publishers', 'Service Servers', 'Service Clients', 'Action Servers',
+                        'Action Clients']
+    assert '    /pcom: geometry_msgs/msg/PointStamped\n' in text
+    assert '  Publishers:\n' in text and '    /planner/markers: visualization_msgs/msg/MarkerArray\n' in text
+    assert '    /planner/set_parameters: rcl_interfaces/srv/SetParameters\n' in text
+    # An empty section prints an empty line, as ros2cli's print(*[], sep='\n').
+    assert '  Service Clients:\n\n  Action Servers:\n' in text
+    assert text.endswith('  Action Servers:\n    /push_to_pose: push_msgs/action/PushToPose\n'
+                         '  Action Clients:\n\n')
+    # The planner drives the sim through a helper node of its own.
+    helper = ros2('node', 'info', '/planner_push_client').stdout
+    assert helper.endswith('  Action Servers:\n\n  Action Clients:\n    /execute_push: push_msgs/action/ExecutePush\n')
+    missing = ros2('node', 'info', '/nobody', '--spin-time', '1')
+    assert (missing.returncode, missing.stderr) == (1, "Unable to find node '/nobody'\n")
+
+
+def test_param_list_get_set_dump(graph):
+    listed = ros2('param', 'list', '/planner')
+    assert listed.returncode == 0, listed.stderr
+    names = [line[2:] for line in listed.stdout.splitlines()]
+    assert all(line.startswith('  ') for line in listed.stdout.splitlines())
+    assert {'push_timeout', 'seed', 'weights_dir', 'use_sim_time'} <= set(names) and names == sorted(names)
+    typed = ros2('param', 'list', '/planner', '--param-type')
+    assert '  push_timeout (type: double)\n' in typed.stdout and '  seed (type: integer)\n' in typed.stdout
+    assert ros2('param', 'get', '/planner', 'push_timeout').stdout == 'Double value is: 25.0\n'
+    assert ros2('param', 'get', '/planner', 'weights_dir').stdout == 'String value is: \n'
+    assert ros2('param', 'get', '/planner', 'push_timeout', '--hide-type').stdout == '25.0\n'
+
+    assert ros2('param', 'set', '/planner', 'seed', '7').stdout == 'Set parameter successful\n'
+    assert ros2('param', 'get', '/planner', 'seed').stdout == 'Integer value is: 7\n'
+    refused = ros2('param', 'set', '/planner', 'seed', 'seven')
+    assert refused.returncode == 0 and refused.stdout == ''      # as ros2cli: the failure on stderr, exit 0
+    assert refused.stderr.startswith('Setting parameter failed: ') and 'type' in refused.stderr
+
+    dump = ros2('param', 'dump', '/planner')
+    assert dump.returncode == 0, dump.stderr
+    assert dump.stdout.startswith('/planner:\n  ros__parameters:\n') and dump.stdout.endswith('\n\n')
+    parameters = yaml.safe_load(dump.stdout)['/planner']['ros__parameters']
+    assert parameters['seed'] == 7 and parameters['push_timeout'] == 25.0 and parameters['weights_dir'] == ''
+    assert list(parameters) == sorted(parameters)
+    assert ros2('param', 'set', '/planner', 'seed', '0').stdout == 'Set parameter successful\n'
+    missing = ros2('param', 'get', '/nobody', 'seed', '--timeout', '1')
+    assert (missing.returncode, missing.stderr) == (1, 'Node not found\n')
+
+
+def test_service_and_action_lists_and_info(graph):
+    services = ros2('service', 'list', '-t', *SPIN)
+    assert '/sim/reset [push_msgs/srv/ResetScene]\n' in services.stdout
+    assert '/planner/get_parameters [rcl_interfaces/srv/GetParameters]\n' in services.stdout
+    count = ros2('service', 'list', '-c', *SPIN)
+    assert int(count.stdout) == len(services.stdout.splitlines())
+    actions = ros2('action', 'list', '-t', *SPIN)
+    assert actions.stdout == ('/execute_push [push_msgs/action/ExecutePush]\n'
+                              '/push_to_pose [push_msgs/action/PushToPose]\n')
+    info = ros2('action', 'info', '/push_to_pose')
+    # The test's own GraphClient is a client of /push_to_pose too.
+    assert re.fullmatch(r'Action: /push_to_pose\nAction clients: 1\n    /graph_test_client\n'
+                        r'Action servers: 1\n    /planner\n', info.stdout), info.stdout
+    info = ros2('action', 'info', '/execute_push', '-t')
+    lines = info.stdout.splitlines()
+    assert lines[:2] == ['Action: /execute_push', 'Action clients: 2'], info.stdout
+    assert sorted(lines[2:4]) == ['    /graph_test_client [push_msgs/action/ExecutePush]',
+                                  '    /planner_push_client [push_msgs/action/ExecutePush]']
+    assert lines[4:] == ['Action servers: 1', '    /sim [push_msgs/action/ExecutePush]']
+    assert ros2('action', 'info', '/execute_push', '-c').stdout == \
+        'Action: /execute_push\nAction clients: 2\nAction servers: 1\n'
+
+
+def test_topic_info(graph):
+    info = ros2('topic', 'info', '/sim/episode')
+    assert info.stdout == 'Type: push_msgs/msg/Episode\nPublisher count: 1\nSubscription count: 3\n', info.stderr
+    verbose = ros2('topic', 'info', '/sim/episode', '-v')
+    blocks = verbose.stdout.split('\n\n')
+    assert blocks[:2] == ['Type: push_msgs/msg/Episode', 'Publisher count: 1']
+    assert blocks[2].startswith('Node name: sim\nNode namespace: /\nTopic type: push_msgs/msg/Episode\n'
+                                'Topic type hash: RIHS01_')
+    assert '\nEndpoint type: PUBLISHER\nGID: ' in blocks[2]
+    assert '\nQoS profile:\n  Reliability: RELIABLE\n' in blocks[2] and '  Durability: TRANSIENT_LOCAL\n' in blocks[2]
+    assert blocks[3] == 'Subscription count: 3'
+    assert sorted(block.split('\n')[0] for block in blocks[4:7]) == [
+        'Node name: perception', 'Node name: planner', 'Node name: ppe']
+    assert blocks[7:] == ['']
+    unknown = ros2('topic', 'info', '/no/such/topic', '--spin-time', '1')
+    assert (unknown.returncode, unknown.stderr) == (1, "Unknown topic '/no/such/topic'\n")
+
+
+def test_topic_pub_once_waits_for_a_subscriber_and_publishes_the_values(graph):
+    received = []
+    graph.node.create_subscription(PointStamped, '/verbs_test/point', received.append, 10)
+    process = subprocess.Popen([str(find_executable('push_bringup', 'ros2')), 'topic', 'pub', '/verbs_test/point',
+                                'geometry_msgs/msg/PointStamped', '{header: {frame_id: table}, point: {x: 0.5, y: -1}}',
+                                '--once'], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert spin_until(graph.node, lambda: received, 60)
+    out, err = process.communicate(timeout=30)
+    assert process.returncode == 0, err
+    (message,) = received
+    assert (message.header.frame_id, message.point.x, message.point.y) == ('table', 0.5, -1.0)
+    assert out.startswith('Waiting for at least 1 matching subscription(s)...\n')
+    assert out.endswith("publisher: beginning loop\npublishing #1: geometry_msgs.msg.PointStamped(header=std_msgs.msg."
+                        "Header(stamp=builtin_interfaces.msg.Time(sec=0, nanosec=0), frame_id='table'), "
+                        "point=geometry_msgs.msg.Point(x=0.5, y=-1.0, z=0.0))\n\n")
+
+
+@pytest.mark.parametrize('verb, args, message', [
+    ('service', ['call', '/sim/reset', 'push_msgs/srv/ResetScene', '{shap: object3}'],
+     "Failed to populate field: shap: push_msgs/srv/ResetScene_Request has no field 'shap' (fields: shape, "),
+    ('service', ['call', '/sim/reset', 'push_msgs/srv/ResetScene', '{x: fast}'],
+     "Failed to populate field: x: expected a number (double), got 'fast'"),
+    ('service', ['call', '/sim/reset', 'push_msgs/srv/Reset'], 'The passed service type is invalid'),
+    ('action', ['send_goal', '/push_to_pose', 'push_msgs/action/PushToPose', '{num_samples: -3}'],
+     'Failed to populate message fields: num_samples: -3 is out of range for uint32 [0, 4294967295]'),
+    ('action', ['send_goal', '/push_to_pose', 'push_msgs/action/PushToPose', '{target_position: [1, 2]}'],
+     'Failed to populate message fields: target_position: expected a mapping of the fields of geometry_msgs/msg/Point'),
+    ('action', ['send_goal', '/push_to_pose', 'push_msgs/msg/Push', '{}'], 'The passed action type is invalid'),
+    ('topic', ['pub', '/x', 'geometry_msgs/msg/PointStamped', '[1, 2]', '--once'],
+     'Failed to populate field: values: expected a YAML mapping of field names to values'),
+])
+def test_bad_values_are_refused_naming_the_field(verb, args, message):
+    result = ros2(verb, *args)
+    assert result.returncode == 1 and result.stderr.startswith(message), result.stderr
+    assert 'Sending goal' not in result.stdout and 'making request' not in result.stdout
+
+
+def readme_command(prefix):
+    """The README's command line that starts with `prefix` (its trailing comment cut)."""
+    readme = (REPO / 'README.md').read_text()
+    (line,) = [line for line in readme.splitlines() if line.startswith(prefix)]
+    return line.split('  #')[0].strip()
+
+
+def test_the_readme_sets_a_planner_parameter_that_the_planner_takes(graph):
+    command = readme_command('ros2 param set /planner ')
+    assert command == 'ros2 param set /planner seed 7'
+    assert ros2(*command.split()[1:]).stdout == 'Set parameter successful\n'
+    assert ros2('param', 'get', '/planner', 'seed').stdout == 'Integer value is: 7\n'
+    assert ros2('param', 'set', '/planner', 'seed', '0').stdout == 'Set parameter successful\n'
+
+
+def test_an_episode_driven_from_the_shell_alone(graph):
+    """The README's reset and goal commands, as a user types them, then /pcom."""
+    def shell(command):
+        result = subprocess.run(['bash', '-c', f'source "{REPO}/env.bash" && {command}'], cwd=REPO,
+                                capture_output=True, text=True, timeout=300, env=dict(os.environ))
+        assert result.returncode == 0, result.stdout + result.stderr
+        return result.stdout
+
+    reset = shell(readme_command('ros2 service call /sim/reset '))
+    assert re.search(r"^requester: making request: push_msgs\.srv\.ResetScene_Request\(shape='object3', .*\)\n\n"
+                     r"response:\npush_msgs\.srv\.ResetScene_Response\(success=True, message='episode \d+: object3",
+                     reset, re.MULTILINE), reset
+    command = readme_command('ros2 action send_goal /push_to_pose ')
+    assert command.endswith(' --feedback')
+    goal = shell(command)
+    assert goal.startswith('Waiting for an action server to become available...\nSending goal:\n     goal_type: 0\n'
+                           'target_position:\n  x: 0.06\n  y: 0.0\n  z: 0.0\ntarget_rotation: 0.5\n')
+    assert re.search(r'^Goal accepted with ID: [0-9a-f]{32}\n\n', goal, re.MULTILINE), goal
+    feedback = re.findall(r'^Feedback:\n    stage: (\d)\nstep: (\d+)\n', goal, re.MULTILINE)
+    result = re.search(r'^Result:\n    success: true\nstage1_steps: (\d+)\nstage2_steps: (\d+)\n', goal, re.MULTILINE)
+    assert result and feedback, goal
+    assert len(feedback) == int(result.group(1)) + int(result.group(2))
+    assert goal.endswith('\nGoal finished with status: SUCCEEDED\n')
+    pcom = shell('ros2 topic echo /pcom --once')
+    assert re.fullmatch(r'header:\n  stamp:\n    sec: \d+\n    nanosec: \d+\n  frame_id: table\n'
+                        r'point:\n  x: -?[\d.e-]+\n  y: -?[\d.e-]+\n  z: 0\.0\n---\n', pcom), pcom
