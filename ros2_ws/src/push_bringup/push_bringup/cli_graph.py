@@ -108,6 +108,21 @@ def split_node_name(full_name):
     return name, namespace or '/'
 
 
+def is_hidden(name):
+    """A name with a token starting with '_' (e.g. /x/_action/status) is hidden."""
+    return any(token.startswith('_') for token in name.split('/'))
+
+
+def print_names_and_types(names_and_types, count=False, show_types=False):
+    """What `topic list`, `service list` and `action list` print: the number of entries, or
+    each name (with its types in brackets)."""
+    if count:
+        print(len(names_and_types))
+        return
+    for name, types in names_and_types:
+        print(f"{name} [{', '.join(types)}]" if show_types else name)
+
+
 def absolute(name):
     """'/name' of 'name' (node, topic, service and action names on the command line)."""
     return name if name.startswith('/') else '/' + name

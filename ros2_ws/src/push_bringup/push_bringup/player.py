@@ -33,6 +33,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from push_bringup import qos_yaml
 from push_bringup.bag_reader import BagError, BagReader, TruncatedBag
+from push_bringup.cli_types import non_negative_float, positive_float
 from push_bringup.message_definitions import UnknownMessageType, import_message_type
 
 
@@ -124,26 +125,12 @@ class BagPlayer:
 
 
 # -------------------------------------------------------------------- CLI
-def _positive_float(text):
-    value = float(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f'must be > 0, got {text}')
-    return value
-
-
-def _non_negative_float(text):
-    value = float(text)
-    if not value >= 0:
-        raise argparse.ArgumentTypeError(f'must be >= 0, got {text}')
-    return value
-
-
 def add_arguments(parser, project_options=True):
     """The options of `ros2 bag play` (rosbag2 jazzy names, types and defaults) this player
     honours; project_options adds `--allow-truncated`, which rosbag2 lacks."""
     parser.add_argument('bag_path', help='bag to open: a .mcap file or a bag directory')
     parser.add_argument('-s', '--storage', default='mcap', choices=['mcap'], help="storage identifier (default 'mcap')")
-    parser.add_argument('-r', '--rate', type=_positive_float, default=1.0,
+    parser.add_argument('-r', '--rate', type=positive_float, default=1.0,
                         help='rate at which to play back messages (> 0, default 1)')
     parser.add_argument('--topics', nargs='+', default=[], metavar='topic', help='space-delimited list of topics to play')
     parser.add_argument('-e', '--regex', default='', help='play only the topics matching this regular expression')
@@ -151,7 +138,7 @@ def add_arguments(parser, project_options=True):
     parser.add_argument('--exclude-topics', nargs='+', default=[], metavar='topic', help='topics not to play')
     parser.add_argument('-m', '--remap', nargs='+', default=[], metavar='FROM:=TO',
                         help='topics to remap: old_topic1:=new_topic1 old_topic2:=new_topic2 ...')
-    parser.add_argument('-d', '--delay', type=_non_negative_float, default=0.0,
+    parser.add_argument('-d', '--delay', type=non_negative_float, default=0.0,
                         help='sleep duration before play, in seconds (e.g. for subscribers to connect)')
     if project_options:
         parser.add_argument('--allow-truncated', action='store_true',

@@ -52,6 +52,7 @@ from rclpy.signals import SignalHandlerOptions
 from push_bringup import bag_metadata, qos_yaml, storage_options
 from push_bringup.bag_metadata import TopicSummary
 from push_bringup.cli_graph import absolute as full_name
+from push_bringup.cli_graph import is_hidden
 from push_bringup.message_definitions import (UnknownMessageType, import_message_type,
                                               message_definition)
 
@@ -61,11 +62,6 @@ DEFAULT_POLLING_INTERVAL_MS = 100
 # Subscription depth: deep enough that a burst (an image per push plus re-sends) is not
 # dropped while the writer compresses a chunk.
 DEFAULT_DEPTH = 100
-
-
-def is_hidden(topic):
-    """A topic with a name token starting with '_' (e.g. /x/_action/status) is hidden."""
-    return any(token.startswith('_') for token in topic.split('/'))
 
 
 def bag_paths(output):

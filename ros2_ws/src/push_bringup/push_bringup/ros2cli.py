@@ -58,17 +58,8 @@ def cmd_run(args):
 
 # -------------------------------------------------------------------- topic
 def cmd_topic_list(args):
-    with CliGraph() as graph:
-        graph.spin_for(args.spin_time)
-        topics = sorted(graph.node.get_topic_names_and_types())
-    if not args.include_hidden_topics:
-        topics = [(name, types) for name, types in topics if not recorder.is_hidden(name)]
-    if args.count_topics:
-        print(len(topics))
-        return 0
-    for name, types in topics:
-        print(f"{name} [{', '.join(types)}]" if args.show_types else name)
-    return 0
+    return ros2cli_verbs.list_names(args, lambda node: node.get_topic_names_and_types(), args.include_hidden_topics,
+                                    args.count_topics)
 
 
 def _message_class(graph, topic, type_name, spin_time):

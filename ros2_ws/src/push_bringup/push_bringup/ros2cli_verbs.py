@@ -39,7 +39,8 @@ import sys
 import time
 
 from push_bringup import message_yaml
-from push_bringup.cli_graph import CliGraph, absolute, split_node_name
+from push_bringup.cli_graph import CliGraph, absolute, is_hidden, print_names_and_types, split_node_name
+from push_bringup.cli_types import non_negative_int, positive_float
 from push_bringup.interfaces import UnknownInterface, import_interface, installed_interfaces, show_lines
 from push_bringup.message_definitions import UnknownMessageType, import_message_type
 from push_bringup.message_fill import MessageFieldError, fill_message, parse_values
@@ -54,10 +55,6 @@ TARGET_SPIN_TIME = 5.0
 
 class CommandError(Exception):
     """What ros2cli would return as the command's error text (stderr, exit code 1)."""
-
-
-def _is_hidden(name):
-    return any(part.startswith('_') for part in name.split('/'))
 
 
 def _print_lines(lines):
@@ -82,7 +79,7 @@ def cmd_node_list(args):
 
 def _endpoint_lines(names_and_types, include_hidden):
     return [f'    {name}: {", ".join(types)}' for name, types in names_and_types
-            if include_hidden or not _is_hidden(name)]
+            if include_hidden or not is_hidden(name)]
 
 
 def cmd_node_info(args):
@@ -241,18 +238,20 @@ def cmd_param_dump(args):
 
 
 # -------------------------------------------------------------------- service
-def cmd_service_list(args):
+def list_names(args, lookup, include_hidden=True, count=False):
+    """A `list` verb: discover for --spin-time, then print `lookup(node)`'s names and types."""
     with CliGraph() as graph:
         graph.discover(args.spin_time)
-        services = sorted(graph.node.get_service_names_and_types())
-    if not args.include_hidden_services:
-        services = [(name, types) for name, types in services if not _is_hidden(name)]
-    if args.count_services:
-        print(len(services))
-        return 0
-    for name, types in services:
-        print(f"{name} [{', '.join(types)}]" if args.show_types else name)
+        entries = sorted(lookup(graph.node))
+    if not include_hidden:
+        entries = [(name, types) for name, types in entries if not is_hidden(name)]
+    print_names_and_types(entries, count, args.show_types)
     return 0
+
+
+def cmd_service_list(args):
+    return list_names(args, lambda node: node.get_service_names_and_types(), args.include_hidden_services,
+                      args.count_services)
 
 
 def _filled(message, text, what, failure='Failed to populate field', **expand):
@@ -299,15 +298,7 @@ def cmd_service_call(args):
 # -------------------------------------------------------------------- action
 def cmd_action_list(args):
     from rclpy.action import graph as action_graph
-    with CliGraph() as graph:
-        graph.discover(args.spin_time)
-        actions = sorted(action_graph.get_action_names_and_types(graph.node))
-    if args.count_actions:
-        print(len(actions))
-        return 0
-    for name, types in actions:
-        print(f"{name} [{', '.join(types)}]" if args.show_types else name)
-    return 0
+    return list_names(args, action_graph.get_action_names_and_types, count=args.count_actions)
 
 
 def _action_endpoints(graph, action_name):
@@ -486,22 +477,6 @@ def cmd_topic_pub(args):
 
 
 # -------------------------------------------------------------------- parsers
-def _positive_float(text):
-    import argparse
-    value = float(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f'must be > 0, got {text}')
-    return value
-
-
-def _non_negative_int(text):
-    import argparse
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f'must be >= 0, got {text}')
-    return value
-
-
 def _spin_time(parser, target=False):
     if target:
         parser.add_argument('--spin-time', type=float, default=TARGET_SPIN_TIME,
@@ -511,14 +486,29 @@ def _spin_time(parser, target=False):
                             help=f'seconds to listen for discovery (there is no daemon; default {DEFAULT_SPIN_TIME:g})')
 
 
+def _values_argument(parser, name, example):
+    """The message values: a YAML positional, or --stdin."""
+    values = parser.add_mutually_exclusive_group()
+    values.add_argument(name, nargs='?', default='{}', help=f"values in YAML, e.g. '{example}' (default: {{}})")
+    values.add_argument('--stdin', action='store_true', help='read the values from standard input')
+
+
+def _list_parser(verbs, help_text, count_flag, handler, show_types=True):
+    """A `list` verb: -t/--show-types, -c/--<count_flag>, --spin-time."""
+    listing = verbs.add_parser('list', help=help_text)
+    if show_types:
+        listing.add_argument('-t', '--show-types', action='store_true', help='also show the types')
+    listing.add_argument('-c', f'--{count_flag}', action='store_true', help='only display the number of them')
+    _spin_time(listing)
+    listing.set_defaults(handler=handler)
+    return listing
+
+
 def add_node_parsers(verbs):
     node = verbs.add_parser('node', help='nodes of the graph').add_subparsers(
         dest='verb', metavar='{list,info}', required=True)
-    listing = node.add_parser('list', help='output a list of available nodes')
+    listing = _list_parser(node, 'output a list of available nodes', 'count-nodes', cmd_node_list, show_types=False)
     listing.add_argument('-a', '--all', action='store_true', help='display all nodes even hidden ones')
-    listing.add_argument('-c', '--count-nodes', action='store_true', help='only display the number of nodes')
-    _spin_time(listing)
-    listing.set_defaults(handler=cmd_node_list)
     info = node.add_parser('info', help='output information about a node')
     info.add_argument('node_name')
     info.add_argument('--include-hidden', action='store_true', help='display hidden topics, services and actions')
@@ -556,18 +546,12 @@ def add_param_parsers(verbs):
 def add_service_parsers(verbs):
     service = verbs.add_parser('service', help='services of the graph').add_subparsers(
         dest='verb', metavar='{list,call}', required=True)
-    listing = service.add_parser('list', help='output a list of available services')
-    listing.add_argument('-t', '--show-types', action='store_true')
-    listing.add_argument('-c', '--count-services', action='store_true')
+    listing = _list_parser(service, 'output a list of available services', 'count-services', cmd_service_list)
     listing.add_argument('--include-hidden-services', action='store_true')
-    _spin_time(listing)
-    listing.set_defaults(handler=cmd_service_list)
     call = service.add_parser('call', help='call a service')
     call.add_argument('service_name')
     call.add_argument('service_type', help='e.g. push_msgs/srv/ResetScene')
-    values = call.add_mutually_exclusive_group()
-    values.add_argument('values', nargs='?', default='{}', help="request values in YAML, e.g. '{shape: object3}'")
-    values.add_argument('--stdin', action='store_true', help='read the values from standard input')
+    _values_argument(call, 'values', '{shape: object3}')
     call.add_argument('-r', '--rate', metavar='N', type=float, help='repeat the call at this rate in Hz')
     call.set_defaults(handler=cmd_service_call)
 
@@ -575,11 +559,7 @@ def add_service_parsers(verbs):
 def add_action_parsers(verbs):
     action = verbs.add_parser('action', help='actions of the graph').add_subparsers(
         dest='verb', metavar='{list,info,send_goal}', required=True)
-    listing = action.add_parser('list', help='output a list of action names')
-    listing.add_argument('-t', '--show-types', action='store_true')
-    listing.add_argument('-c', '--count-actions', action='store_true')
-    _spin_time(listing)
-    listing.set_defaults(handler=cmd_action_list)
+    _list_parser(action, 'output a list of action names', 'count-actions', cmd_action_list)
     info = action.add_parser('info', help='print information about an action')
     info.add_argument('action_name')
     info.add_argument('-t', '--show-types', action='store_true')
@@ -589,9 +569,7 @@ def add_action_parsers(verbs):
     send = action.add_parser('send_goal', help='send an action goal')
     send.add_argument('action_name')
     send.add_argument('action_type', help='e.g. push_msgs/action/PushToPose')
-    goal = send.add_mutually_exclusive_group()
-    goal.add_argument('goal', nargs='?', default='{}', help="goal values in YAML, e.g. '{target_rotation: 3.14}'")
-    goal.add_argument('--stdin', action='store_true', help='read the goal from standard input')
+    _values_argument(send, 'goal', '{target_rotation: 3.14}')
     send.add_argument('-f', '--feedback', action='store_true', help='echo the feedback messages of the goal')
     send.set_defaults(handler=cmd_action_send_goal)
 
@@ -622,24 +600,22 @@ def add_topic_parsers(topic):
     pub = topic.add_parser('pub', help='publish a message to a topic')
     pub.add_argument('topic_name')
     pub.add_argument('message_type', help='e.g. geometry_msgs/msg/PointStamped')
-    values = pub.add_mutually_exclusive_group()
-    values.add_argument('values', nargs='?', default='{}', help="values in YAML, e.g. '{header: auto, point: {x: 1}}'")
-    values.add_argument('--stdin', action='store_true', help='read the values from standard input')
-    pub.add_argument('-r', '--rate', metavar='N', type=_positive_float, default=1.0, help='publishing rate in Hz (default 1)')
+    _values_argument(pub, 'values', '{header: auto, point: {x: 1}}')
+    pub.add_argument('-r', '--rate', metavar='N', type=positive_float, default=1.0, help='publishing rate in Hz (default 1)')
     pub.add_argument('-p', '--print', metavar='N', type=int, default=1, help='only print every N-th message (default 1)')
     times = pub.add_mutually_exclusive_group()
     times.add_argument('-1', '--once', action='store_true', help='publish one message and exit')
-    times.add_argument('-t', '--times', type=_non_negative_int, default=0, help='publish this many times and exit')
-    pub.add_argument('-w', '--wait-matching-subscriptions', type=_non_negative_int, default=None,
+    times.add_argument('-t', '--times', type=non_negative_int, default=0, help='publish this many times and exit')
+    pub.add_argument('-w', '--wait-matching-subscriptions', type=non_negative_int, default=None,
                      help='wait for this many matching subscriptions (default 1 with --once/--times, else 0)')
-    pub.add_argument('--max-wait-time-secs', type=_positive_float, default=None)
-    pub.add_argument('--keep-alive', metavar='N', type=_positive_float, default=0.1,
+    pub.add_argument('--max-wait-time-secs', type=positive_float, default=None)
+    pub.add_argument('--keep-alive', metavar='N', type=positive_float, default=0.1,
                      help='keep the node alive N seconds after the last message (default 0.1)')
     pub.add_argument('-n', '--node-name', help='name of the publishing node')
     pub.add_argument('--qos-profile', default='default',
                      choices=['default', 'system_default', 'sensor_data', 'services_default', 'parameters',
                               'parameter_events', 'action_status_default', 'best_available'])
-    pub.add_argument('--qos-depth', type=_non_negative_int)
+    pub.add_argument('--qos-depth', type=non_negative_int)
     pub.add_argument('--qos-history', choices=['system_default', 'keep_last', 'keep_all'])
     pub.add_argument('--qos-reliability', choices=['system_default', 'reliable', 'best_effort', 'best_available'])
     pub.add_argument('--qos-durability', choices=['system_default', 'transient_local', 'volatile', 'best_available'])
