@@ -5,6 +5,7 @@ import os
 import re
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -22,13 +23,24 @@ from push_bringup.launcher import Launcher  # noqa: E402
 REPO = Path(__file__).resolve().parents[2]
 # The graph, and this test's own client node.
 NODES = ['/graph_test_client', '/perception', '/planner', '/planner_push_client', '/ppe', '/sim']
-# Discovery from a fresh process (there is no daemon) on a loaded machine.
-SPIN = ['--spin-time', '5']
 
 
 def ros2(*args, timeout=120, stdin=None):
     command = [str(find_executable('push_bringup', 'ros2')), *map(str, args)]
     return subprocess.run(command, capture_output=True, text=True, timeout=timeout, input=stdin)
+
+
+def ros2_until(done, *args, timeout=90):
+    """Run the command until done(stdout), at most `timeout` s; return the last result.
+
+    Each run is a fresh process that discovers the graph anew (there is no daemon) in
+    one DDS announcement period; on a loaded machine a participant can answer later, so
+    where a test needs every node seen it waits for the command to report them."""
+    deadline = time.monotonic() + timeout
+    while True:
+        result = ros2(*args)
+        if done(result.stdout) or time.monotonic() > deadline:
+            return result
 
 
 @pytest.fixture(scope='module')
@@ -46,16 +58,17 @@ def graph(tmp_path_factory):
 
 
 def test_node_list_names_each_node_once(graph):
-    result = ros2('node', 'list', *SPIN)
+    expected = ''.join(f'{name}\n' for name in NODES)
+    result = ros2_until(lambda out: out == expected, 'node', 'list')
     assert result.returncode == 0, result.stderr
-    assert result.stdout == ''.join(f'{name}\n' for name in NODES)
+    assert result.stdout == expected
     assert 'share an exact name' not in result.stderr
-    count = ros2('node', 'list', '-c', *SPIN)
+    count = ros2_until(lambda out: out == f'{len(NODES)}\n', 'node', 'list', '-c')
     assert count.stdout == f'{len(NODES)}\n'
 
 
 def test_node_info_lists_the_endpoints_by_section(graph):
-    result = ros2('node', 'info', '/planner')
+    result = ros2('node', 'info', '/planner')       # one process: all its endpoints come at once
     assert result.returncode == 0, result.stderr
     text = result.stdout
     sections = re.findall(r'^  (\w[\w ]*):$', text, re.MULTILINE)
@@ -106,32 +119,34 @@ def test_param_list_get_set_dump(graph):
 
 
 def test_service_and_action_lists_and_info(graph):
-    services = ros2('service', 'list', '-t', *SPIN)
+    every_node = [f'{node}/get_parameters [rcl_interfaces/srv/GetParameters]\n' for node in NODES]
+    services = ros2_until(lambda out: all(line in out for line in every_node), 'service', 'list', '-t')
+    assert all(line in services.stdout for line in every_node), services.stdout
     assert '/sim/reset [push_msgs/srv/ResetScene]\n' in services.stdout
-    assert '/planner/get_parameters [rcl_interfaces/srv/GetParameters]\n' in services.stdout
-    count = ros2('service', 'list', '-c', *SPIN)
-    assert int(count.stdout) == len(services.stdout.splitlines())
-    actions = ros2('action', 'list', '-t', *SPIN)
-    assert actions.stdout == ('/execute_push [push_msgs/action/ExecutePush]\n'
-                              '/push_to_pose [push_msgs/action/PushToPose]\n')
-    info = ros2('action', 'info', '/push_to_pose')
+    assert all(re.fullmatch(r'/\S+ \[\w+/srv/\w+\]', line) for line in services.stdout.splitlines())
+    total = len(services.stdout.splitlines())
+    count = ros2_until(lambda out: out == f'{total}\n', 'service', 'list', '-c')
+    assert count.stdout == f'{total}\n'
+    listed = '/execute_push [push_msgs/action/ExecutePush]\n/push_to_pose [push_msgs/action/PushToPose]\n'
+    assert ros2_until(lambda out: out == listed, 'action', 'list', '-t').stdout == listed
     # The test's own GraphClient is a client of /push_to_pose too.
-    assert re.fullmatch(r'Action: /push_to_pose\nAction clients: 1\n    /graph_test_client\n'
-                        r'Action servers: 1\n    /planner\n', info.stdout), info.stdout
-    info = ros2('action', 'info', '/execute_push', '-t')
+    expected = 'Action: /push_to_pose\nAction clients: 1\n    /graph_test_client\nAction servers: 1\n    /planner\n'
+    assert ros2_until(lambda out: out == expected, 'action', 'info', '/push_to_pose').stdout == expected
+    info = ros2_until(lambda out: 'Action clients: 2\n' in out, 'action', 'info', '/execute_push', '-t')
     lines = info.stdout.splitlines()
     assert lines[:2] == ['Action: /execute_push', 'Action clients: 2'], info.stdout
     assert sorted(lines[2:4]) == ['    /graph_test_client [push_msgs/action/ExecutePush]',
                                   '    /planner_push_client [push_msgs/action/ExecutePush]']
     assert lines[4:] == ['Action servers: 1', '    /sim [push_msgs/action/ExecutePush]']
-    assert ros2('action', 'info', '/execute_push', '-c').stdout == \
-        'Action: /execute_push\nAction clients: 2\nAction servers: 1\n'
+    counted = 'Action: /execute_push\nAction clients: 2\nAction servers: 1\n'
+    assert ros2_until(lambda out: out == counted, 'action', 'info', '/execute_push', '-c').stdout == counted
 
 
 def test_topic_info(graph):
-    info = ros2('topic', 'info', '/sim/episode')
-    assert info.stdout == 'Type: push_msgs/msg/Episode\nPublisher count: 1\nSubscription count: 3\n', info.stderr
-    verbose = ros2('topic', 'info', '/sim/episode', '-v')
+    expected = 'Type: push_msgs/msg/Episode\nPublisher count: 1\nSubscription count: 3\n'
+    info = ros2_until(lambda out: out == expected, 'topic', 'info', '/sim/episode')
+    assert info.stdout == expected, info.stderr
+    verbose = ros2_until(lambda out: 'Subscription count: 3' in out, 'topic', 'info', '/sim/episode', '-v')
     blocks = verbose.stdout.split('\n\n')
     assert blocks[:2] == ['Type: push_msgs/msg/Episode', 'Publisher count: 1']
     assert blocks[2].startswith('Node name: sim\nNode namespace: /\nTopic type: push_msgs/msg/Episode\n'

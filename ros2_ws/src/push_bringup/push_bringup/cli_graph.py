@@ -1,17 +1,20 @@
 """The rclpy side of the wheel install's `ros2` command: one hidden node per command.
 
 ros2cli asks its daemon, which has been watching the graph all along; without a daemon
-a fresh process must discover the graph first. `CliGraph.discover` spins until what the
-command asks about is there (a node, a topic, an action) and then until what the command
-will print of it has not changed for SETTLE_TIME (its endpoints are announced right after
-it, but on a loaded machine not at once); without a target it spins the `--spin-time`
-the user gave.
+a fresh process must discover the graph first. Fast DDS participants answer a newcomer's
+first announcements at once, but on this localhost-only set-up not every participant is
+reached by them (and a loaded machine answers late): the ones missed announce themselves
+within their announcement period, 3 s. So a command that prints a picture of the graph
+listens for one ANNOUNCEMENT_PERIOD (lists: `--spin-time`, default 3 s); one about a
+named node, topic or action waits up to `--spin-time` for it and listens one period in
+all (`CliGraph.discover`).
 """
 import os
 import time
 
-# How long to keep listening once the target of a command has been seen.
-SETTLE_TIME = 1.0
+# Fast DDS's participant announcement period: after it every participant on the
+# machine has announced itself to a newcomer at least once.
+ANNOUNCEMENT_PERIOD = 3.0
 
 
 class CliGraph:
@@ -40,39 +43,17 @@ class CliGraph:
             self.executor.spin_once(timeout_sec=0.1)
         return future.result()
 
-    def discover(self, spin_time, present=None, snapshot=None):
-        """Spin spin_time seconds; with `present`, until it is true, then until `snapshot()`
-        (default: the graph's names and types) stays the same for SETTLE_TIME, at most
-        spin_time more. Return whether `present` held (True without one)."""
+    def discover(self, spin_time, present=None):
+        """Listen spin_time seconds; with `present`, until it is true and one announcement
+        period has passed (at most spin_time). Return whether `present` held (True without)."""
         if present is None:
             self.spin_for(spin_time)
             return True
+        started = time.monotonic()
         if not self.spin_for(spin_time, present):
             return False
-        snapshot = snapshot or self._graph_snapshot
-        deadline = time.monotonic() + spin_time
-        last = snapshot()
-        while time.monotonic() < deadline:
-            self.spin_for(SETTLE_TIME)
-            current = snapshot()
-            if current == last:
-                break
-            last = current
+        self.spin_for(min(ANNOUNCEMENT_PERIOD, spin_time) - (time.monotonic() - started))
         return True
-
-    def _graph_snapshot(self):
-        """Every node and its endpoints, as far as discovered."""
-        node = self.node
-        snapshot = []
-        for name, namespace in sorted(node.get_node_names_and_namespaces()):
-            try:
-                snapshot.append((name, namespace, node.get_publisher_names_and_types_by_node(name, namespace),
-                                 node.get_subscriber_names_and_types_by_node(name, namespace),
-                                 node.get_service_names_and_types_by_node(name, namespace),
-                                 node.get_client_names_and_types_by_node(name, namespace)))
-            except RuntimeError:    # NodeNameNonExistentError: it left between the two calls
-                snapshot.append((name, namespace))
-        return snapshot
 
     def node_names(self, include_hidden=False):
         """Full names ('/ns/name') of the nodes in the graph, unsorted, duplicates kept."""

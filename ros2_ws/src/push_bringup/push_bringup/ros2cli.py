@@ -19,9 +19,10 @@ Unknown verbs and bad arguments print the usage on stderr and exit 2. The bag ve
 the CLIs of `push_bringup.recorder` and `push_bringup.player` (the libraries
 `BagRecorder`, `BagPlayer`); the YAML of `topic echo` is `push_bringup.message_yaml`.
 
-Differences from ros2cli, by design: there is no daemon, so `topic list` waits
-`--spin-time` seconds for discovery and `topic echo` up to `--spin-time` for the topic
-to appear; `topic echo --timeout` ends a wait for a message.
+Differences from ros2cli, by design: there is no daemon, so the list verbs listen
+`--spin-time` seconds (3: one DDS announcement period) for discovery, and the verbs
+about one node, topic or action wait up to `--spin-time` for it to appear (see
+`cli_graph`); `topic echo --timeout` ends a wait for a message.
 
 Where this is installed: ament_python puts console scripts in
 `install/push_bringup/lib/push_bringup/`, which is not on PATH, so that with a full
@@ -220,7 +221,8 @@ def make_parser():
     listing.add_argument('-t', '--show-types', action='store_true')
     listing.add_argument('-c', '--count-topics', action='store_true')
     listing.add_argument('--include-hidden-topics', action='store_true')
-    listing.add_argument('--spin-time', type=float, default=1.0, help='seconds to wait for discovery')
+    listing.add_argument('--spin-time', type=float, default=ros2cli_verbs.DEFAULT_SPIN_TIME,
+                         help='seconds to listen for discovery (there is no daemon; default 3)')
     listing.set_defaults(handler=cmd_topic_list)
 
     echo = topic.add_parser('echo', help='print the messages of a topic')

@@ -39,17 +39,17 @@ import sys
 import time
 
 from push_bringup import message_yaml
-from push_bringup.cli_graph import CliGraph, absolute, is_hidden, print_names_and_types, split_node_name
+from push_bringup.cli_graph import ANNOUNCEMENT_PERIOD, CliGraph, absolute, is_hidden, print_names_and_types, split_node_name
 from push_bringup.cli_types import non_negative_int, positive_float
 from push_bringup.interfaces import UnknownInterface, import_interface, installed_interfaces, show_lines
 from push_bringup.message_definitions import UnknownMessageType, import_message_type
 from push_bringup.message_fill import MessageFieldError, fill_message, parse_values
 
-# Without a daemon a fresh process discovers the graph first: list verbs listen for
-# `--spin-time` (1 s, as `topic list`); verbs about one node, topic or action wait up to
-# `--spin-time` (5 s) for it to appear, and so do the param verbs (`--timeout`: 5 s here
-# where ros2cli's 1 s counts on its daemon already knowing the node).
-DEFAULT_SPIN_TIME = 1.0
+# Without a daemon a fresh process discovers the graph first (see cli_graph): list verbs
+# listen for `--spin-time` (one announcement period); verbs about one node, topic or
+# action wait up to `--spin-time` (5 s) for it to appear, and so do the param verbs
+# (`--timeout`: 5 s here where ros2cli's 1 s counts on its daemon knowing the node).
+DEFAULT_SPIN_TIME = ANNOUNCEMENT_PERIOD
 TARGET_SPIN_TIME = 5.0
 
 
