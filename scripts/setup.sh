@@ -6,6 +6,12 @@
 #
 #   scripts/setup.sh            # set up (or bring up to date)
 #   scripts/setup.sh --force    # redo every step
+#   scripts/setup.sh --check    # only check the machine and say which Python it would use
+#
+# The interpreter: once .venv exists it is the venv's own, whatever python3 is now; a
+# PYTHON naming another version is refused (with both versions and the fix), since
+# installing one version's dependency set into the other's venv breaks it. Before
+# that: PYTHON, else python3.
 set -euo pipefail
 
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -13,15 +19,35 @@ cd "$repo"
 venv="$repo/.venv"
 stamps="$venv/.push-setup"
 force=0
-[ "${1:-}" = "--force" ] && force=1
+check_only=0
+case "${1:-}" in
+  --force) force=1;;
+  --check) check_only=1;;
+  "") ;;
+  *) printf '[setup] error: unknown option %s (use --force or --check)\n' "$1" >&2; exit 2;;
+esac
 
 say() { printf '[setup] %s\n' "$*"; }
 die() { printf '[setup] error: %s\n' "$*" >&2; exit 1; }
 
 # --- 0. what the machine must have --------------------------------------------------
-python="${PYTHON:-python3}"
-command -v "$python" >/dev/null || die "no '$python' on PATH: install Python 3.10-3.13 (or set PYTHON=/path/to/python3)"
-pyver="$("$python" -c 'import sys; print("%d.%d" % sys.version_info[:2])')"
+version_of() { "$1" -c 'import sys; print("%d.%d" % sys.version_info[:2])' 2>/dev/null; }
+if [ -e "$venv/bin/python" ] || [ -L "$venv/bin/python" ]; then
+  # The venv decides: its dependency set, CMake repairs and workspace build are its version's.
+  pyver="$(version_of "$venv/bin/python")" \
+    || die "$venv/bin/python does not run (was its Python removed?): remove the venv (rm -rf $venv) and run this again"
+  if [ -n "${PYTHON:-}" ]; then
+    asked="$(version_of "$PYTHON")" || die "PYTHON=$PYTHON does not run"
+    [ "$asked" = "$pyver" ] || die "$venv is a Python $pyver venv, but PYTHON=$PYTHON is Python $asked: run without PYTHON to keep using Python $pyver, or remove the venv (rm -rf $venv) and run again with PYTHON=$PYTHON to set up with Python $asked"
+  fi
+  python="$venv/bin/python"
+  origin="the interpreter of $venv"
+else
+  python="${PYTHON:-python3}"
+  command -v "$python" >/dev/null || die "no '$python' on PATH: install Python 3.10-3.13 (or set PYTHON=/path/to/python3)"
+  pyver="$(version_of "$python")" || die "'$python' does not run (set PYTHON=/path/to/python3)"
+  origin="$python"
+fi
 case "$pyver" in
   3.10|3.11|3.12|3.13) ;;
   *) die "Python $pyver is not supported: the ROS 2 Jazzy wheels exist for Python 3.10-3.13 (set PYTHON=/path/to/python3.X)";;
@@ -35,7 +61,8 @@ fi
 pyinc="$("$python" -c 'import sysconfig; print(sysconfig.get_paths()["include"])')"
 [ -f "$pyinc/Python.h" ] || die "Python headers missing ($pyinc/Python.h): the message build needs them (Debian: apt-get install python3-dev)"
 "$python" -c 'import venv, ensurepip' 2>/dev/null || die "the Python venv module is missing (Debian: apt-get install python3-venv)"
-say "Python $pyver, $(cmake --version | head -1), C++ compiler $cxx"
+say "Python $pyver ($origin), $(cmake --version | head -1), C++ compiler $cxx"
+[ "$check_only" = 1 ] && exit 0
 
 mkdir -p "$stamps" 2>/dev/null || true
 
