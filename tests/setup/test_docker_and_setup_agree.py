@@ -16,7 +16,10 @@ def workspace_packages():
 
 def test_both_install_from_requirements_txt():
     assert 'COPY requirements.txt' in DOCKERFILE
-    assert re.search(r"grep -v 'ros-wheel' requirements.txt", DOCKERFILE)
+    # The image's list is requirements.txt less its ROS wheels (and the Ubuntu 24.04
+    # pins, see test_docker_pins.py), made by docker/image-requirements.sh.
+    assert 'bash docker/image-requirements.sh /opt/push > /tmp/requirements-image.txt' in DOCKERFILE
+    assert "grep -v 'ros-wheel' \"$repo/requirements.txt\"" in (REPO / 'docker' / 'image-requirements.sh').read_text()
     assert '-r requirements.txt' in SETUP
 
 
