@@ -1,6 +1,5 @@
 """A recorded bag played back: original timing, rate factor, topic filter, remap, latching."""
 import statistics
-import time
 
 import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy

@@ -1,6 +1,5 @@
 """The wheel install's `ros2` command: run, topic list/echo/hz, bag info, usage errors."""
 import re
-import signal
 import subprocess
 import threading
 import time

@@ -2,7 +2,6 @@
 
 Docker cannot run here, so this keeps the Dockerfile honest by reading it.
 """
-import re
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]

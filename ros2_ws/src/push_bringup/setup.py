@@ -10,6 +10,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/launch', ['launch/push_graph.launch.py']),
+        ('share/' + package_name + '/layouts', ['layouts/push_graph.json']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -22,6 +23,8 @@ setup(
             # The wheel install's `ros2` (see push_bringup/ros2cli.py): installed to
             # lib/push_bringup/, on PATH only through env.bash.
             'ros2 = push_bringup.ros2cli:main',
+            # The live view: ros2 run push_bringup foxglove_bridge
+            'foxglove_bridge = push_bringup.foxglove_bridge:main',
         ],
     },
 )

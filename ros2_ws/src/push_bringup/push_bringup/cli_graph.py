@@ -9,7 +9,10 @@ listens for one ANNOUNCEMENT_PERIOD (lists: `--spin-time`, default 3 s); one abo
 named node, topic or action waits up to `--spin-time` for it and listens one period in
 all (`CliGraph.discover`).
 """
+import contextlib
 import os
+import signal
+import threading
 import time
 
 # Fast DDS's participant announcement period: after it every participant on the
@@ -107,3 +110,33 @@ def print_names_and_types(names_and_types, count=False, show_types=False):
 def absolute(name):
     """'/name' of 'name' (node, topic, service and action names on the command line)."""
     return name if name.startswith('/') else '/' + name
+
+
+@contextlib.contextmanager
+def signal_stopped_node(name, ros_arguments=None):
+    """(node, stop) for a long-running command (record, play, the Foxglove bridge): rclpy
+    without its own signal handlers, which would shut the context down under the
+    command's feet, and an Event that SIGINT and SIGTERM set, so that the command ends
+    its work cleanly (a bag finalised) on Ctrl-C and `kill` alike."""
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+    stop = threading.Event()
+    rclpy.init(args=ros_arguments, signal_handler_options=SignalHandlerOptions.NO)
+    previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
+    node = rclpy.create_node(name)
+    try:
+        yield node, stop
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def spin_until_set(node, stop):
+    """Spin `node` until `stop` is set."""
+    from rclpy.executors import SingleThreadedExecutor
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    while not stop.is_set():
+        executor.spin_once(timeout_sec=0.1)

@@ -134,7 +134,7 @@ def main(argv=None):
             stop.wait(0.2)
     finally:
         codes = launcher.stop()
-    print(f'[launcher] stopped: ' + ', '.join(f'{name} -> {code}' for name, code in codes.items()))
+    print('[launcher] stopped: ' + ', '.join(f'{name} -> {code}' for name, code in codes.items()))
     return 0 if failed is None and all(code == 0 for code in codes.values()) else 1
 
 

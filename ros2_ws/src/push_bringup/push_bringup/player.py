@@ -23,16 +23,14 @@ takes the same plus `--allow-truncated`, which rosbag2 does not have:
 """
 import argparse
 import re
-import signal
 import sys
 import threading
 import time
 
-import rclpy
-from rclpy.signals import SignalHandlerOptions
 
 from push_bringup import qos_yaml
 from push_bringup.bag_reader import BagError, BagReader, TruncatedBag
+from push_bringup.cli_graph import signal_stopped_node
 from push_bringup.cli_types import non_negative_float, positive_float
 from push_bringup.message_definitions import UnknownMessageType, import_message_type
 
@@ -153,34 +151,27 @@ def run(args):
     except ValueError as error:
         print(f'error: {error}', file=sys.stderr)
         return 2
-    stop = threading.Event()
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
-    node = rclpy.create_node('rosbag2_player')
-    player = None
-    try:
-        player = BagPlayer(node, args.bag_path, rate=args.rate, topics=args.topics or None, remap=remap,
-                           allow_truncated=getattr(args, 'allow_truncated', False), regex=args.regex or None,
-                           exclude_regex=args.exclude_regex or None, exclude_topics=args.exclude_topics)
-        node.get_logger().info(f'Playing {player.reader.path} ({len(player.topics)} topics) at rate {args.rate}')
-        if args.delay > 0:
-            stop.wait(args.delay)
-        count = player.play(stop)
-        node.get_logger().info(f'Played {count} messages')
-        return 0
-    except TruncatedBag as error:
-        print(f'error: {error} (python -m push_bringup.player --allow-truncated plays it)', file=sys.stderr)
-        return 1
-    except BagError as error:
-        print(f'error: {error}', file=sys.stderr)
-        return 1
-    finally:
-        if player is not None:
-            player.close()
-        node.destroy_node()
-        rclpy.try_shutdown()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+    with signal_stopped_node('rosbag2_player') as (node, stop):
+        player = None
+        try:
+            player = BagPlayer(node, args.bag_path, rate=args.rate, topics=args.topics or None, remap=remap,
+                               allow_truncated=getattr(args, 'allow_truncated', False), regex=args.regex or None,
+                               exclude_regex=args.exclude_regex or None, exclude_topics=args.exclude_topics)
+            node.get_logger().info(f'Playing {player.reader.path} ({len(player.topics)} topics) at rate {args.rate}')
+            if args.delay > 0:
+                stop.wait(args.delay)
+            count = player.play(stop)
+            node.get_logger().info(f'Played {count} messages')
+            return 0
+        except TruncatedBag as error:
+            print(f'error: {error} (python -m push_bringup.player --allow-truncated plays it)', file=sys.stderr)
+            return 1
+        except BagError as error:
+            print(f'error: {error}', file=sys.stderr)
+            return 1
+        finally:
+            if player is not None:
+                player.close()
 
 
 def main(argv=None):

@@ -1,8 +1,8 @@
 """Record topics to MCAP in the form rosbag2 (jazzy) writes, without rosbag2.
 
 `BagRecorder` is the library: given an rclpy node it discovers topics periodically,
-subscribes to each selected one with `raw=True` (the CDR bytes, never deserialised) and
-writes with `mcap.writer.Writer`:
+subscribes to each selected one with `raw=True` (the CDR bytes, never deserialised;
+`TopicTap`, which the Foxglove bridge shares) and writes with `mcap.writer.Writer`:
 
 - header profile `ros2`; one Schema per type (`pkg/msg/Type`, encoding `ros2msg`, the
   text of `message_definitions.message_definition`); one Channel per topic (encoding
@@ -38,21 +38,17 @@ flushes, the most a crash can lose), which rosbag2 does not have:
 """
 import argparse
 import re
-import signal
 import sys
 import threading
 import time
 from pathlib import Path
 
-import rclpy
 from mcap.writer import LIBRARY_IDENTIFIER, Writer
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.signals import SignalHandlerOptions
 
 from push_bringup import bag_metadata, qos_yaml, storage_options
 from push_bringup.bag_metadata import TopicSummary
 from push_bringup.cli_graph import absolute as full_name
-from push_bringup.cli_graph import is_hidden
+from push_bringup.cli_graph import is_hidden, signal_stopped_node, spin_until_set
 from push_bringup.message_definitions import (UnknownMessageType, import_message_type,
                                               message_definition)
 
@@ -72,81 +68,49 @@ def bag_paths(output):
     return output / f'{output.name}_0.mcap', output / 'metadata.yaml'
 
 
-class BagRecorder:
-    """Records the selected topics of the graph `node` sees to one MCAP file.
+class TopicTap:
+    """Subscribes (raw CDR bytes) to the selected topics of the graph `node` sees, as they
+    appear: the selection, discovery and QoS of `ros2 bag record`, for any sink.
 
-    topics: exact topic names to record; regex: record the topics it matches (re.search);
-    neither: record all topics. Hidden topics only when listed or include_hidden.
-    exclude_regex, exclude_topics: topics they match are never recorded.
-    writer_options: keyword arguments of mcap.writer.Writer (`storage_options.writer_options`;
-    default: rosbag2's, uncompressed chunks of 768 KiB).
+    topics: exact topic names; regex: the topics it matches (re.search); neither: all
+    topics. Hidden topics only when listed or include_hidden. exclude_regex,
+    exclude_topics: topics they match never. A subclass opens a channel per topic
+    (`_open_channel`) and takes each message (`_take`); `discover` runs every
+    discovery_period seconds once `_start_discovery` was called.
     """
 
-    def __init__(self, node, output, topics=None, regex=None, exclude_regex=None, exclude_topics=None,
-                 include_hidden=False, writer_options=None, flush_period=DEFAULT_FLUSH_PERIOD,
-                 discovery_period=DEFAULT_POLLING_INTERVAL_MS / 1000.0, depth=DEFAULT_DEPTH):
+    verb = 'recording'
+
+    def __init__(self, node, topics=None, regex=None, exclude_regex=None, exclude_topics=None,
+                 include_hidden=False, discovery_period=DEFAULT_POLLING_INTERVAL_MS / 1000.0, depth=DEFAULT_DEPTH):
         self.node = node
-        self.path, self.metadata_path = bag_paths(output)
         self.topic_names = None if topics is None else {full_name(t) for t in topics}
         self.exclude_topics = {full_name(t) for t in exclude_topics or ()}
         self.regex = re.compile(regex) if regex else None
         self.exclude_regex = re.compile(exclude_regex) if exclude_regex else None
         self.include_hidden = include_hidden
-        self.writer_options = dict(writer_options or storage_options.writer_options())
-        self.flush_period = float(flush_period)
         self.discovery_period, self.depth = float(discovery_period), int(depth)
-        self.topics = {}            # topic name -> TopicSummary
-        self.message_count = 0
-        self.start_ns = self.end_ns = None
-        self._channels = {}         # topic name -> channel id
-        self._schemas = {}          # type name -> schema id
+        self._channels = {}         # topic name -> the sink's channel
+        self._definitions = {}      # type name -> ros2msg schema text
         self._subscriptions = []
         self._skipped = set()       # topics warned about once
         self._timers = []
-        self._lock = threading.Lock()   # the writer is shared by callbacks and close()
-        self._writer = self._file = None
+        self._lock = threading.Lock()   # the sink is shared by callbacks and close()
         self.closed = False
 
-    # ---------------------------------------------------------------- lifecycle
-    def start(self):
-        """Open the file, write the header, subscribe to what is there now."""
-        target = self.path if self.metadata_path is None else self.path.parent
-        if target.exists():
-            raise FileExistsError(f"output '{target}' already exists")
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = open(self.path, 'wb')
-        self._writer = Writer(self._file, **self.writer_options)
-        self._writer.start(profile='ros2', library=f'push_bringup recorder; {LIBRARY_IDENTIFIER}')
-        self._file.flush()
+    def _start_discovery(self, *periodic):
+        """Subscribe to what is there now, then look again every discovery_period (and run
+        the `periodic` (period, callback) pairs too)."""
         self.discover()
         self._timers = [self.node.create_timer(self.discovery_period, self.discover),
-                        self.node.create_timer(self.flush_period, self.flush)]
-        return self
+                        *(self.node.create_timer(period, callback) for period, callback in periodic)]
 
-    def close(self):
-        """Finalise the file: last chunk, the bag metadata, summary and footer. Idempotent."""
-        with self._lock:
-            if self.closed or self._writer is None:
-                self.closed = True
-                return
-            self.closed = True
-            for timer in self._timers:
-                self.node.destroy_timer(timer)
-            for subscription in self._subscriptions:
-                self.node.destroy_subscription(subscription)
-            self._write_metadata()
-            self._writer.finish()
-            self._file.close()
-            if self.metadata_path is not None:
-                self.metadata_path.write_text(self._metadata_yaml())
+    def _stop_discovery(self):
+        for timer in self._timers:
+            self.node.destroy_timer(timer)
+        for subscription in self._subscriptions:
+            self.node.destroy_subscription(subscription)
 
-    def flush(self):
-        """Close the chunk in progress and push the file to the OS (crash safety)."""
-        with self._lock:
-            if not self.closed and self._writer is not None:
-                self._writer.flush()
-
-    # ---------------------------------------------------------------- discovery
     def wanted(self, topic):
         if topic in self.exclude_topics or (self.exclude_regex and self.exclude_regex.search(topic)):
             return False
@@ -159,7 +123,7 @@ class BagRecorder:
         return self.regex is None or bool(self.regex.search(topic))
 
     def discover(self):
-        """Subscribe to every selected topic that has publishers and is not recorded yet."""
+        """Subscribe to every selected topic that has publishers and is not tapped yet."""
         if self.closed:
             return
         for topic, types in self.node.get_topic_names_and_types():
@@ -178,57 +142,121 @@ class BagRecorder:
 
     def _skip(self, topic, reason):
         self._skipped.add(topic)
-        self.node.get_logger().warning(f"not recording topic '{topic}': {reason}")
+        self.node.get_logger().warning(f"not {self.verb} topic '{topic}': {reason}")
+
+    def definition(self, type_name):
+        """The ros2msg schema text of a type ('' if its definition is not installed here)."""
+        if type_name not in self._definitions:
+            try:
+                self._definitions[type_name] = message_definition(type_name)
+            except UnknownMessageType as error:
+                # As rosbag2 does: keep the bytes, leave the definition empty.
+                self.node.get_logger().warning(f'{error}; its schema is left empty')
+                self._definitions[type_name] = ''
+        return self._definitions[type_name]
 
     def _subscribe(self, topic, type_name, publishers):
         message_class = import_message_type(type_name)
         offers = [info.qos_profile for info in publishers]
-        offered = qos_yaml.profiles_to_yaml(offers)
-        hashes = [str(info.topic_type_hash) for info in publishers]
-        type_hash = next((h for h in hashes if h.startswith('RIHS01_')), '')
         with self._lock:
             if self.closed:
                 return
-            schema_id = self._schemas.get(type_name)
-            if schema_id is None:
-                try:
-                    definition = message_definition(type_name)
-                except UnknownMessageType as error:
-                    # As rosbag2 does: record the bytes, leave the definition empty.
-                    self.node.get_logger().warning(f'{error}; its schema is left empty')
-                    definition = ''
-                schema_id = self._writer.register_schema(type_name, 'ros2msg', definition.encode())
-                self._schemas[type_name] = schema_id
-            metadata = {'offered_qos_profiles': offered}
-            if type_hash:
-                metadata['topic_type_hash'] = type_hash
-            channel_id = self._writer.register_channel(topic, 'cdr', schema_id, metadata)
-            self._channels[topic] = channel_id
-            self.topics[topic] = TopicSummary(name=topic, type=type_name, offered_qos_profiles=offered,
-                                              type_description_hash=type_hash)
+            channel = self._open_channel(topic, type_name, self.definition(type_name), publishers)
+            self._channels[topic] = channel
 
-        def on_message(data, info, channel_id=channel_id, topic=topic):
-            self._write(channel_id, topic, data, info)
+        def on_message(data, info, channel=channel, topic=topic):
+            # The rmw's receive time is the moment the message arrived, not when the
+            # executor got to it; nanoseconds since the epoch (the system clock).
+            received = info.get('received_timestamp') or time.time_ns()
+            with self._lock:
+                if not self.closed:
+                    self._take(channel, topic, bytes(data), received, info.get('source_timestamp') or received)
 
         self._subscriptions.append(self.node.create_subscription(
             message_class, topic, on_message, qos_yaml.request_for_offers(offers, self.depth), raw=True))
         self.node.get_logger().info(f"Subscribed to topic '{topic}'")
 
-    # ---------------------------------------------------------------- writing
-    def _write(self, channel_id, topic, data, info):
-        # The rmw's receive time is the moment the message arrived, not when the executor
-        # got to it; both are nanoseconds since the epoch (the system clock).
-        received = info.get('received_timestamp') or time.time_ns()
-        published = info.get('source_timestamp') or received
+    def _open_channel(self, topic, type_name, definition, publishers):
+        raise NotImplementedError
+
+    def _take(self, channel, topic, data, received_ns, published_ns):
+        raise NotImplementedError
+
+
+class BagRecorder(TopicTap):
+    """Records the selected topics (see TopicTap) of the graph `node` sees to one MCAP file.
+
+    writer_options: keyword arguments of mcap.writer.Writer (`storage_options.writer_options`;
+    default: rosbag2's, uncompressed chunks of 768 KiB).
+    """
+
+    def __init__(self, node, output, writer_options=None, flush_period=DEFAULT_FLUSH_PERIOD, **selection):
+        super().__init__(node, **selection)
+        self.path, self.metadata_path = bag_paths(output)
+        self.writer_options = dict(writer_options or storage_options.writer_options())
+        self.flush_period = float(flush_period)
+        self.topics = {}            # topic name -> TopicSummary
+        self.message_count = 0
+        self.start_ns = self.end_ns = None
+        self._schemas = {}          # type name -> schema id
+        self._writer = self._file = None
+
+    # ---------------------------------------------------------------- lifecycle
+    def start(self):
+        """Open the file, write the header, subscribe to what is there now."""
+        target = self.path if self.metadata_path is None else self.path.parent
+        if target.exists():
+            raise FileExistsError(f"output '{target}' already exists")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = open(self.path, 'wb')
+        self._writer = Writer(self._file, **self.writer_options)
+        self._writer.start(profile='ros2', library=f'push_bringup recorder; {LIBRARY_IDENTIFIER}')
+        self._file.flush()
+        self._start_discovery((self.flush_period, self.flush))
+        return self
+
+    def close(self):
+        """Finalise the file: last chunk, the bag metadata, summary and footer. Idempotent."""
         with self._lock:
-            if self.closed:
+            if self.closed or self._writer is None:
+                self.closed = True
                 return
-            self._writer.add_message(channel_id, log_time=received, data=bytes(data),
-                                     publish_time=published, sequence=0)
-            self.topics[topic].message_count += 1
-            self.message_count += 1
-            self.start_ns = received if self.start_ns is None else min(self.start_ns, received)
-            self.end_ns = received if self.end_ns is None else max(self.end_ns, received)
+            self.closed = True
+            self._stop_discovery()
+            self._write_metadata()
+            self._writer.finish()
+            self._file.close()
+            if self.metadata_path is not None:
+                self.metadata_path.write_text(self._metadata_yaml())
+
+    def flush(self):
+        """Close the chunk in progress and push the file to the OS (crash safety)."""
+        with self._lock:
+            if not self.closed and self._writer is not None:
+                self._writer.flush()
+
+    # ---------------------------------------------------------------- writing
+    def _open_channel(self, topic, type_name, definition, publishers):
+        """Schema (once per type) and channel records, with the publishers' QoS and type hash."""
+        offered = qos_yaml.profiles_to_yaml([info.qos_profile for info in publishers])
+        type_hash = next((h for h in (str(info.topic_type_hash) for info in publishers) if h.startswith('RIHS01_')), '')
+        schema_id = self._schemas.get(type_name)
+        if schema_id is None:
+            schema_id = self._schemas[type_name] = self._writer.register_schema(type_name, 'ros2msg',
+                                                                                definition.encode())
+        metadata = {'offered_qos_profiles': offered}
+        if type_hash:
+            metadata['topic_type_hash'] = type_hash
+        self.topics[topic] = TopicSummary(name=topic, type=type_name, offered_qos_profiles=offered,
+                                          type_description_hash=type_hash)
+        return self._writer.register_channel(topic, 'cdr', schema_id, metadata)
+
+    def _take(self, channel_id, topic, data, received_ns, published_ns):
+        self._writer.add_message(channel_id, log_time=received_ns, data=data, publish_time=published_ns, sequence=0)
+        self.topics[topic].message_count += 1
+        self.message_count += 1
+        self.start_ns = received_ns if self.start_ns is None else min(self.start_ns, received_ns)
+        self.end_ns = received_ns if self.end_ns is None else max(self.end_ns, received_ns)
 
     def _metadata_yaml(self):
         return bag_metadata.metadata_yaml(
@@ -306,37 +334,25 @@ def run(args):
     everything = args.all or args.all_topics
     topics = None if everything else ((args.topics or args.topics_positional) or None)
     output = args.output or time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
-    stop = threading.Event()
-    # rclpy's own handler would shut the context down under our feet; we stop the loop
-    # ourselves so the file is finalised on Ctrl-C and on `kill` alike.
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
-    node = rclpy.create_node(args.node_name)
-    recorder = BagRecorder(node, output, topics=topics, regex=None if everything else (args.regex or None),
-                           exclude_regex=args.exclude_regex or None, exclude_topics=args.exclude_topics,
-                           include_hidden=args.include_hidden_topics, writer_options=writer_options,
-                           flush_period=getattr(args, 'flush_period', DEFAULT_FLUSH_PERIOD),
-                           discovery_period=args.polling_interval / 1000.0)
-    try:
+    with signal_stopped_node(args.node_name) as (node, stop):
+        recorder = BagRecorder(node, output, topics=topics, regex=None if everything else (args.regex or None),
+                               exclude_regex=args.exclude_regex or None, exclude_topics=args.exclude_topics,
+                               include_hidden=args.include_hidden_topics, writer_options=writer_options,
+                               flush_period=getattr(args, 'flush_period', DEFAULT_FLUSH_PERIOD),
+                               discovery_period=args.polling_interval / 1000.0)
         try:
-            recorder.start()
-        except (FileExistsError, OSError) as error:
-            print(f'error: {error}', file=sys.stderr)
-            return 1
-        node.get_logger().info(f'Recording to {recorder.path}...')
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while not stop.is_set():
-            executor.spin_once(timeout_sec=0.1)
-        recorder.close()
-        node.get_logger().info(f'Recording stopped: {recorder.message_count} messages in {recorder.path}')
-        return 0
-    finally:
-        recorder.close()
-        node.destroy_node()
-        rclpy.try_shutdown()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+            try:
+                recorder.start()
+            except (FileExistsError, OSError) as error:
+                print(f'error: {error}', file=sys.stderr)
+                return 1
+            node.get_logger().info(f'Recording to {recorder.path}...')
+            spin_until_set(node, stop)
+            recorder.close()
+            node.get_logger().info(f'Recording stopped: {recorder.message_count} messages in {recorder.path}')
+            return 0
+        finally:
+            recorder.close()
 
 
 def main(argv=None):
