@@ -21,7 +21,8 @@ from push_bringup.message_definitions import message_definition
 from ros_helpers import NodeProcess
 
 REPO = Path(__file__).resolve().parents[2]
-WANTED = {'/camera/image_raw': 'sensor_msgs/msg/Image', '/pcom': 'geometry_msgs/msg/PointStamped'}
+WANTED = {'/camera/image_raw': 'sensor_msgs/msg/Image', '/pcom': 'geometry_msgs/msg/PointStamped',
+          '/live_view/annotated_image': 'sensor_msgs/msg/Image'}
 CAMERA_FRAME = b'overhead_camera_optical'      # the sim's camera info frame
 
 
@@ -95,13 +96,13 @@ def test_the_bridge_serves_images_and_pcom_to_a_websocket_client(sim_here, pcom_
         assert all(channel['encoding'] == 'cdr' for topic, channel in channels.items() if topic != '/tf')
         # The camera's extrinsics (from /camera/pose) as a Foxglove transform.
         assert channels['/tf']['schemaName'] == 'foxglove.FrameTransforms'
-        subscriptions = {1: '/camera/image_raw', 2: '/pcom', 3: '/tf'}
+        subscriptions = {1: '/camera/image_raw', 2: '/pcom', 3: '/tf', 4: '/live_view/annotated_image'}
         client.send_json({'op': 'subscribe', 'subscriptions': [
             {'id': sid, 'channelId': channels[topic]['id']} for sid, topic in subscriptions.items()]})
         decoded = {}
         deadline = time.monotonic() + 60
-        types = {'/camera/image_raw': Image, '/pcom': PointStamped}
-        while len(decoded) < 3:
+        types = {'/camera/image_raw': Image, '/pcom': PointStamped, '/live_view/annotated_image': Image}
+        while len(decoded) < len(subscriptions):
             assert time.monotonic() < deadline, f'received only {sorted(decoded)}; {bridge.log()}'
             message = client.receive()
             if isinstance(message, tuple) and message[0] == MESSAGE_DATA:
@@ -110,9 +111,11 @@ def test_the_bridge_serves_images_and_pcom_to_a_websocket_client(sim_here, pcom_
                 decoded[topic] = deserialize_message(data, types[topic]) if topic in types else data
                 assert log_time > 0
         assert CAMERA_FRAME in decoded['/tf'] and b'table' in decoded['/tf']
-        image = decoded['/camera/image_raw']
         size = SIM_PARAMS['image_size']
-        assert (image.width, image.height, image.encoding, len(image.data)) == (size, size, 'rgb8', size * size * 3)
+        for topic in ('/camera/image_raw', '/live_view/annotated_image'):
+            image = decoded[topic]
+            assert (image.width, image.height, image.encoding, len(image.data)) == (size, size, 'rgb8', size * size * 3)
+            assert image.header.frame_id == CAMERA_FRAME.decode()
         pcom = decoded['/pcom']
         assert (pcom.header.frame_id, pcom.point.x, pcom.point.y) == ('table', 0.031, -0.042)
     finally:
@@ -150,6 +153,7 @@ def test_the_shipped_layout_is_the_sdks_and_shows_the_image_markers_and_pcom():
 
     walk(layout['content'])
     assert set(panels) == {'Image', 'ThreeDee', 'Plot'}
-    assert panels['Image']['imageMode'] == {'imageTopic': '/camera/image_raw', 'calibrationTopic': '/camera/camera_info'}
+    assert panels['Image']['imageMode'] == {'imageTopic': '/live_view/annotated_image',
+                                            'calibrationTopic': '/camera/camera_info'}
     assert panels['Image']['topics'] == panels['ThreeDee']['topics'] == {'/planner/markers': {'visible': True}}
     assert [series['value'] for series in panels['Plot']['paths']][:2] == ['/pcom.point.x', '/pcom.point.y']

@@ -20,6 +20,10 @@ The graph states the camera's extrinsics as `/camera/pose` (the optical frame's 
 project the table-frame markers into the image, the bridge also logs each camera pose
 as a Foxglove FrameTransform `table` -> the frame of /camera/camera_info on `/tf`
 (again each second, for clients that connect later).
+
+For viewers that show only images, the bridge also publishes `/live_view/annotated_image`
+(a ROS topic, and so a channel too): each camera image with the mask, contour, VCOM,
+PCOM, the chosen push and the CAP candidates drawn into it (`annotated_image`).
 """
 import argparse
 import sys
@@ -27,9 +31,13 @@ import sys
 import foxglove
 import foxglove.channels
 import foxglove.messages as fm
-from geometry_msgs.msg import PoseStamped
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import CameraInfo
+from geometry_msgs.msg import PointStamped, PoseStamped
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from sensor_msgs.msg import CameraInfo, Image
+from visualization_msgs.msg import MarkerArray
+
+from push_bringup.annotated_image import ImageAnnotator
+from push_msgs.msg import ObjectObservation
 
 from push_bringup.cli_graph import signal_stopped_node, spin_until_set
 from push_bringup.recorder import DEFAULT_POLLING_INTERVAL_MS, TopicTap
@@ -38,6 +46,7 @@ DEFAULT_HOST = '127.0.0.1'
 DEFAULT_PORT = 8765
 # Where the bridge logs the camera's transform (Foxglove's FrameTransforms schema).
 CAMERA_TRANSFORM_TOPIC = '/tf'
+ANNOTATED_IMAGE_TOPIC = '/live_view/annotated_image'
 TRANSFORM_PERIOD = 1.0
 # The sim's camera info and pose are latched (reliable, transient local).
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -54,11 +63,22 @@ class FoxgloveBridge(TopicTap):
         self.context = context
         self.camera_frame = self.camera_pose = None
         self._transforms = None
+        self.annotator = ImageAnnotator()
+        self._annotated_pub = None
 
     def start(self):
         self._transforms = foxglove.channels.FrameTransformsChannel(CAMERA_TRANSFORM_TOPIC, context=self.context)
-        self.node.create_subscription(CameraInfo, '/camera/camera_info', self._on_camera_info, LATCHED)
-        self.node.create_subscription(PoseStamped, '/camera/pose', self._on_camera_pose, LATCHED)
+        node = self.node
+        node.create_subscription(CameraInfo, '/camera/camera_info', self._on_camera_info, LATCHED)
+        node.create_subscription(PoseStamped, '/camera/pose', self._on_camera_pose, LATCHED)
+        # Best effort: compatible with every publisher's reliability; only the latest matters.
+        for message_type, topic, callback in (
+                (ObjectObservation, '/perception/observation', self.annotator.on_observation),
+                (PointStamped, '/pcom', self.annotator.on_pcom),
+                (MarkerArray, '/planner/markers', self.annotator.on_markers),
+                (Image, '/camera/image_raw', self._on_image)):
+            node.create_subscription(message_type, topic, callback, qos_profile_sensor_data)
+        self._annotated_pub = node.create_publisher(Image, ANNOTATED_IMAGE_TOPIC, qos_profile_sensor_data)
         # Logged again each second: a client that connects later gets it too (the pose is latched
         # on the ROS side, but a Foxglove channel sends a client only what comes after it subscribed).
         self._start_discovery((TRANSFORM_PERIOD, self._log_camera_transform))
@@ -66,11 +86,18 @@ class FoxgloveBridge(TopicTap):
 
     def _on_camera_info(self, info):
         self.camera_frame = info.header.frame_id
+        self.annotator.on_camera_info(info)
         self._log_camera_transform()
 
     def _on_camera_pose(self, pose):
         self.camera_pose = pose
+        self.annotator.on_camera_pose(pose)
         self._log_camera_transform()
+
+    def _on_image(self, image):
+        annotated = self.annotator.annotated(image)
+        if annotated is not None and not self.closed:
+            self._annotated_pub.publish(annotated)
 
     def _log_camera_transform(self):
         """`table` -> camera optical frame, from /camera/pose, once both are known."""

@@ -1,10 +1,11 @@
 """The Foxglove layout of the live view (layouts/push_graph.json), built with foxglove-sdk's
 typed layout model so that it is a layout Foxglove reads:
 
-- the camera image (/camera/image_raw, calibrated by /camera/camera_info), with the
-  planner's markers (/planner/markers: candidates, the chosen push, VCOM, PCOM) enabled
-  as its annotations;
-- a 3D view of the table frame with the same markers;
+- the camera image as the bridge annotates it (/live_view/annotated_image: the mask,
+  contour, VCOM, PCOM, the chosen push and the candidates drawn into it), calibrated by
+  /camera/camera_info, with the planner's markers (/planner/markers) enabled too;
+- a 3D view of the table frame with the markers (candidates, chosen push, VCOM, PCOM),
+  placed by the bridge's /tf (table -> camera);
 - /pcom (the PPE estimate) over time, x and y, beside the ground truth /sim/pcom.
 
     python -m push_bringup.foxglove_layout ros2_ws/src/push_bringup/layouts/push_graph.json
@@ -18,7 +19,7 @@ import sys
 from pathlib import Path
 
 LAYOUT_NAME = 'push_graph.json'
-IMAGE, CAMERA_INFO, MARKERS = '/camera/image_raw', '/camera/camera_info', '/planner/markers'
+IMAGE, CAMERA_INFO, MARKERS = '/live_view/annotated_image', '/camera/camera_info', '/planner/markers'
 PLOTTED = [('/pcom.point.x', 'PCOM x (PPE)'), ('/pcom.point.y', 'PCOM y (PPE)'),
            ('/sim/pcom.point.x', 'PCOM x (ground truth)'), ('/sim/pcom.point.y', 'PCOM y (ground truth)')]
 
@@ -27,7 +28,7 @@ def layout():
     """The layout, as a foxglove.layouts.Layout."""
     import foxglove.layouts as fl
     markers = {MARKERS: fl.BaseRendererRosMarkerTopicSettings(visible=True)}
-    image = fl.ImagePanel(title='camera, with the planner markers', config=fl.ImageConfig(
+    image = fl.ImagePanel(title='camera: mask, VCOM, PCOM, chosen push, candidates', config=fl.ImageConfig(
         topics=markers,
         image_mode=fl.ImageModeConfig(image_topic=IMAGE, calibration_topic=CAMERA_INFO)))
     scene = fl.ThreeDeePanel(title='table', config=fl.ThreeDeeConfig(follow_tf='table', topics=markers))
