@@ -2,8 +2,8 @@
 push and the CAP candidates drawn where the camera model puts them; and from messages,
 an rgb8 image with the camera image's header."""
 import numpy as np
-from geometry_msgs.msg import Point, Point32, PointStamped, PoseStamped
-from sensor_msgs.msg import CameraInfo, Image
+from geometry_msgs.msg import Point, Point32, PointStamped
+from sensor_msgs.msg import Image
 from visualization_msgs.msg import Marker, MarkerArray
 
 from push_bringup.annotated_image import CANDIDATE, MASK_TINT, PCOM, PUSH, VCOM, ImageAnnotator, annotate
@@ -41,14 +41,7 @@ def test_from_messages_an_rgb8_image_with_the_camera_images_header():
     image = Image(height=SIZE, width=SIZE, encoding='rgb8', step=SIZE * 3, data=bytes(SIZE * SIZE * 3))
     image.header.frame_id, image.header.stamp.sec = 'overhead_camera_optical', 42
     assert annotator.annotated(image) is None, 'no camera model yet'
-    info = CameraInfo(width=SIZE, height=SIZE, k=CAMERA.K.reshape(-1).tolist())
-    info.header.frame_id = 'overhead_camera_optical'
-    pose = PoseStamped()
-    pose.header.frame_id = 'table'
-    pose.pose.position.z = 1.0
-    pose.pose.orientation.x, pose.pose.orientation.w = 1.0, 0.0
-    annotator.on_camera_info(info)
-    annotator.on_camera_pose(pose)
+    annotator.on_camera(CAMERA)
     observation = ObjectObservation(status=ObjectObservation.STATUS_OK)
     observation.vcom.x, observation.vcom.y, observation.vcom.z = 0.05, 0.05, 0.02
     observation.contour.points = [Point32(x=x, y=y) for x, y in ((0.0, 0.0), (0.1, 0.0), (0.1, 0.1))]

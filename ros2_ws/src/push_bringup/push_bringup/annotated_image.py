@@ -2,18 +2,19 @@
 images: the perceived mask (tinted) and contour, VCOM (yellow), the PPE's PCOM
 (magenta), the chosen push (a green arrow) and the CAP candidates (thin blue lines).
 
-`annotate` is the drawing (numpy + OpenCV, no rclpy); `ImageAnnotator` keeps the latest
-observation, /pcom and planner markers and turns each camera image into an annotated
-sensor_msgs/Image with the camera image's header. Table-frame points are projected
-through the camera model of /camera/camera_info + /camera/pose onto the object's top
-face (the plane of the observation's VCOM), where perception measured them.
+`annotate` is the drawing (numpy + OpenCV, no rclpy); `ImageAnnotator` keeps the camera
+model (from push_perception's CameraListener), the latest observation, /pcom and planner
+markers, and turns each camera image into an annotated sensor_msgs/Image with the
+camera image's header. Table-frame points are projected through the camera model onto
+the object's top face (the plane of the observation's VCOM), where perception measured
+them.
 """
 import cv2
 import numpy as np
 from sensor_msgs.msg import Image
 
 from push_perception.camera import DEFAULT_PLANE_Z
-from push_perception.messages import camera_from_messages, mask_from_image
+from push_perception.messages import mask_from_image
 
 # BGR-free: the image is RGB, so are these.
 MASK_TINT, CONTOUR, VCOM, PCOM = (0, 160, 255), (255, 255, 255), (255, 255, 0), (255, 0, 255)
@@ -54,21 +55,12 @@ class ImageAnnotator:
     """The annotated image of each camera image, from the latest messages of the graph."""
 
     def __init__(self):
-        self.camera_info = self.camera_pose = self.camera = None
+        self.camera = None          # push_perception CameraModel (see push_perception.camera_listener)
         self.observation = self.pcom = None
         self.markers = {}           # namespace -> visualization_msgs/Marker
 
-    def on_camera_info(self, info):
-        self.camera_info = info
-        self._rebuild_camera()
-
-    def on_camera_pose(self, pose):
-        self.camera_pose = pose
-        self._rebuild_camera()
-
-    def _rebuild_camera(self):
-        if self.camera_info is not None and self.camera_pose is not None:
-            self.camera = camera_from_messages(self.camera_info, self.camera_pose)
+    def on_camera(self, camera):
+        self.camera = camera
 
     def on_observation(self, observation):
         self.observation = observation

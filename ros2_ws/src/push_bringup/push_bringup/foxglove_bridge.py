@@ -31,13 +31,14 @@ import sys
 import foxglove
 import foxglove.channels
 import foxglove.messages as fm
-from geometry_msgs.msg import PointStamped, PoseStamped
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
-from sensor_msgs.msg import CameraInfo, Image
+from geometry_msgs.msg import PointStamped
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Image
 from visualization_msgs.msg import MarkerArray
 
 from push_bringup.annotated_image import ImageAnnotator
 from push_msgs.msg import ObjectObservation
+from push_perception.camera_listener import CameraListener
 
 from push_bringup.cli_graph import signal_stopped_node, spin_until_set
 from push_bringup.recorder import DEFAULT_POLLING_INTERVAL_MS, TopicTap
@@ -48,8 +49,6 @@ DEFAULT_PORT = 8765
 CAMERA_TRANSFORM_TOPIC = '/tf'
 ANNOTATED_IMAGE_TOPIC = '/live_view/annotated_image'
 TRANSFORM_PERIOD = 1.0
-# The sim's camera info and pose are latched (reliable, transient local).
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class FoxgloveBridge(TopicTap):
@@ -61,7 +60,7 @@ class FoxgloveBridge(TopicTap):
     def __init__(self, node, context, **selection):
         super().__init__(node, **selection)
         self.context = context
-        self.camera_frame = self.camera_pose = None
+        self._camera = None         # push_perception CameraListener: camera info + pose
         self._transforms = None
         self.annotator = ImageAnnotator()
         self._annotated_pub = None
@@ -69,8 +68,7 @@ class FoxgloveBridge(TopicTap):
     def start(self):
         self._transforms = foxglove.channels.FrameTransformsChannel(CAMERA_TRANSFORM_TOPIC, context=self.context)
         node = self.node
-        node.create_subscription(CameraInfo, '/camera/camera_info', self._on_camera_info, LATCHED)
-        node.create_subscription(PoseStamped, '/camera/pose', self._on_camera_pose, LATCHED)
+        self._camera = CameraListener(node, self._on_camera)
         # Best effort: compatible with every publisher's reliability; only the latest matters.
         for message_type, topic, callback in (
                 (ObjectObservation, '/perception/observation', self.annotator.on_observation),
@@ -84,14 +82,8 @@ class FoxgloveBridge(TopicTap):
         self._start_discovery((TRANSFORM_PERIOD, self._log_camera_transform))
         return self
 
-    def _on_camera_info(self, info):
-        self.camera_frame = info.header.frame_id
-        self.annotator.on_camera_info(info)
-        self._log_camera_transform()
-
-    def _on_camera_pose(self, pose):
-        self.camera_pose = pose
-        self.annotator.on_camera_pose(pose)
+    def _on_camera(self, camera):
+        self.annotator.on_camera(camera)
         self._log_camera_transform()
 
     def _on_image(self, image):
@@ -100,14 +92,14 @@ class FoxgloveBridge(TopicTap):
             self._annotated_pub.publish(annotated)
 
     def _log_camera_transform(self):
-        """`table` -> camera optical frame, from /camera/pose, once both are known."""
-        if self.camera_frame is None or self.camera_pose is None or self.closed:
+        """`table` -> camera optical frame, from /camera/pose, once info and pose are known."""
+        if self._camera is None or self._camera.info is None or self._camera.pose is None or self.closed:
             return
-        pose = self.camera_pose
+        pose = self._camera.pose
         position, orientation = pose.pose.position, pose.pose.orientation
         transform = fm.FrameTransform(
             timestamp=fm.Timestamp(sec=pose.header.stamp.sec, nsec=pose.header.stamp.nanosec),
-            parent_frame_id=pose.header.frame_id, child_frame_id=self.camera_frame,
+            parent_frame_id=pose.header.frame_id, child_frame_id=self._camera.info.header.frame_id,
             translation=fm.Vector3(x=position.x, y=position.y, z=position.z),
             rotation=fm.Quaternion(x=orientation.x, y=orientation.y, z=orientation.z, w=orientation.w))
         self._transforms.log(fm.FrameTransforms(transforms=[transform]))
