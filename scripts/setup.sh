@@ -133,7 +133,7 @@ cat > env.bash <<ENV
 # The colcon setup scripts read unset variables: lift 'set -u' while sourcing.
 case \$- in *u*) _push_nounset=1; set +u;; *) _push_nounset=;; esac
 source "$venv/bin/activate"
-# The wheel install has no ros2cli: push_bringup's \`ros2\` (run, topic, bag) stands in.
+# The wheel install has no ros2cli: push_bringup's \`ros2\` (run, topic, node, param, service, action, interface, bag) stands in.
 export PATH="$repo/ros2_ws/install/push_bringup/lib/push_bringup\${PATH:+:\$PATH}"
 export AMENT_PREFIX_PATH="$venv\${AMENT_PREFIX_PATH:+:\$AMENT_PREFIX_PATH}"
 export CMAKE_PREFIX_PATH="$venv\${CMAKE_PREFIX_PATH:+:\$CMAKE_PREFIX_PATH}"

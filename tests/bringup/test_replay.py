@@ -31,8 +31,10 @@ def play(bag, node, bringup_logs, *options, late_latched=False):
     node.create_subscription(Image, '/replay/image',
                              lambda m, info: arrived.append(info['received_timestamp']), RELIABLE)
     node.create_subscription(PoseStamped, '/replay/pose', poses.append, LATCHED)
+    # --delay: the player's publishers must be discovered by this node before the first
+    # (volatile) image goes out; on a loaded 2-core machine that took more than 1.5 s.
     process = ros2('bag', 'play', bag, '--topics', '/camera/image_raw', '/camera/camera_info',
-                   *REMAP, '--delay', '1.5', *options, log_dir=bringup_logs)
+                   *REMAP, '--delay', '4', *options, log_dir=bringup_logs)
     try:
         if late_latched:
             # Join once the camera info of the bag is long published: it must latch.
