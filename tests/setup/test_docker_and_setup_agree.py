@@ -2,7 +2,6 @@
 
 Docker cannot run here, so this keeps the Dockerfile honest by reading it.
 """
-import re
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
@@ -16,7 +15,10 @@ def workspace_packages():
 
 def test_both_install_from_requirements_txt():
     assert 'COPY requirements.txt' in DOCKERFILE
-    assert re.search(r"grep -v 'ros-wheel' requirements.txt", DOCKERFILE)
+    # The image's list is requirements.txt less its ROS wheels (and the Ubuntu 24.04
+    # pins, see test_docker_pins.py), made by docker/image-requirements.sh.
+    assert 'bash docker/image-requirements.sh /opt/push > /tmp/requirements-image.txt' in DOCKERFILE
+    assert "grep -v 'ros-wheel' \"$repo/requirements.txt\"" in (REPO / 'docker' / 'image-requirements.sh').read_text()
     assert '-r requirements.txt' in SETUP
 
 
