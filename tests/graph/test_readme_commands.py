@@ -11,7 +11,8 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
-from ros_helpers import NodeProcess  # noqa: E402
+from ros_helpers import NodeProcess, spin_until  # noqa: E402
+from graph_client import GraphClient  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 README = (REPO / 'README.md').read_text()
@@ -45,6 +46,13 @@ def test_ros2_run_planner_and_topic_echo_pcom(tmp_path):
         # ros2cli's form: block YAML of the message, then ---
         assert re.search(r"^header:\n  stamp:\n    sec: \d+\n    nanosec: \d+\n  frame_id: table\npoint:\n"
                          r"  x: -?[\d.e-]+\n  y: -?[\d.e-]+\n  z: 0\.0\n---$", output, re.MULTILINE), output
+        # Ctrl-C only once the planner serves its action: a planner stopped while it loads
+        # its models never says it was up.
+        client = GraphClient()
+        try:
+            assert spin_until(client.node, client.goal_client.server_is_ready, 120), 'the planner never came up'
+        finally:
+            client.close()
         planner.send_signal(signal.SIGINT)
         planner_output, _ = planner.communicate(timeout=30)
         assert 'planner node up' in planner_output and planner.returncode == 0, planner_output

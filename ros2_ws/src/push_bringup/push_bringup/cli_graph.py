@@ -27,8 +27,12 @@ class CliGraph:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         self.rclpy = rclpy
+        from rclpy.signals import SignalHandlerOptions
         self.context = rclpy.Context()
-        rclpy.init(context=self.context)
+        # Ctrl-C as a plain KeyboardInterrupt, with the context still valid: rclpy's own
+        # handler shuts the context down from the signal, which raced with the command's
+        # loop and its clean-up (a `topic hz` that never exited).
+        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node(node_name or f'_ros2cli_{os.getpid()}', context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
@@ -74,7 +78,7 @@ class CliGraph:
         return dict(self.node.get_topic_names_and_types()).get(topic)
 
     def close(self):
-        self.executor.shutdown()
+        self.executor.shutdown(timeout_sec=2.0)
         self.node.destroy_node()
         self.rclpy.try_shutdown(context=self.context)
 
