@@ -28,6 +28,10 @@ class CliGraph:
         from rclpy.executors import SingleThreadedExecutor
         self.rclpy = rclpy
         from rclpy.signals import SignalHandlerOptions
+        if threading.current_thread() is threading.main_thread():
+            # A command started in the background inherits SIGINT ignored: Ctrl-C (or a
+            # supervisor's SIGINT) must still stop it.
+            signal.signal(signal.SIGINT, signal.default_int_handler)
         self.context = rclpy.Context()
         # Ctrl-C as a plain KeyboardInterrupt, with the context still valid: rclpy's own
         # handler shuts the context down from the signal, which raced with the command's
