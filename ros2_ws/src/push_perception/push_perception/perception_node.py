@@ -76,6 +76,7 @@ class PerceptionNode(Node):
         self.episode = 0
         self.recent = OrderedDict()      # image stamp -> (ObjectObservation msg, contour)
         self.last_image = None
+        self.last_image_unseen = False   # last_image came before the camera model
 
         # Transient local: a node that starts (or restarts) mid-episode gets the latest
         # observations instead of waiting for the next push.
@@ -95,6 +96,10 @@ class PerceptionNode(Node):
         self.perceiver = Perceiver(camera, self.plane_z,
                                    np.deg2rad(self.get_parameter('max_step_rotation_deg').value))
         self.recent.clear()
+        # An image that overtook the latched camera info was refused; observe it now, or
+        # the episode's first frame is lost (the sim sends no other until the next push).
+        if self.last_image is not None and self.last_image_unseen:
+            self.on_image(self.last_image)
 
     # ----------------------------------------------------------- episodes
     def on_episode(self, msg):
@@ -113,6 +118,7 @@ class PerceptionNode(Node):
     # ------------------------------------------------------------- images
     def on_image(self, msg):
         self.last_image = msg
+        self.last_image_unseen = self.perceiver is None
         key = stamp_key(msg.header.stamp)
         if key in self.recent:           # the sim re-sends the last frame: same scene
             self.observation_pub.publish(self.recent[key][0])
