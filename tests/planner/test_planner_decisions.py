@@ -39,7 +39,8 @@ def test_greedy_push_goes_through_the_pcom_toward_the_target(planner, scene):
     contour, cfg = scene.features.contour, planner.config
     pcom = scene.features.vcom + np.array([0.006, -0.004])
     target = np.array([-0.2, 0.15])
-    decision = planner.greedy_push(contour, pcom, target, remaining=0.3)
+    # Short pushes (stage 2's fallback); long ones: test_long_greedy_pushes_...
+    decision = planner.greedy_push(contour, pcom, target, remaining=0.3, long_pushes=False)
     start, end = decision.start, decision.end
     assert line_distance(pcom, start, end) < 1e-9
     direction = (end - start) / np.linalg.norm(end - start)
@@ -59,7 +60,7 @@ def test_greedy_push_goes_through_the_pcom_toward_the_target(planner, scene):
 def test_greedy_push_is_shortened_near_the_target(planner, scene):
     contour, cfg = scene.features.contour, planner.config
     pcom = scene.features.vcom
-    far = planner.greedy_push(contour, pcom, (0.2, 0.0), remaining=0.3)
+    far = planner.greedy_push(contour, pcom, (0.2, 0.0), remaining=0.3, long_pushes=False)
     near = planner.greedy_push(contour, pcom, (0.2, 0.0), remaining=0.012)
     assert np.allclose(near.start, far.start)                      # same line, same start
     assert np.linalg.norm(near.end - near.start) == pytest.approx(
@@ -178,3 +179,96 @@ def test_same_generator_seed_same_decision(planner, scene):
 def test_no_executable_candidate_gives_none(bundle, scene, planner):
     tiny_table = TwoStagePlanner(bundle, planner.camera, PlannerConfig(table_half_size=0.001))
     assert decide(tiny_table, scene, seed=0) is None
+
+
+# ------------------------------------------------------------------ issue 10: candidate checks, snapped starts, long greedy pushes
+
+def test_candidate_checks_name_each_reason():
+    from push_planner.planner import candidate_checks
+    cfg = PlannerConfig()
+    contour = square((0.0, 0.0), 0.02)
+    starts = np.array([[-0.04, 0.05],     # passes above the square: misses
+                       [0.0, 0.0],        # starts inside
+                       [-0.026, 0.0],     # disc 1 mm from the face: too close
+                       [-0.04, 0.0],      # 0.5 mm long: too short
+                       [-0.34, 0.0],      # starts past the pusher's reach (table 0.3 + 0.03)
+                       [-0.035, 0.0]])    # a good push
+    ends = starts + np.array([[0.025, 0.0]])
+    ends[3] = starts[3] + np.array([0.0005, 0.0])
+    ends[4] = starts[4] + np.array([0.5, 0.0])      # long enough to touch, but from out of reach
+    contact = contact_features(contour, starts, ends, cfg.pusher_radius)
+    checks = candidate_checks(contour, starts, ends, contact, cfg)
+    assert checks['misses'].tolist() == [True, False, False, True, False, False]
+    assert checks['starts_on_object'].tolist() == [False, True, False, False, False, False]
+    assert checks['too_close'].tolist() == [False, True, True, False, False, False]
+    assert checks['too_short'].tolist() == [False, False, False, True, False, False]
+    assert checks['out_of_reach'].tolist() == [False, False, False, False, True, False]
+
+
+def test_snapped_starts_keep_each_line_and_touch_after_the_gap():
+    from push_planner.planner import snap_starts
+    cfg = PlannerConfig()
+    contour = square((0.0, 0.0), 0.02)
+    rng = np.random.default_rng(3)
+    angles = rng.uniform(-math.pi, math.pi, 40)
+    directions = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    # Lines through points inside the square, starts anywhere along them (on, near, far).
+    through = rng.uniform(-0.015, 0.015, (40, 2))
+    starts = through - directions * rng.uniform(-0.01, 0.05, 40)[:, None]
+    ends = starts + directions * 0.025
+    misses = np.array([[0.1, 0.1]]), np.array([[0.125, 0.1]])      # a line far from the object
+    starts, ends = np.vstack([starts, misses[0]]), np.vstack([ends, misses[1]])
+    gap_before = 0.004
+    new_starts, new_ends = snap_starts(contour, starts, ends, gap_before, 0.025, cfg.start_clearance,
+                                       cfg.pusher_radius)
+    assert np.allclose(new_starts[-1], starts[-1]) and np.allclose(new_ends[-1], ends[-1])
+    new_starts, new_ends, through = new_starts[:-1], new_ends[:-1], through
+    assert np.allclose(np.linalg.norm(new_ends - new_starts, axis=1), 0.025)
+    for k in range(40):
+        assert line_distance(through[k], new_starts[k], new_ends[k]) < 1e-9     # same line ...
+        assert (new_ends[k] - new_starts[k]) @ directions[k] > 0                 # ... same way
+        assert gap(contour, new_starts[k], cfg.pusher_radius) >= cfg.start_clearance - 1e-9
+    contact = contact_features(contour, new_starts, new_ends, cfg.pusher_radius)
+    assert np.all(contact.in_contact) and not np.any(contact.overlapping_start)
+    # The travel before contact is the gap, or more where a slanted face needed clearance.
+    assert np.all(contact.distance >= gap_before - 1e-9)
+    assert np.median(contact.distance) == pytest.approx(gap_before, abs=1e-9)
+
+
+def test_choose_push_with_snapped_candidates(bundle, planner, scene):
+    import dataclasses
+    snapped = TwoStagePlanner(bundle, planner.camera, dataclasses.replace(planner.config, candidate_gap=0.004))
+    raw, moved = decide(planner, scene, seed=2), decide(snapped, scene, seed=2)
+    assert moved.valid.mean() >= raw.valid.mean()
+    assert sum(moved.rejected.values()) <= sum(raw.rejected.values())
+    contour, cfg = scene.features.contour, snapped.config
+    candidates = moved.candidates[moved.valid]
+    contact = contact_features(contour, candidates[:, :2], candidates[:, 2:], cfg.pusher_radius)
+    assert np.all(contact.distance >= 0.004 - 1e-9)
+    assert np.allclose(np.linalg.norm(candidates[:, 2:] - candidates[:, :2], axis=1), cfg.push_length)
+    assert moved.valid[moved.chosen]
+
+
+def test_long_greedy_pushes_while_far_and_short_near_the_edge(bundle, planner, scene):
+    import dataclasses
+    cfg = dataclasses.replace(planner.config, stage1_max_travel=0.06)
+    long_planner = TwoStagePlanner(bundle, planner.camera, cfg)
+    contour, vcom = scene.features.contour, scene.features.vcom
+    far = long_planner.greedy_push(contour, vcom, (-0.25, 0.0), remaining=0.3, vcom=vcom)
+    contact = contact_features(contour, far.start[None], far.end[None], cfg.pusher_radius)
+    assert np.linalg.norm(far.end - far.start) - contact.distance[0] == pytest.approx(0.06, abs=1e-9)
+    # Not in stage 2's fallback, and never further than the target.
+    short = long_planner.greedy_push(contour, vcom, (-0.25, 0.0), remaining=0.3, vcom=vcom, long_pushes=False)
+    assert math.hypot(*short.subgoal[:2]) == pytest.approx(cfg.stage1_travel)
+    near = long_planner.greedy_push(contour, vcom, (-0.25, 0.0), remaining=0.05, vcom=vcom)
+    assert math.hypot(*near.subgoal[:2]) == pytest.approx(0.05)
+    # Toward the edge: shortened so that the expected centre stays 1 cm inside the table.
+    # Never longer than the executor takes.
+    longest = TwoStagePlanner(bundle, planner.camera, dataclasses.replace(cfg, stage1_max_travel=0.2))
+    capped = longest.greedy_push(contour, vcom, (-0.25, 0.0), remaining=0.4, vcom=vcom)
+    stroke = np.linalg.norm(capped.end - capped.start)
+    assert stroke == pytest.approx(cfg.max_push_length - 0.001, abs=1e-9)
+    # (0.25 + 0.06 would be past it; halved, 0.25 + 0.03 is not.)
+    edge = square((0.25, 0.0), 0.02)
+    toward = long_planner.greedy_push(edge, (0.25, 0.0), (0.35, 0.0), remaining=0.3, vcom=(0.25, 0.0))
+    assert math.hypot(*toward.subgoal[:2]) == pytest.approx(0.03)

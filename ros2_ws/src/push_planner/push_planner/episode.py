@@ -181,7 +181,10 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
                 if attempt == MAX_BACK_OFFS or not planner.within_reach([backed_off]):
                     raise
                 start = backed_off
-        decision.start = start
+                # A push already as long as the executor takes moves back whole.
+                if float(np.linalg.norm(end - start)) > planner.config.max_push_length - 0.001:
+                    end = end - direction * BACK_OFF
+        decision.start, decision.end = start, end
         counts[stage] += 1
         position, orientation = errors(observation, target_xy, target_yaw, goal.mode)
         record = StepRecord(stage, counts[stage], tuple(decision.start), tuple(decision.end),
@@ -244,9 +247,10 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
             fallback = decision is None and planner.config.stage2 == Stage2.CAP_FDE
             if decision is None:
                 remaining = errors(observation, target_xy, target_yaw, goal.mode)[0]
+                # Stage 2 keeps to short pushes, even when it falls back to a greedy one.
                 decision = planner.greedy_push(observation.features.contour, pcom, target_xy,
                                                max(remaining, planner.config.stage1_travel / 2),
-                                               vcom=observation.features.vcom)
+                                               vcom=observation.features.vcom, long_pushes=False)
             if decision is None:
                 return finish(False, f'none of {planner.config.sample_rounds} x {goal.num_samples} sampled '
                                      'pushes, nor a greedy push, can be executed')

@@ -21,7 +21,7 @@ import torch
 
 from push_perception.contacts import contact_features
 from push_perception.crops import transform_mask
-from push_perception.geometry import closest_points_on_segments, polygon_edges, wrap_angle
+from push_perception.geometry import closest_points_on_segments, points_in_polygon, polygon_edges, wrap_angle
 from push_planner.dataset.transitions import crop_fn_for_camera
 from push_planner.models.inputs import as_tensor, crops_tensor, fde_inputs
 from push_planner.proposals import contour_pushes
@@ -69,6 +69,17 @@ class PlannerConfig:
     # fixes 2.5 cm for data and stage 2 only).
     stage1_gap: float = 0.012
     stage1_travel: float = 0.02
+    # m: a greedy push travels up to this far after contact while the target is further
+    # away than that (shrunk to keep the object's expected centre on the table, capped by
+    # max_push_length). None: stage1_travel for every push (before issue 10). Chosen on
+    # the dev split (docs/evaluation.md) against 2, 7 and 10 cm: 2 cm pushes took 16
+    # greedy pushes per trial; 7 and 10 cm lost 2.4 points of success (the object spins
+    # and PPE, trained on 2.5 cm pushes, loses track).
+    stage1_max_travel: float | None = 0.05
+    # m: the executor's longest push (push_sim WorldConfig.max_push_length, the
+    # ExecutePush limit); a long greedy push is capped to it (the episode's back-offs of
+    # a refused push then move its end back too).
+    max_push_length: float = 0.1
     # Stage 2 stops once the PERCEIVED errors are this far inside the goal's tolerances:
     # perception's error (median 0.3 mm VCOM, 0.4 deg yaw; p90 1.3 deg) must not turn a
     # "reached" into a miss by ground truth.
@@ -94,6 +105,14 @@ class PlannerConfig:
     # m: pushes may start and end this far past the table edge (as the sim allows), to
     # turn an object that overhangs it.
     pusher_reach_beyond_table: float = 0.03
+    # m: None keeps each CAP sample as drawn. A number moves every sample's start along
+    # its own line to this much pusher travel before the first contact with the
+    # PERCEIVED contour (the end follows, push_length after it). A push's effect is set by
+    # its line and by its travel after contact; the sampled start adds a random 1-12 mm
+    # gap from the data collector (fewer millimetres moved) and lands samples on or too
+    # close to the object (not executable). Lines that miss the object stay misses.
+    # Chosen on the dev split (docs/evaluation.md): 4 mm against as drawn, 2 and 8 mm.
+    candidate_gap: float | None = 0.004
 
     def __post_init__(self):
         # Accept the enums' values ('uniform', 'greedy') as well as their members.
@@ -112,6 +131,7 @@ class Decision:
     valid: np.ndarray = None            # (N,) executable and touching the object
     predicted: np.ndarray = None        # (N, 3) FDE's predicted change
     chosen: int = -1
+    rejected: dict = None               # {reason: count} of the candidates that are not valid
 
 
 def subgoal_change(vcom, yaw, target_xy, target_yaw, config):
@@ -128,8 +148,52 @@ def start_clearance(contour, starts, pusher_radius):
     """(N,) gap between the pusher disc at each start and the contour, metres (negative
     when the disc overlaps the outline). The gap itself, not the travel to the first
     contact: a glancing push travels further than its gap before it touches."""
-    vertices, edges = polygon_edges(np.asarray(contour, dtype=float))
-    return np.sqrt(closest_points_on_segments(np.asarray(starts, dtype=float), vertices, edges)[0]) - pusher_radius
+    contour, starts = np.asarray(contour, dtype=float), np.asarray(starts, dtype=float)
+    vertices, edges = polygon_edges(contour)
+    distance = np.sqrt(closest_points_on_segments(starts, vertices, edges)[0])
+    return np.where(points_in_polygon(starts, contour), -distance, distance) - pusher_radius
+
+
+def candidate_checks(contour, starts, ends, contact, config):
+    """{reason: (N,) bool} for each way a candidate push is not executable; a candidate
+    is valid when no reason holds. In order: the line misses the object within the push,
+    the pusher starts on it, it starts closer than `start_clearance`, it is (almost)
+    zero length, it leaves the pusher's reach."""
+    lengths = np.linalg.norm(ends - starts, axis=1)
+    reach = config.table_half_size + config.pusher_reach_beyond_table
+    return {'misses': ~contact.in_contact,
+            'starts_on_object': contact.overlapping_start,
+            'too_close': start_clearance(contour, starts, config.pusher_radius) < config.start_clearance,
+            'too_short': lengths <= 1e-3,
+            'out_of_reach': ~np.all(np.abs(np.hstack([starts, ends])) <= reach, axis=1)}
+
+
+def line_contacts(contour, starts, directions, pusher_radius, back=0.25):
+    """Where a disc moving along each line (through `starts`, along unit `directions`)
+    first touches the contour, cast from `back` metres behind the start: (points
+    `back` behind, ContactFeatures of the cast; distance = travel from those points)."""
+    far = np.asarray(starts, dtype=float) - directions * back
+    return far, contact_features(contour, far, far + directions * (2 * back), pusher_radius)
+
+
+def snap_starts(contour, starts, ends, gap, push_length, clearance, pusher_radius):
+    """(starts, ends): each push moved along its line so that the pusher travels `gap`
+    before it touches the contour, then `push_length - gap` in contact; a start that
+    would come closer than `clearance` to a slanted face moves further back along the
+    line. Pushes whose line misses the object are returned unchanged."""
+    starts, ends = np.asarray(starts, dtype=float), np.asarray(ends, dtype=float)
+    lengths = np.linalg.norm(ends - starts, axis=1)
+    directions = (ends - starts) / np.maximum(lengths, 1e-12)[:, None]
+    far, contact = line_contacts(contour, starts, directions, pusher_radius)
+    hits = contact.in_contact & ~contact.overlapping_start & (lengths > 1e-9)
+    snapped = far + directions * (np.where(hits, contact.distance, 0.0) - gap)[:, None]
+    # (+1 micrometre: a start exactly at the clearance must not fail `>=` by rounding.)
+    shortfall = clearance + 1e-6 - start_clearance(contour, snapped, pusher_radius)
+    facing = np.maximum(np.einsum('ij,ij->i', contact.normal, -directions), 0.2)
+    snapped -= directions * (np.maximum(shortfall, 0.0) / facing)[:, None]
+    new_starts = np.where(hits[:, None], snapped, starts)
+    new_ends = np.where(hits[:, None], snapped + directions * push_length, ends)
+    return new_starts, new_ends
 
 
 class StageClock:
@@ -161,30 +225,42 @@ class TwoStagePlanner:
         reach = self.config.table_half_size + self.config.pusher_reach_beyond_table
         return bool(np.all(np.abs(np.asarray(points)) <= reach))
 
-    def greedy_push(self, contour, pcom, target_xy, remaining, vcom=None):
+    def greedy_push(self, contour, pcom, target_xy, remaining, vcom=None, long_pushes=True):
         """Push through `pcom` toward `target_xy`: start just before the contour on the
-        line through PCOM, travel at most the remaining distance. None if no such push
-        starts on the table (then the direction is turned by up to 40 degrees)."""
+        line through PCOM, travel at most the remaining distance (and at most
+        stage1_max_travel with `long_pushes`, shrunk until the object's expected centre
+        stays a centimetre inside the table; stage1_travel without). None if no such
+        push starts on the table (then the direction is turned by up to 40 degrees)."""
         cfg = self.config
         heading = math.atan2(target_xy[1] - pcom[1], target_xy[0] - pcom[0])
+        longest = (cfg.stage1_travel if cfg.stage1_max_travel is None or not long_pushes
+                   else max(cfg.stage1_max_travel, cfg.stage1_travel))
+        travels = [min(longest, max(remaining, 0.002))]
+        while travels[-1] > cfg.stage1_travel + 1e-9:
+            travels.append(max(travels[-1] / 2, min(cfg.stage1_travel, travels[0])))
+        centre = np.asarray(pcom if vcom is None else vcom, dtype=float)
         for turn in np.radians([0, 10, -10, 20, -20, 30, -30, 40, -40]):
             direction = np.array([math.cos(heading + turn), math.sin(heading + turn)])
-            far = np.asarray(pcom, dtype=float) - direction * 0.25
-            contact = contact_features(contour, far[None], (far + direction * 0.5)[None], cfg.pusher_radius)
+            far, contact = line_contacts(contour, np.asarray(pcom, dtype=float)[None], direction[None],
+                                         cfg.pusher_radius)
             if not contact.in_contact[0]:
                 continue
-            start = far + direction * (contact.distance[0] - cfg.stage1_gap)
-            travel = min(cfg.stage1_travel, max(remaining, 0.002))
-            end = start + direction * (cfg.stage1_gap + travel)
+            start = far[0] + direction * (contact.distance[0] - cfg.stage1_gap)
             # Along a slanted face the disc comes closer than the gap along the line:
             # start further back (the end stays, so the travel after contact does too).
             shortfall = cfg.start_clearance - start_clearance(contour, start[None], cfg.pusher_radius)[0]
-            if shortfall > 0:
-                start = start - direction * shortfall / max(contact.normal[0] @ -direction, 0.2)
-            # A push expected to carry the VCOM within a centimetre of the edge is not taken.
-            expected = (np.asarray(pcom if vcom is None else vcom, dtype=float) + direction * travel)
-            if self.within_reach([start, end]) and np.all(np.abs(expected) <= cfg.table_half_size - 0.01):
-                return Decision(start, end, (float(direction[0] * travel), float(direction[1] * travel), 0.0))
+            back = shortfall / max(contact.normal[0] @ -direction, 0.2) if shortfall > 0 else 0.0
+            # (1 mm under the limit: a push of exactly the limit fails it by rounding.)
+            longest_stroke = cfg.max_push_length - 0.001 - cfg.stage1_gap - back
+            for travel in travels:
+                travel = min(travel, max(longest_stroke, min(cfg.stage1_travel, travel)))
+                end = start + direction * (cfg.stage1_gap + travel)
+                # A push expected to carry the VCOM within a centimetre of the edge is not taken.
+                expected = centre + direction * travel
+                if self.within_reach([start - direction * back, end]) and np.all(
+                        np.abs(expected) <= cfg.table_half_size - 0.01):
+                    return Decision(start - direction * back, end,
+                                    (float(direction[0] * travel), float(direction[1] * travel), 0.0))
         return None
 
     # ------------------------------------------------------------ stage 2
@@ -218,13 +294,17 @@ class TwoStagePlanner:
             action_rel = cap.normalizer.denormalize('action_rel', sampled).double().numpy()
         clock.lap('CAP forward + sampling')
         actions = action_rel + np.tile(vcom, 2)
+        if cfg.candidate_gap is not None and cfg.proposal == Proposal.CAP:
+            starts, ends = snap_starts(features.contour, actions[:, :2], actions[:, 2:], cfg.candidate_gap,
+                                       cfg.push_length, cfg.start_clearance, cfg.pusher_radius)
+            actions = np.hstack([starts, ends])
+            action_rel = actions - np.tile(vcom, 2)
         starts, ends = actions[:, :2], actions[:, 2:]
         contact = contact_features(features.contour, starts, ends, cfg.pusher_radius)
-        lengths = np.linalg.norm(ends - starts, axis=1)
-        valid = (contact.in_contact & ~contact.overlapping_start & (lengths > 1e-3)
-                 & (start_clearance(features.contour, starts, cfg.pusher_radius) >= cfg.start_clearance)
-                 & np.all(np.abs(actions) <= cfg.table_half_size + cfg.pusher_reach_beyond_table, axis=1))
-        decision = Decision(None, None, subgoal, actions, valid)
+        checks = candidate_checks(features.contour, starts, ends, contact, cfg)
+        valid = ~np.any(np.stack(list(checks.values())), axis=0)
+        decision = Decision(None, None, subgoal, actions, valid,
+                            rejected={reason: int(hit.sum()) for reason, hit in checks.items()})
         clock.lap('contact features')
         if not valid.any():
             return None

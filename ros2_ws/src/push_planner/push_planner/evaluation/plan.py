@@ -5,7 +5,9 @@
   test models 1-3 at N = 50;
 * baselines on `full`: uniform pushes around the perceived contour + FDE at N = 50, 200,
   1000 (Push-Net-style sampling), and stage 1 alone continued to the end;
-* an extension row: the proposed model with CAP's component means added to N = 50.
+* an extension row: the proposed model with CAP's component means added to N = 50;
+* ablations of issue 10's planner changes on the same trials: CAP's samples as drawn
+  (not moved along their lines to the contact), and 2 cm greedy pushes in stage 1.
 """
 from __future__ import annotations
 
@@ -38,6 +40,9 @@ def all_cells():
     cells += [Cell('baselines', 'full', Variant(num_samples=n, proposal=Proposal.UNIFORM)) for n in UNIFORM_SAMPLES]
     cells.append(Cell('baselines', 'full', Variant(stage2=Stage2.GREEDY)))
     cells.append(Cell('extensions', 'full', Variant(component_means=True)))
+    cells += [Cell('ablations', 'full', Variant(snapped_candidates=False)),
+              Cell('ablations', 'full', Variant(long_stage1=False)),
+              Cell('ablations', 'translate', Variant(snapped_candidates=False))]
     return cells
 
 

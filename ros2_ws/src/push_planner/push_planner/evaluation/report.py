@@ -136,11 +136,11 @@ def comparison_table(cells, title, intro, keys):
     lines = [f'## {title}', '', intro, '',
              '| variant | experiment | trials | success | 95 % Wilson | stage-2 pushes of successes, median (p10–p90) '
              '| final orientation error, median (deg) | stage-2 decision ms per step, median / p90 '
-             '| executable candidates (mean share) | greedy fallbacks per trial |',
-             '| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |']
+             '| executable candidates (mean share) | greedy fallbacks per trial | stage-1 pushes, mean |',
+             '| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |']
     for key in keys:
         if key not in cells:
-            lines.append(f'| `{key}` | | | (not run yet) | | | | | | |')
+            lines.append(f'| `{key}` | | | (not run yet) | | | | | | | |')
             continue
         cell = cells[key]
         trials = cell['trials']
@@ -151,7 +151,8 @@ def comparison_table(cells, title, intro, keys):
                      f'{low:.2f}–{high:.2f} | {steps_text(trials)} | '
                      f'{np.median([t["orientation_error_deg"] for t in trials]):.1f} | {decision_ms(trials)} | '
                      f'{(f"{np.mean(valid):.2f}" if valid else "–")} | '
-                     f'{np.mean([t["stage2_fallbacks"] for t in trials]):.2f} |')
+                     f'{np.mean([t["stage2_fallbacks"] for t in trials]):.2f} | '
+                     f'{np.mean([t["stage1_steps"] for t in trials]):.1f} |')
     return lines + ['']
 
 
@@ -279,6 +280,8 @@ def fig10_figure(cells, path):
 BASELINE_KEYS = ('full-proposed-n50', 'full-uniform-fde-n50', 'full-uniform-fde-n200', 'full-uniform-fde-n1000',
                  'full-stage1-only', 'rotate-no_fde-n50', 'translate-no_fde-n50')
 EXTENSION_KEYS = ('full-proposed-n50', 'full-proposed-n50-means')
+ABLATION_KEYS = ('full-proposed-n50', 'full-proposed-n50-asdrawn', 'full-proposed-n50-short-stage1',
+                 'translate-proposed-n50', 'translate-proposed-n50-asdrawn')
 
 
 def render(results):
@@ -303,6 +306,12 @@ def render(results):
                               'step, one torch thread per worker process.', BASELINE_KEYS)
     lines += comparison_table(trial_cells, 'Extension: CAP\'s component means added to the N samples',
                               'Not the paper\'s N: each step scores N + 8 candidates.', EXTENSION_KEYS)
+    lines += comparison_table(trial_cells, 'Ablations of the planner\'s changes (issue 10), same trials',
+                              'The proposed rows move each CAP sample along its own line to start 4 mm of '
+                              'pusher travel before the perceived contour (`PlannerConfig.candidate_gap`) and let '
+                              'stage 1 push up to 10 cm while the target is far (`stage1_max_travel`); here each '
+                              'is switched off in turn. Both were chosen on the dev split (docs/evaluation.md).',
+                              ABLATION_KEYS)
     lines += fig10_section(cells)
     lines += provenance_section(trial_cells, results)
     return '\n'.join(lines) + '\n', cells

@@ -256,6 +256,9 @@ def main(argv=None):
         for folder in ('trials', 'cells'):
             for path in (out / folder).glob('*.json*'):
                 path.unlink()
+        # The run log and the reruns' checks describe the discarded results.
+        for path in (out / 'runs.json', out / 'verifications.json'):
+            path.unlink(missing_ok=True)
     started = time.monotonic()
     out.mkdir(parents=True, exist_ok=True)
     # Work files stay out of git: partial cells and the collected held-out data.

@@ -21,6 +21,11 @@ class Variant:
     proposal: Proposal = Proposal.CAP
     stage2: Stage2 = Stage2.CAP_FDE
     component_means: bool = False
+    # Issue 10's planner changes, each switchable for the ablation rows: CAP's samples
+    # moved along their lines to a fixed gap before contact (PlannerConfig.candidate_gap),
+    # and long greedy pushes in stage 1 (PlannerConfig.stage1_max_travel).
+    snapped_candidates: bool = True
+    long_stage1: bool = True
 
     @property
     def key(self):
@@ -30,7 +35,11 @@ class Variant:
         if self.proposal == Proposal.UNIFORM:
             return f'uniform-{"fde" if self.configuration != Configuration.NO_FDE else "random"}-n{self.num_samples}'
         return (f'{self.configuration.name.lower()}-n{self.num_samples}'
-                + ('-means' if self.component_means else ''))
+                + ('-means' if self.component_means else '') + self.ablation_suffix)
+
+    @property
+    def ablation_suffix(self):
+        return ('' if self.snapped_candidates else '-asdrawn') + ('' if self.long_stage1 else '-short-stage1')
 
     @property
     def label(self):
@@ -43,11 +52,15 @@ class Variant:
                  Configuration.PCOM_IS_VCOM: 'test model 2 (PCOM = VCOM)',
                  Configuration.NO_FDE: 'test model 3 (no FDE)'}
         return (f'{names[self.configuration]}, N = {self.num_samples}'
-                + (' + the 8 component means' if self.component_means else ''))
+                + (' + the 8 component means' if self.component_means else '')
+                + ('' if self.snapped_candidates else ', CAP samples as drawn (not moved to the contact)')
+                + ('' if self.long_stage1 else ', 2 cm greedy pushes in stage 1'))
 
     def planner_config(self, base: PlannerConfig = PlannerConfig()) -> PlannerConfig:
         return dataclasses.replace(base, include_component_means=self.component_means,
-                                   proposal=self.proposal, stage2=self.stage2)
+                                   proposal=self.proposal, stage2=self.stage2,
+                                   candidate_gap=base.candidate_gap if self.snapped_candidates else None,
+                                   stage1_max_travel=base.stage1_max_travel if self.long_stage1 else None)
 
     def goal(self, mode: Mode) -> Goal:
         """The paper's goal for the experiment: 180 degrees (none in translation), 5 cm / 10 deg, 20 pushes."""
@@ -57,4 +70,5 @@ class Variant:
     def as_dict(self):
         return {'key': self.key, 'configuration': self.configuration.name.lower(), 'num_samples': self.num_samples,
                 'proposal': self.proposal.value, 'stage2': self.stage2.value,
-                'component_means': self.component_means}
+                'component_means': self.component_means, 'snapped_candidates': self.snapped_candidates,
+                'long_stage1': self.long_stage1}
