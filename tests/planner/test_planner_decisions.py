@@ -153,7 +153,7 @@ def test_chosen_push_minimises_the_scaled_error(planner, bundle, scene):
     assert decision.subgoal == pytest.approx(subgoal)
     scale = np.array([cfg.score_translation_scale, cfg.score_translation_scale, cfg.subgoal_rotation])
     error = np.sum(((predicted - subgoal) / scale) ** 2, axis=1)
-    error[np.any(np.abs(vcom + predicted[:, :2]) > cfg.table_half_size - 0.01, axis=1)] = np.inf
+    error[np.any(np.abs(vcom + predicted[:, :2]) > cfg.table_half_size - cfg.expected_edge_margin, axis=1)] = np.inf
     best = np.flatnonzero(valid)[np.argmin(error[valid])]
     assert decision.chosen == best
     assert error[decision.chosen] <= error[valid].min() + 1e-9
@@ -219,8 +219,15 @@ def test_snapped_starts_keep_each_line_and_touch_after_the_gap():
     misses = np.array([[0.1, 0.1]]), np.array([[0.125, 0.1]])      # a line far from the object
     starts, ends = np.vstack([starts, misses[0]]), np.vstack([ends, misses[1]])
     gap_before = 0.004
-    new_starts, new_ends = snap_starts(contour, starts, ends, gap_before, 0.025, cfg.start_clearance,
-                                       cfg.pusher_radius)
+    snapped = snap_starts(contour, starts, ends, gap_before, 0.025, cfg.start_clearance, cfg.pusher_radius)
+    new_starts, new_ends = snapped.starts, snapped.ends
+    # Its contact features and clearances are those of the moved pushes, swept afresh here.
+    swept = contact_features(contour, new_starts, new_ends, cfg.pusher_radius)
+    for field in ('in_contact', 'overlapping_start'):
+        assert np.array_equal(getattr(snapped.contact, field), getattr(swept, field))
+    for field in ('point', 'normal', 'distance', 'length'):
+        assert np.allclose(getattr(snapped.contact, field), getattr(swept, field), atol=1e-9, equal_nan=True)
+    assert np.allclose(snapped.clearance, [gap(contour, s, cfg.pusher_radius) for s in new_starts], atol=1e-9)
     assert np.allclose(new_starts[-1], starts[-1]) and np.allclose(new_ends[-1], ends[-1])
     new_starts, new_ends, through = new_starts[:-1], new_ends[:-1], through
     assert np.allclose(np.linalg.norm(new_ends - new_starts, axis=1), 0.025)

@@ -96,12 +96,16 @@ def squared_distance_to_segments(points: np.ndarray, starts: np.ndarray, vectors
 
 
 def points_in_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
-    """(N,) bool: which of (N, 2) points lie inside a (K, 2) polygon (even-odd crossing rule)."""
-    inside = np.zeros(len(points), bool)
-    x, y = points[:, 0], points[:, 1]
-    for (x0, y0), (x1, y1) in zip(polygon, np.roll(polygon, -1, axis=0)):
-        straddles = (y0 > y) != (y1 > y)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x_cross = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
-        inside ^= straddles & (x < x_cross)
-    return inside
+    """(N,) bool: which of (N, 2) points lie inside a (K, 2) polygon (even-odd crossing rule).
+
+    One (N, K) numpy pass over all edges (the planner calls this for every candidate
+    push of every step)."""
+    points, polygon = np.asarray(points, dtype=float), np.asarray(polygon, dtype=float)
+    x, y = points[:, 0:1], points[:, 1:2]
+    x0, y0 = polygon[:, 0], polygon[:, 1]
+    x1, y1 = np.roll(x0, -1), np.roll(y0, -1)
+    straddles = (y0 > y) != (y1 > y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x_cross = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
+    crossings = np.count_nonzero(straddles & (x < x_cross), axis=1)
+    return (crossings % 2).astype(bool)

@@ -19,7 +19,7 @@ import time
 import numpy as np
 import torch
 
-from push_perception.contacts import contact_features
+from push_perception.contacts import ContactFeatures, contact_features
 from push_perception.crops import transform_mask
 from push_perception.geometry import closest_points_on_segments, points_in_polygon, polygon_edges, wrap_angle
 from push_planner.dataset.transitions import crop_fn_for_camera
@@ -105,6 +105,10 @@ class PlannerConfig:
     # m: pushes may start and end this far past the table edge (as the sim allows), to
     # turn an object that overhangs it.
     pusher_reach_beyond_table: float = 0.03
+    # m: no push is chosen that is expected (stage 1: straight along the push; stage 2:
+    # by FDE) to take the object's centre closer than this to the table edge; past the
+    # edge the object falls off.
+    expected_edge_margin: float = 0.01
     # m: None keeps each CAP sample as drawn. A number moves every sample's start along
     # its own line to this much pusher travel before the first contact with the
     # PERCEIVED contour (the end follows, push_length after it). A push's effect is set by
@@ -154,16 +158,19 @@ def start_clearance(contour, starts, pusher_radius):
     return np.where(points_in_polygon(starts, contour), -distance, distance) - pusher_radius
 
 
-def candidate_checks(contour, starts, ends, contact, config):
+def candidate_checks(contour, starts, ends, contact, config, clearance=None):
     """{reason: (N,) bool} for each way a candidate push is not executable; a candidate
     is valid when no reason holds. In order: the line misses the object within the push,
     the pusher starts on it, it starts closer than `start_clearance`, it is (almost)
-    zero length, it leaves the pusher's reach."""
+    zero length, it leaves the pusher's reach. `clearance`: the starts' clearances, when
+    already known."""
     lengths = np.linalg.norm(ends - starts, axis=1)
     reach = config.table_half_size + config.pusher_reach_beyond_table
+    if clearance is None:
+        clearance = start_clearance(contour, starts, config.pusher_radius)
     return {'misses': ~contact.in_contact,
             'starts_on_object': contact.overlapping_start,
-            'too_close': start_clearance(contour, starts, config.pusher_radius) < config.start_clearance,
+            'too_close': clearance < config.start_clearance,
             'too_short': lengths <= 1e-3,
             'out_of_reach': ~np.all(np.abs(np.hstack([starts, ends])) <= reach, axis=1)}
 
@@ -176,24 +183,55 @@ def line_contacts(contour, starts, directions, pusher_radius, back=0.25):
     return far, contact_features(contour, far, far + directions * (2 * back), pusher_radius)
 
 
+@dataclasses.dataclass
+class SnappedPushes:
+    """Pushes moved along their lines (snap_starts), with what the validity check needs."""
+
+    starts: np.ndarray          # (N, 2)
+    ends: np.ndarray            # (N, 2)
+    contact: ContactFeatures    # of the moved pushes against the contour
+    clearance: np.ndarray       # (N,) start_clearance of the moved starts
+
+
 def snap_starts(contour, starts, ends, gap, push_length, clearance, pusher_radius):
-    """(starts, ends): each push moved along its line so that the pusher travels `gap`
-    before it touches the contour, then `push_length - gap` in contact; a start that
-    would come closer than `clearance` to a slanted face moves further back along the
-    line. Pushes whose line misses the object are returned unchanged."""
+    """Each push moved along its line so that the pusher travels `gap` before it touches
+    the contour, then `push_length - gap` in contact; a start that would come closer
+    than `clearance` to a slanted face moves further back along the line. Pushes whose
+    line misses the object are returned unchanged.
+
+    The moved pushes' contact comes from the cast itself (same point and normal; the
+    travel before contact is what the start was moved to), so only the unmoved pushes
+    are swept again."""
+    contour = np.asarray(contour, dtype=float)
     starts, ends = np.asarray(starts, dtype=float), np.asarray(ends, dtype=float)
     lengths = np.linalg.norm(ends - starts, axis=1)
     directions = (ends - starts) / np.maximum(lengths, 1e-12)[:, None]
-    far, contact = line_contacts(contour, starts, directions, pusher_radius)
-    hits = contact.in_contact & ~contact.overlapping_start & (lengths > 1e-9)
-    snapped = far + directions * (np.where(hits, contact.distance, 0.0) - gap)[:, None]
+    far, cast = line_contacts(contour, starts, directions, pusher_radius)
+    hits = cast.in_contact & ~cast.overlapping_start & (lengths > 1e-9)
+    before = np.where(hits, gap, 0.0)                        # travel before contact, moved pushes
+    moved = np.where(hits[:, None], far + directions * (np.where(hits, cast.distance, 0.0) - before)[:, None],
+                     starts)
+    gaps = start_clearance(contour, moved, pusher_radius)
     # (+1 micrometre: a start exactly at the clearance must not fail `>=` by rounding.)
-    shortfall = clearance + 1e-6 - start_clearance(contour, snapped, pusher_radius)
-    facing = np.maximum(np.einsum('ij,ij->i', contact.normal, -directions), 0.2)
-    snapped -= directions * (np.maximum(shortfall, 0.0) / facing)[:, None]
-    new_starts = np.where(hits[:, None], snapped, starts)
-    new_ends = np.where(hits[:, None], snapped + directions * push_length, ends)
-    return new_starts, new_ends
+    shortfall = np.where(hits, clearance + 1e-6 - gaps, 0.0)
+    backed = shortfall > 0
+    if backed.any():
+        facing = np.maximum(np.einsum('ij,ij->i', cast.normal[backed], -directions[backed]), 0.2)
+        extra = shortfall[backed] / facing
+        moved[backed] -= directions[backed] * extra[:, None]
+        before[backed] += extra
+        gaps[backed] = start_clearance(contour, moved[backed], pusher_radius)
+    new_starts = np.where(hits[:, None], moved, starts)
+    new_ends = np.where(hits[:, None], moved + directions * push_length, ends)
+    new_lengths = np.where(hits, push_length, lengths)
+    contact = ContactFeatures(in_contact=hits & (before <= push_length), point=cast.point.copy(),
+                              normal=cast.normal.copy(), distance=before.copy(),
+                              overlapping_start=np.zeros(len(starts), bool), length=new_lengths)
+    if (~hits).any():
+        unmoved = contact_features(contour, starts[~hits], ends[~hits], pusher_radius)
+        for field in ('in_contact', 'point', 'normal', 'distance', 'overlapping_start'):
+            getattr(contact, field)[~hits] = getattr(unmoved, field)
+    return SnappedPushes(new_starts, new_ends, contact, gaps)
 
 
 class StageClock:
@@ -229,7 +267,7 @@ class TwoStagePlanner:
         """Push through `pcom` toward `target_xy`: start just before the contour on the
         line through PCOM, travel at most the remaining distance (and at most
         stage1_max_travel with `long_pushes`, shrunk until the object's expected centre
-        stays a centimetre inside the table; stage1_travel without). None if no such
+        stays expected_edge_margin inside the table; stage1_travel without). None if no such
         push starts on the table (then the direction is turned by up to 40 degrees)."""
         cfg = self.config
         heading = math.atan2(target_xy[1] - pcom[1], target_xy[0] - pcom[0])
@@ -255,10 +293,10 @@ class TwoStagePlanner:
             for travel in travels:
                 travel = min(travel, max(longest_stroke, min(cfg.stage1_travel, travel)))
                 end = start + direction * (cfg.stage1_gap + travel)
-                # A push expected to carry the VCOM within a centimetre of the edge is not taken.
+                # A push expected to carry the VCOM within expected_edge_margin of the edge is not taken.
                 expected = centre + direction * travel
                 if self.within_reach([start - direction * back, end]) and np.all(
-                        np.abs(expected) <= cfg.table_half_size - 0.01):
+                        np.abs(expected) <= cfg.table_half_size - cfg.expected_edge_margin):
                     return Decision(start - direction * back, end,
                                     (float(direction[0] * travel), float(direction[1] * travel), 0.0))
         return None
@@ -295,13 +333,16 @@ class TwoStagePlanner:
         clock.lap('CAP forward + sampling')
         actions = action_rel + np.tile(vcom, 2)
         if cfg.candidate_gap is not None and cfg.proposal == Proposal.CAP:
-            starts, ends = snap_starts(features.contour, actions[:, :2], actions[:, 2:], cfg.candidate_gap,
-                                       cfg.push_length, cfg.start_clearance, cfg.pusher_radius)
-            actions = np.hstack([starts, ends])
+            snapped = snap_starts(features.contour, actions[:, :2], actions[:, 2:], cfg.candidate_gap,
+                                  cfg.push_length, cfg.start_clearance, cfg.pusher_radius)
+            actions = np.hstack([snapped.starts, snapped.ends])
             action_rel = actions - np.tile(vcom, 2)
+            contact, clearance = snapped.contact, snapped.clearance
+        else:
+            contact = contact_features(features.contour, actions[:, :2], actions[:, 2:], cfg.pusher_radius)
+            clearance = None
         starts, ends = actions[:, :2], actions[:, 2:]
-        contact = contact_features(features.contour, starts, ends, cfg.pusher_radius)
-        checks = candidate_checks(features.contour, starts, ends, contact, cfg)
+        checks = candidate_checks(features.contour, starts, ends, contact, cfg, clearance)
         valid = ~np.any(np.stack(list(checks.values())), axis=0)
         decision = Decision(None, None, subgoal, actions, valid,
                             rejected={reason: int(hit.sum()) for reason, hit in checks.items()})
@@ -321,9 +362,10 @@ class TwoStagePlanner:
             predicted = fde.normalizer.denormalize('delta_pose', fde.model(x)).double().numpy()
             scale = np.array([cfg.score_translation_scale, cfg.score_translation_scale, cfg.subgoal_rotation])
             error = np.sum(((predicted - np.array(subgoal)) / scale) ** 2, axis=1)
-            # Never choose a push FDE expects to take the object's centre within a
-            # centimetre of the table edge: past the edge the object falls off.
-            off_table = np.any(np.abs(vcom + predicted[:, :2]) > cfg.table_half_size - 0.01, axis=1)
+            # Never choose a push FDE expects to take the object's centre within
+            # expected_edge_margin of the table edge: past the edge the object falls off.
+            off_table = np.any(np.abs(vcom + predicted[:, :2]) > cfg.table_half_size - cfg.expected_edge_margin,
+                               axis=1)
             error[~valid | off_table] = np.inf
             if not np.isfinite(error).any():
                 return None
