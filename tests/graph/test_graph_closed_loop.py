@@ -108,7 +108,7 @@ def test_pcom_changes_as_pushes_happen(graph):
     assert len(values) > 3, 'PCOM estimates should move with the object and the evidence'
 
 
-def test_a_goal_can_be_cancelled(graph):
+def test_one_goal_at_a_time_and_a_goal_can_be_cancelled(graph):
     _, client, _ = graph
     trial = make_trial('object6', 5, Mode.FULL)
     reset_for(client, trial)
@@ -116,6 +116,8 @@ def test_a_goal_can_be_cancelled(graph):
     handle = client.send(pose_goal(trial.target_xy, seed=5))
     assert handle is not None
     assert spin_until(client.node, lambda: len(client.feedback) > n_feedback, 60)
+    # A second goal while the first runs is rejected (the planner owns one robot).
+    assert client.send(pose_goal(trial.target_xy, seed=6)) is None
     client.call(handle.cancel_goal_async(), 10)
     future = handle.get_result_async()
     assert spin_until(client.node, future.done, 60), 'the cancelled goal did not end'

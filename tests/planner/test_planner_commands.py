@@ -43,14 +43,21 @@ def test_closed_loop_cli_keeps_the_test_split_apart(weights_dir, capsys, args, m
     assert message in capsys.readouterr().err
 
 
-def test_benchmark_runs_and_prints_its_table(weights_dir, capsys):
+def test_benchmark_runs_and_prints_its_table(weights_dir, capsys, tmp_path):
+    out = tmp_path / "benchmark_decision.json"
     results = benchmark_decision.main(["--weights", str(weights_dir), "--repeats", "2", "--warmup", "1",
-                                       "--samples", "50", "120"])
+                                       "--samples", "50", "120", "--out", str(out)])
     assert sorted(results) == [50, 120]
     for row in results.values():
         assert 0 < row["median_ms"] <= row["p90_ms"] and sum(row["stages_ms"].values()) > 0
         assert set(row["stages_ms"]) == set(benchmark_decision.STAGES) and all(v > 0 for v in row["stages_ms"].values())
         assert sum(row["stages_ms"].values()) < 2 * row["p90_ms"] + 1.0
     text = capsys.readouterr().out
-    assert "median ms" in text and "target <= 10 ms at N=50" in text
+    assert "median ms" in text and "target <= 2 ms at N=50" in text
     assert [line.split()[0] for line in text.splitlines()[2:4]] == ["50", "120"]
+    # The JSON carries the same figures and its provenance; the model card's section renders it.
+    document = json.loads(out.read_text())
+    assert document["results"]["50"] == results[50] and document["provenance"]["weights_sha256"]
+    from push_planner.evaluation.model_card import decision_benchmark_section
+    section = "\n".join(decision_benchmark_section(tmp_path))
+    assert "Stage-2 decision time" in section and f"| 120 | {results[120]['median_ms']:.2f} |" in section

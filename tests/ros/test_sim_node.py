@@ -55,6 +55,9 @@ BAD_PUSHES = [
     (((-0.35, 0.0), (-0.2, 0.0)), 'off the table'),
     (((0.0, 0.0), (0.02, 0.0)), 'overlaps the object'),
     (((-0.25, 0.0), (-0.05, 0.0)), 'exceeds the allowed range'),
+    (((-0.08, 0.0), (-0.055, 0.0), -1.0), 'speed: -1.0 m/s'),
+    (((-0.08, 0.0), (-0.055, 0.0), math.nan), 'speed: nan'),
+    (((-0.08, 0.0), (-0.055, 0.0), 3.0), 'speed: must be in [0.001, 0.5]'),
 ]
 
 
@@ -78,6 +81,12 @@ BAD_RESETS = [
     (dict(shape='object3', pcom_x=0.2), 'pcom_offset'),
     (dict(shape='object3', x=0.5), 'pose'),
     (dict(shape='object3', scale=-1.0), 'scale'),
+    (dict(shape='object3', friction=math.nan), 'friction: nan'),
+    (dict(shape='object3', friction=-0.5), 'friction: -0.5'),
+    (dict(shape='object3', friction=7.0), 'friction: must be in [0, 2]'),
+    (dict(shape='object3', yaw=1e300), 'yaw: 1e+300 rad'),
+    (dict(shape='object3', yaw=math.nan), 'yaw: nan'),
+    (dict(shape='object3', randomize=True, seed=-1), 'seed: -1'),
 ]
 
 

@@ -6,5 +6,6 @@
 geometry_msgs/Point start
 # [m] pusher centre where the push ends, table frame; z is ignored (set 0).
 geometry_msgs/Point end
-# [m/s] pusher speed along the line; 0 means the executor's default (quasi-static).
+# [m/s] pusher speed along the line, in [0.001, 0.5]; 0 means the executor's default
+# (quasi-static); NaN and negative values are refused.
 float64 speed

@@ -14,6 +14,7 @@ The episode loop is push_planner.episode.run_episode, the same the in-process
 evaluation runs; this node only maps it onto actions and topics.
 """
 import math
+import threading
 import time
 
 import rclpy
@@ -72,10 +73,13 @@ class PlannerNode(Node):
             push_timeout=self.get_parameter('push_timeout').value,
             observation_timeout=self.get_parameter('observation_timeout').value,
             pcom_timeout=self.get_parameter('pcom_timeout').value)
+        # One robot, one goal at a time: a goal that arrives while one runs is rejected
+        # (the client's send_goal sees accepted = False); cancel the running one first.
+        self.busy = threading.Lock()
         self.server = ActionServer(
             self, PushToPose, '/push_to_pose', execute_callback=self.execute,
-            goal_callback=lambda goal: GoalResponse.ACCEPT,
-            cancel_callback=lambda goal: CancelResponse.ACCEPT, callback_group=group)
+            goal_callback=self.on_goal, cancel_callback=lambda goal: CancelResponse.ACCEPT,
+            callback_group=group)
         self.get_logger().info('planner node up')
 
     # -------------------------------------------------------------- camera
@@ -84,6 +88,19 @@ class PlannerNode(Node):
         self.planner = TwoStagePlanner(self.bundle, camera)
 
     # --------------------------------------------------------------- goals
+    def on_goal(self, goal):
+        if not self.busy.acquire(blocking=False):
+            self.get_logger().warning('goal rejected: another goal is running (one goal at a time; cancel it '
+                                      'first)')
+            return GoalResponse.REJECT
+        return GoalResponse.ACCEPT
+
+    def execute(self, goal_handle):
+        try:
+            return self.run_goal(goal_handle)
+        finally:
+            self.busy.release()
+
     def resolve_target(self, request, observation):
         """(target_xy, target_rotation) of a pose goal, or of a mask goal by registration."""
         if request.goal_type == PushToPose.Goal.GOAL_MASK:
@@ -96,7 +113,7 @@ class PlannerNode(Node):
             raise ValueError(f'goal_type: {request.goal_type}, allowed GOAL_POSE (0) or GOAL_MASK (1)')
         return (request.target_position.x, request.target_position.y), request.target_rotation
 
-    def execute(self, goal_handle):
+    def run_goal(self, goal_handle):
         request = goal_handle.request
         result = PushToPose.Result()
         seed = request.seed or self.get_parameter('seed').value + self.goals_served

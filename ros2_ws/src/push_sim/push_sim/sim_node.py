@@ -36,7 +36,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from push_msgs.action import ExecutePush
 from push_msgs.msg import Episode, ExecutedPush
 from push_msgs.srv import ResetScene
-from push_sim import scenes, shapes
+from push_sim import request_fields, scenes, shapes
 from push_sim.world import PushWorld, WorldConfig
 
 TABLE_FRAME = 'table'
@@ -241,15 +241,15 @@ class SimNode(Node):
         for name, value in (('scale', scale), ('aspect', aspect)):
             if not (math.isfinite(value) and 0.2 <= value <= 5.0):
                 raise ValueError(f'{name}: must be in [0.2, 5] (or 0 for 1), got {value}')
-        friction = request.friction if request.friction > 0 else None
+        friction = request_fields.zero_means_default('friction', request.friction)
         if request.randomize:
-            rng = np.random.default_rng(request.seed)
+            rng = np.random.default_rng(request_fields.check_seed(request.seed))
             polygon = shapes.scaled(shapes.get_shape(shape) if isinstance(shape, str)
                                     else shapes.validate_polygon(shape), scale, aspect)
             pose = scenes.random_pose(polygon, rng)
             pcom = scenes.random_pcom_offset(polygon, rng)
         else:
-            pose = (request.x, request.y, request.yaw)
+            pose = (request.x, request.y, request_fields.check_yaw('yaw', request.yaw))
             pcom = (request.pcom_x, request.pcom_y)
         return self.world.reset(shape, scale=scale, aspect=aspect, pose=pose,
                                 pcom_offset=pcom, friction=friction)
@@ -266,8 +266,8 @@ class SimNode(Node):
         before_stamp = self.last_image_stamp
         goal_handle.publish_feedback(ExecutePush.Feedback(progress=0.0))
         try:
-            outcome = self.world.push((push.start.x, push.start.y), (push.end.x, push.end.y),
-                                      speed=push.speed if push.speed > 0 else None)
+            speed = request_fields.zero_means_default('speed', push.speed, ' m/s')
+            outcome = self.world.push((push.start.x, push.start.y), (push.end.x, push.end.y), speed=speed)
         except ValueError as error:
             goal_handle.abort()
             result.message = f'push rejected: {error}'
@@ -282,7 +282,7 @@ class SimNode(Node):
         executed.episode = self.episode
         executed.push.start.x, executed.push.start.y = outcome.start
         executed.push.end.x, executed.push.end.y = outcome.end
-        executed.push.speed = push.speed if push.speed > 0 else self.world.config.push_speed
+        executed.push.speed = self.world.config.push_speed if speed is None else speed
         executed.touched, executed.fell_off = outcome.touched, outcome.fell_off
         self.executed_pub.publish(executed)
         if outcome.fell_off:

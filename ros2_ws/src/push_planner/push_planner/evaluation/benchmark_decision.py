@@ -4,10 +4,12 @@ Builds a real scene (PyBullet world, rendered image, perception of a novel shape
 times choose_push at each sample count N (median and p90 over `--repeats` calls after a
 warm-up), and a breakdown of where the time goes: sub-goal mask + crop, CAP forward +
 sampling, contact features + validity, FDE. The breakdown re-runs the same library calls
-stage by stage and checks that it picks the same push as choose_push. Target: <= 10 ms
-at N = 50.
+stage by stage and checks that it picks the same push as choose_push. Target (issue 10):
+<= 2 ms at N = 50. With --out it writes the figures and their provenance as JSON
+(docs/results/benchmark_decision.json is what the README's decision-time table is
+generated from).
 
-    python -m push_planner.evaluation.benchmark_decision [--weights DIR] [--samples 50 500] [--repeats 50]
+    python -m push_planner.evaluation.benchmark_decision [--weights DIR] [--samples 50 500] [--repeats 50] [--out FILE]
 
 Without --weights it uses the shipped weights; where there are none yet it trains
 throwaway models of the default architectures for a few steps on a small collected
@@ -16,6 +18,7 @@ dataset (same compute as trained ones; the timings are valid, the pushes are not
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import pathlib
@@ -26,12 +29,13 @@ import time
 import numpy as np
 import torch
 
+from push_planner.evaluation.provenance import run_record
 from push_planner.models.bundle import load_bundle
 from push_planner.planner import TwoStagePlanner
 from push_planner.world_environment import WorldEnvironment
 from push_sim.world import PushWorld
 
-TARGET_MS = 10.0
+TARGET_MS = 2.0
 TARGET_SAMPLES = 50
 STAGES = ('subgoal mask + crop', 'CAP forward + sampling', 'contact features', 'FDE + choice')
 # The scene: a novel shape off-centre and turned, PCOM off the VCOM, a target far enough
@@ -128,6 +132,8 @@ def main(argv=None):
     parser.add_argument('--repeats', type=int, default=50, help='timed calls per N')
     parser.add_argument('--warmup', type=int, default=5, help='untimed calls per N first')
     parser.add_argument('--shape', default='object3', help='novel shape of the scene')
+    parser.add_argument('--out', default=None, help='write the figures and their provenance as JSON here')
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
     if args.repeats < 1 or args.warmup < 0 or any(n < 1 for n in args.samples):
         parser.error('--repeats and --samples must be >= 1, --warmup >= 0')
@@ -150,6 +156,15 @@ def main(argv=None):
               f'{args.warmup} warm-up; weights: {source}; CAP encoder {encoder.get("arch")} '
               f'{encoder.get("channels")} -> {encoder.get("feature_dim")}; load {os.getloadavg()[0]:.1f}')
     print(format_table(results, header))
+    if args.out:
+        document = {'provenance': run_record('push_planner.evaluation.benchmark_decision', argv, 1,
+                                             args.weights if source != 'throwaway default-architecture models'
+                                             else None),
+                    'header': header, 'weights': source, 'shape': args.shape, 'scene': SCENE,
+                    'repeats': args.repeats, 'warmup': args.warmup, 'load_average': os.getloadavg()[0],
+                    'target_ms': TARGET_MS, 'target_samples': TARGET_SAMPLES, 'stages': list(STAGES),
+                    'results': {str(n): row for n, row in results.items()}}
+        pathlib.Path(args.out).write_text(json.dumps(document, indent=1) + '\n')
     return results
 
 

@@ -43,8 +43,10 @@ def series_stats(values):
             'percentiles': [float(v) for v in np.percentile(values, PERCENTILES)]}
 
 
-def run(out, sequences=HELDOUT_SEQUENCES, processes=None, weights=None, argv=(), progress=True):
-    """Collect (or resume) the held-out set under OUT/heldout_data, evaluate, write the cell file."""
+def run(out, sequences=HELDOUT_SEQUENCES, processes=None, weights=None, argv=(), progress=True, record=None):
+    """Collect (or resume) the held-out set under OUT/heldout_data, evaluate, write the cell file.
+    `record`: the run's provenance when the caller took it already (reproduce takes it
+    before it writes any result, which would mark the tree dirty)."""
     out = pathlib.Path(out)
     processes = processes or os.cpu_count() or 1
     started = time.monotonic()
@@ -65,8 +67,8 @@ def run(out, sequences=HELDOUT_SEQUENCES, processes=None, weights=None, argv=(),
         'cell': {'key': CELL_KEY, 'table': 'fig10', 'label': 'FDE pose-change error on a held-out set'},
         'context': {'heldout_seed': HELDOUT_SEED, 'sequences': sequences,
                     'stored_sequences': len(reader), 'pushes': int(len(transitions))},
-        'provenance': {'runs': [run_record(MODULE if not argv else 'push_planner.evaluation.reproduce',
-                                           list(argv), processes, weights)],
+        'provenance': {'runs': [record or run_record(MODULE if not argv else 'push_planner.evaluation.reproduce',
+                                                     list(argv), processes, weights)],
                        'finished': now(), 'seconds': round(time.monotonic() - started, 1),
                        'reproduce_command': f'python -m {MODULE} --sequences {sequences} --out DIR',
                        'dataset_code_version': reader.metadata.get('code_version')},

@@ -103,9 +103,37 @@ def results_summary(results, heading='###'):
                                             'uniform contour pushes + FDE, stage 1 alone and test model 3:',
                                             report.BASELINE_KEYS)
         lines += [f'{heading} ' + baselines[0].lstrip('# '), *baselines[1:]]
+    if any(key in trial_cells for key in report.ABLATION_KEYS[1:]):
+        ablations = report.comparison_table(trial_cells, "Ablations of the planner's choices",
+                                            'Each of the two planner choices of issue 10 switched off in turn, on '
+                                            'the same trials:', report.ABLATION_KEYS)
+        lines += [f'{heading} ' + ablations[0].lstrip('# '), *ablations[1:]]
     fig10 = report.fig10_section(cells)
     lines += [f'{heading} ' + fig10[0].lstrip('# '), *[line for line in fig10[1:] if not line.startswith('![')]]
+    lines += decision_benchmark_section(results, heading)
     return lines
+
+
+def decision_benchmark_section(results, heading='###'):
+    """Markdown from RESULTS/benchmark_decision.json (benchmark_decision --out), if there is one."""
+    path = pathlib.Path(results) / 'benchmark_decision.json' if results else None
+    if path is None or not path.is_file():
+        return []
+    document = json.loads(path.read_text())
+    stages, machine = document['stages'], document['provenance']['machine']
+    lines = [f'{heading} Stage-2 decision time', '',
+             f'`{document["provenance"]["command"]}`: one `choose_push` call, one core (torch threads '
+             f'{machine["torch_threads_per_process"]}), a rendered and perceived {document["shape"]}, median of '
+             f'{document["repeats"]} calls after {document["warmup"]} warm-up, on {machine["cpu_model"]} (load '
+             f'{document["load_average"]:.1f}); code `{document["provenance"]["code"]["version"]}`. Target '
+             f'<= {document["target_ms"]:g} ms at N = {document["target_samples"]}.', '',
+             '| N | median ms | p90 ms | ' + ' | '.join(stages) + ' | executable candidates |',
+             '| --- | --- | --- | ' + ' | '.join('---' for _ in stages) + ' | --- |']
+    for n, row in document['results'].items():
+        lines.append(f'| {n} | {row["median_ms"]:.2f} | {row["p90_ms"]:.2f} | '
+                     + ' | '.join(f'{row["stages_ms"][stage]:.2f}' for stage in stages)
+                     + f' | {row["valid_fraction"]:.2f} |')
+    return lines + ['']
 
 
 def main(argv=None):

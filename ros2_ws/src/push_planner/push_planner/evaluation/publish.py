@@ -20,18 +20,26 @@ BEGIN, END = '<!-- evaluation-results:begin -->', '<!-- evaluation-results:end -
 
 
 def run_time_line(results):
-    """How long the stored evaluation took, from runs.json."""
-    runs_file = pathlib.Path(results) / 'runs.json'
-    if not runs_file.is_file():
+    """What the stored results cost: episodes and worker time from the cell files (each
+    records its own), wall time of the reproduce invocations from runs.json."""
+    from push_planner.evaluation import report
+    cells = [c for c in report.load_cells(results).values() if 'trials' in c]
+    if not cells:
         return []
-    runs = json.loads(runs_file.read_text())
-    machine = runs[0]['machine']
-    minutes = sum(run['elapsed_s'] for run in runs) / 60
-    trials = sum(run['trials_run'] for run in runs)
-    return [f'The stored run: {trials} episodes and the Fig. 10 set in {minutes:.0f} min wall time '
-            f'({len(runs)} invocation{"s" if len(runs) > 1 else ""} of `reproduce`) on {machine["cpu_model"]}, '
-            f'{machine["cores"]} cores, {machine["processes"]} worker processes of '
-            f'{machine["torch_threads_per_process"]} torch thread.', '']
+    episodes = sum(len(c['trials']) for c in cells)
+    worker_minutes = sum(c['provenance']['worker_seconds'] for c in cells) / 60
+    machine = cells[0]['provenance']['runs'][0]['machine']
+    started = sorted(run['started'] for c in cells for run in c['provenance']['runs'])
+    line = (f'The stored results: {episodes} episodes in {len(cells)} cells, {worker_minutes:.0f} worker-minutes, '
+            f'started {started[0]} to {started[-1]}, on {machine["cpu_model"]}, {machine["cores"]} cores, '
+            f'{machine["processes"]} worker processes of {machine["torch_threads_per_process"]} torch thread')
+    runs_file = pathlib.Path(results) / 'runs.json'
+    if runs_file.is_file():
+        runs = json.loads(runs_file.read_text())
+        line += (f'; runs.json logs {len(runs)} invocation{"s" if len(runs) > 1 else ""} of `reproduce` '
+                 f'({sum(run["trials_run"] for run in runs)} episodes, '
+                 f'{sum(run["elapsed_s"] for run in runs) / 60:.0f} min wall time)')
+    return [line + '.', '']
 
 
 def readme_block(results):

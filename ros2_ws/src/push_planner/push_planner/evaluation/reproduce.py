@@ -28,6 +28,7 @@ import dataclasses
 import json
 import os
 import pathlib
+import shutil
 import sys
 import tempfile
 import time
@@ -151,10 +152,11 @@ def _plain(mapping):
 
 
 # ------------------------------------------------------------------ running
-def run_cells(out, cells, split, trials, shapes, processes, weights, argv, progress=True):
-    """Run every missing trial of `cells`; returns (cell keys completed, trials run, the run record)."""
+def run_cells(out, cells, split, trials, shapes, processes, weights, argv, progress=True, run=None):
+    """Run every missing trial of `cells`; returns (cell keys completed, trials run, the run record).
+    `run`: the run record, when taken before this call (see main's --restart)."""
     world_config = WorldConfig()
-    run = run_record(MODULE, argv, processes, weights)
+    run = run or run_record(MODULE, argv, processes, weights)
     context = {'split': split, 'seed': SPLITS[split].seed, 'trials': trials, 'shapes': list(shapes),
                'weights_sha256': run['weights_sha256']}
     stores, jobs, wanted = {}, [], {}
@@ -252,22 +254,28 @@ def main(argv=None):
         if not args.cells:
             parser.error('--verify needs --cells (rerunning everything is the same as a new run)')
         return 1 if verify(out, cells, split.name, trials, shapes, processes, args.weights, argv) else 0
+    # The provenance (code commit, clean tree) is taken before --restart deletes the
+    # stored results: deleting committed result files would mark the tree dirty.
+    run = run_record(MODULE, argv, processes, args.weights)
     if args.restart:
         for folder in ('trials', 'cells'):
             for path in (out / folder).glob('*.json*'):
                 path.unlink()
-        # The run log and the reruns' checks describe the discarded results.
+        # The run log and the reruns' checks describe the discarded results, and the
+        # held-out set was collected by the code of that run (the collector refuses to
+        # resume a dataset of another code version).
         for path in (out / 'runs.json', out / 'verifications.json'):
             path.unlink(missing_ok=True)
+        shutil.rmtree(out / 'heldout_data', ignore_errors=True)
     started = time.monotonic()
     out.mkdir(parents=True, exist_ok=True)
     # Work files stay out of git: partial cells and the collected held-out data.
     (out / '.gitignore').write_text('trials/\nheldout_data/\n')
     print(f'[reproduce] {len(cells)} cells x {len(shapes)} shapes x {trials} trials on the {split.name} split '
           f'({split.description}), {processes} processes -> {out}')
-    _, ran, run = run_cells(out, cells, split.name, trials, shapes, processes, args.weights, argv)
+    _, ran, run = run_cells(out, cells, split.name, trials, shapes, processes, args.weights, argv, run=run)
     if not args.no_fig10 and not args.cells:
-        fde_accuracy.run(out, heldout, processes, args.weights, argv)
+        fde_accuracy.run(out, heldout, processes, args.weights, argv, record=run)
     runs_file = out / 'runs.json'
     runs = json.loads(runs_file.read_text()) if runs_file.is_file() else []
     runs.append({'command': run['command'], 'started': run['started'], 'code': run['code'],
