@@ -15,20 +15,28 @@ PACKAGE_VERSION = "0.1.0"
 
 @functools.lru_cache(maxsize=1)
 def git_state() -> dict | None:
-    """{'commit': full hash, 'clean': no tracked file modified} of the source checkout, or None."""
+    """{'commit': full hash, 'clean': no tracked code file modified} of the source checkout, or None."""
     here = pathlib.Path(__file__).resolve().parent
     try:
         commit = subprocess.run(
             ["git", "-C", str(here), "rev-parse", "HEAD"],
             capture_output=True, text=True, timeout=5, check=True,
         ).stdout.strip()
-        dirty = subprocess.run(
+        changed = subprocess.run(
             ["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
             capture_output=True, text=True, timeout=5, check=True,
-        ).stdout.strip()
+        ).stdout.splitlines()
     except (OSError, subprocess.SubprocessError):
         return None
+    dirty = [line for line in changed if not is_generated_output(line[3:].strip().strip('"'))]
     return {"commit": commit, "clean": not dirty} if commit else None
+
+
+def is_generated_output(path: str) -> bool:
+    """Files the evaluation writes (docs/: result files, reports, diagnoses) and the
+    Markdown it regenerates (README, model cards): a run that rewrites them, or follows
+    one that did, ran the committed code all the same."""
+    return path.startswith("docs/") or path.endswith(".md")
 
 
 def code_version() -> str:
