@@ -70,8 +70,8 @@ def recorded_run(tmp_path_factory):
     client.close()
     recorder.send_signal(signal.SIGINT)
     assert recorder.wait(30) == 0
-    for node in nodes:
-        assert node.interrupt() == 0, node.log()
+    codes = [node.interrupt() for node in nodes]      # every node stopped, whichever fails
+    assert codes == [0, 0, 0], '\n'.join(f'{node.name}: {code}\n{node.log()}' for node, code in zip(nodes, codes))
     return bag, logs
 
 

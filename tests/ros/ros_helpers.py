@@ -29,7 +29,8 @@ class NodeProcess:
         self.process = subprocess.Popen(command, stdout=self._log, stderr=subprocess.STDOUT, env=os.environ.copy())
 
     def log(self):
-        self._log.flush()
+        if not self._log.closed:
+            self._log.flush()
         return self.log_path.read_text()
 
     def wait_for_log(self, text, timeout=20.0):
@@ -43,11 +44,15 @@ class NodeProcess:
         raise AssertionError(f'{self.name} did not log {text!r} in {timeout} s; log:\n{self.log()}')
 
     def interrupt(self, timeout=10.0):
-        """Send SIGINT (Ctrl-C) and return the exit code."""
+        """Send SIGINT (Ctrl-C) and return the exit code; a process still running after
+        `timeout` is killed, and the return value says so (never 0), so that a caller's
+        `assert node.interrupt() == 0, node.log()` fails with the log and leaves no process."""
         if self.process.poll() is None:
             self.process.send_signal(signal.SIGINT)
         try:
             return self.process.wait(timeout)
+        except subprocess.TimeoutExpired:
+            return f'still running {timeout} s after SIGINT (killed)'
         finally:
             self.close()
 
