@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from push_perception.geometry import wrap_angle
-from push_planner.planner import Configuration, Decision, Stage2, TwoStagePlanner
+from push_planner.planner import PUSH_LENGTH_ROUNDING, Configuration, Decision, Stage2, TwoStagePlanner
 
 MAX_SAMPLES = 5000
 
@@ -182,7 +182,7 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
                     raise
                 start = backed_off
                 # A push already as long as the executor takes moves back whole.
-                if float(np.linalg.norm(end - start)) > planner.config.max_push_length - 0.001:
+                if float(np.linalg.norm(end - start)) > planner.config.max_push_length - PUSH_LENGTH_ROUNDING:
                     end = end - direction * BACK_OFF
         decision.start, decision.end = start, end
         counts[stage] += 1

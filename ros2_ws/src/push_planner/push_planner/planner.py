@@ -158,6 +158,18 @@ def start_clearance(contour, starts, pusher_radius):
     return np.where(points_in_polygon(starts, contour), -distance, distance) - pusher_radius
 
 
+# m: pushes are planned this much under the executor's longest push, which a push of
+# exactly that length fails by rounding (episode.py's back-offs keep to it too).
+PUSH_LENGTH_ROUNDING = 0.001
+
+
+def clearance_back_off(shortfall, normals, directions):
+    """How far back along its line each start must move to gain `shortfall` (N,) of
+    clearance from a face with outward `normals` (N, 2) it approaches along `directions`
+    (N, 2); a glancing approach counts as at least 0.2 of a head-on one."""
+    return shortfall / np.maximum(np.einsum('ij,ij->i', normals, -directions), 0.2)
+
+
 def candidate_checks(contour, starts, ends, contact, config, clearance=None):
     """{reason: (N,) bool} for each way a candidate push is not executable; a candidate
     is valid when no reason holds. In order: the line misses the object within the push,
@@ -216,8 +228,7 @@ def snap_starts(contour, starts, ends, gap, push_length, clearance, pusher_radiu
     shortfall = np.where(hits, clearance + 1e-6 - gaps, 0.0)
     backed = shortfall > 0
     if backed.any():
-        facing = np.maximum(np.einsum('ij,ij->i', cast.normal[backed], -directions[backed]), 0.2)
-        extra = shortfall[backed] / facing
+        extra = clearance_back_off(shortfall[backed], cast.normal[backed], directions[backed])
         moved[backed] -= directions[backed] * extra[:, None]
         before[backed] += extra
         gaps[backed] = start_clearance(contour, moved[backed], pusher_radius)
@@ -287,9 +298,9 @@ class TwoStagePlanner:
             # Along a slanted face the disc comes closer than the gap along the line:
             # start further back (the end stays, so the travel after contact does too).
             shortfall = cfg.start_clearance - start_clearance(contour, start[None], cfg.pusher_radius)[0]
-            back = shortfall / max(contact.normal[0] @ -direction, 0.2) if shortfall > 0 else 0.0
-            # (1 mm under the limit: a push of exactly the limit fails it by rounding.)
-            longest_stroke = cfg.max_push_length - 0.001 - cfg.stage1_gap - back
+            back = (float(clearance_back_off(np.array([shortfall]), contact.normal, direction[None])[0])
+                    if shortfall > 0 else 0.0)
+            longest_stroke = cfg.max_push_length - PUSH_LENGTH_ROUNDING - cfg.stage1_gap - back
             for travel in travels:
                 travel = min(travel, max(longest_stroke, min(cfg.stage1_travel, travel)))
                 end = start + direction * (cfg.stage1_gap + travel)
