@@ -15,10 +15,13 @@ import pytest
 # The helpers of the ROS tests (NodeProcess, spin_until, SimClient) serve these tests too.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
 
-from ros_helpers import NodeProcess, python_process  # noqa: E402
+from ros_helpers import NodeProcess, flushed_messages, python_process, spin_until, subscribed  # noqa: E402
 from push_bringup import recorder as recorder_module  # noqa: E402
 
 SIM_PARAMS = {'image_size': 64, 'publish_rate': 10.0}
+# What the sim publishes (the recordings' tests read each back).
+SIM_TOPICS = ['/camera/image_raw', '/camera/camera_info', '/camera/pose', '/sim/object_pose', '/sim/pcom',
+              '/sim/episode', '/push/executed']
 
 
 def ros2(*args, log_dir):
@@ -52,18 +55,26 @@ class Recordings:
 def recordings(sim, tmp_path_factory, bringup_logs):
     from sim_client import SimClient
     out = tmp_path_factory.mktemp('bags')
-    finalised = ros2('bag', 'record', '-a', '-o', out / 'run', log_dir=bringup_logs)
+    finalised = ros2('bag', 'record', '-a', '-o', out / 'run', '--node-name', 'finalised_recorder',
+                     log_dir=bringup_logs)
     # --flush-period is the project recorder's (rosbag2 has no such flag).
     killed = python_process(recorder_module.__file__, '/camera/image_raw', '/camera/camera_info',
-                            '--flush-period', '0.3', '-o', str(out / 'killed.mcap'), log_dir=bringup_logs)
+                            '--flush-period', '0.3', '-o', str(out / 'killed.mcap'),
+                            '--node-name', 'killed_recorder', log_dir=bringup_logs)
     client = SimClient('bringup_test_client')
     try:
-        for recorder in (finalised, killed):
-            recorder.wait_for_log("Subscribed to topic '/camera/image_raw'", timeout=30)
+        # Volatile topics published before a recorder subscribed would be lost: start once
+        # the graph shows both recorders subscribed to what the tests read back.
+        for name, topics in (('finalised_recorder', SIM_TOPICS), ('killed_recorder', SIM_TOPICS[:2])):
+            assert spin_until(client.node, subscribed(client.node, topics, name), 30), finalised.log() + killed.log()
         assert client.wait_ready(), sim.log()
         assert client.reset(shape='object3', x=0.0, y=0.0, yaw=0.0).success
         assert client.push((-0.08, 0.0), (-0.005, 0.0)).success
-        time.sleep(2.0)
+        # Twenty more frames of the 10 Hz stream, and the killed recorder's flushes hold
+        # at least ten images, before the recorders stop.
+        seen = len(client.images)
+        assert spin_until(client.node, lambda: len(client.images) >= seen + 20, 30), sim.log()
+        assert spin_until(client.node, lambda: flushed_messages(out / 'killed.mcap', '/camera/image_raw') >= 10, 30), killed.log()
     finally:
         client.close()
     killed.process.send_signal(signal.SIGKILL)

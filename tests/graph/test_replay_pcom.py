@@ -7,7 +7,6 @@ equal the recorded one, stamp by stamp, to 1e-6 m.
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -17,7 +16,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
-from ros_helpers import NodeProcess, spin_until  # noqa: E402
+from ros_helpers import NodeProcess, flushed_messages, spin_until, subscribed  # noqa: E402
 from sim_client import SimClient  # noqa: E402
 
 PUSHES = [((-0.10, 0.012), (-0.07, 0.012)), ((-0.095, -0.01), (-0.065, -0.005)),
@@ -47,26 +46,26 @@ def recorded_run(tmp_path_factory):
     for node, ready in zip(nodes, ('sim node up', 'perception node up', 'PPE node up')):
         node.wait_for_log(ready, 60)
     recorder_log = logs / 'recorder.log'
-    recorder = subprocess.Popen([sys.executable, '-m', 'push_bringup.recorder', '-a', '-o', str(bag)],
+    recorder = subprocess.Popen([sys.executable, '-m', 'push_bringup.recorder', '-a', '-o', str(bag),
+                                 '--node-name', 'replay_recorder', '--flush-period', '0.2'],
                                 stdout=open(recorder_log, 'w'), stderr=subprocess.STDOUT)
     client = SimClient('replay_test_client')
     pcoms = []
     client.node.create_subscription(PointStamped, '/pcom', pcoms.append, 20)
     assert client.wait_ready()
-    # Discovery between processes can take seconds: wait until the recorder has every
-    # topic the replay needs (volatile ones published before that would be lost).
+    # Discovery between processes can take seconds: wait until the graph shows the
+    # recorder subscribed to every topic the replay needs (volatile ones published
+    # before that would be lost).
     needed = ['/camera/camera_info', '/camera/pose', '/sim/episode', '/perception/observation',
               '/perception/contact', '/push/executed', '/pcom']
-    deadline = time.monotonic() + 30
-    while not all(f"'{topic}'" in recorder_log.read_text() for topic in needed):
-        assert time.monotonic() < deadline, recorder_log.read_text()
-        time.sleep(0.1)
+    assert spin_until(client.node, subscribed(client.node, needed, 'replay_recorder'), 30), recorder_log.read_text()
     assert client.reset(shape='object6', x=0.0, y=0.0, yaw=0.3, pcom_x=0.008, pcom_y=-0.004).success
     for start, end in PUSHES:
         before = len(pcoms)
         assert client.push(start, end).success
         assert spin_until(client.node, lambda: len(pcoms) > before, 20), nodes[2].log()
-    time.sleep(1.0)
+    # Stop the recorder once its flushed file holds every /pcom the client saw.
+    assert spin_until(client.node, lambda: flushed_messages(bag, '/pcom') >= len(pcoms), 30), recorder_log.read_text()
     client.close()
     recorder.send_signal(signal.SIGINT)
     assert recorder.wait(30) == 0
@@ -88,11 +87,11 @@ def test_replay_through_a_fresh_ppe_reproduces_pcom(recorded_run):
     node.create_subscription(PointStamped, '/pcom',
                              lambda m: replayed.update({(m.header.stamp.sec, m.header.stamp.nanosec):
                                                         (m.point.x, m.point.y)}), 20)
-    # The player publishes after a delay long enough for discovery (seconds between
-    # processes here); volatile topics published before the PPE matched would be lost.
+    # The player publishes once every played topic has a subscriber (the PPE); volatile
+    # topics published before the PPE matched would be lost.
     topics = ['/camera/camera_info', '/camera/pose', '/sim/episode', '/perception/observation',
               '/perception/contact', '/push/executed']
-    player = subprocess.Popen([sys.executable, '-m', 'push_bringup.player', str(bag), '--delay', '3.0',
+    player = subprocess.Popen([sys.executable, '-m', 'push_bringup.player', str(bag), '--wait-for-subscribers', '60',
                                '--topics', *topics], stdout=open(logs / 'player.log', 'w'), stderr=subprocess.STDOUT)
     try:
         assert spin_until(node, lambda: set(expected) <= set(replayed), 60), \

@@ -17,7 +17,7 @@ REPO = Path(__file__).resolve().parents[2]
 class NodeProcess:
     """A node started as its own process, the way `ros2 run` starts it."""
 
-    def __init__(self, package, executable, params=None, args=(), log_dir=None):
+    def __init__(self, package, executable, params=None, args=(), log_dir=None, preexec_fn=None):
         command = [str(find_executable(package, executable)), *args]
         if params:
             command += ['--ros-args'] + [a for k, v in params.items() for a in ('-p', f'{k}:={v}')]
@@ -26,7 +26,8 @@ class NodeProcess:
         log_dir.mkdir(parents=True, exist_ok=True)
         self.log_path = log_dir / f'{package}_{executable}_{os.getpid()}_{time.monotonic_ns()}.log'
         self._log = open(self.log_path, 'w+')
-        self.process = subprocess.Popen(command, stdout=self._log, stderr=subprocess.STDOUT, env=os.environ.copy())
+        self.process = subprocess.Popen(command, stdout=self._log, stderr=subprocess.STDOUT, env=os.environ.copy(),
+                                        preexec_fn=preexec_fn)
 
     def log(self):
         if not self._log.closed:
@@ -73,6 +74,26 @@ def python_process(script, *args, log_dir=None):
     proc.process = subprocess.Popen([sys.executable, str(script), *args], stdout=proc._log,
                                     stderr=subprocess.STDOUT, env=os.environ.copy())
     return proc
+
+
+def subscribed(node, topics, node_name):
+    """A predicate: does the graph `node` sees show node `node_name` subscribed to every
+    topic? (A graph event: the subscriber's endpoints were discovered.)"""
+    def check():
+        return all(any(info.node_name == node_name for info in node.get_subscriptions_info_by_topic(topic))
+                   for topic in topics)
+    return check
+
+
+def flushed_messages(path, topic):
+    """Messages on `topic` readable so far in the MCAP file a recorder is writing (an
+    event to wait on: the recorder flushes every --flush-period)."""
+    from push_bringup.bag_reader import BagError, BagReader
+    try:
+        with BagReader(path) as reader:
+            return sum(1 for _ in reader.messages(topics=[topic]))
+    except (OSError, BagError):     # not created yet, or its header not flushed yet
+        return 0
 
 
 def spin_until(node, predicate, timeout=10.0):

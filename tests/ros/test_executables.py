@@ -38,3 +38,31 @@ def test_starts_and_exits_0_on_sigint(tmp_path, package, executable, ready):
     node = NodeProcess(package, executable, log_dir=tmp_path)
     node.wait_for_log(ready, timeout=60)
     assert node.interrupt() == 0, node.log()
+
+
+def ignoring_sigint():
+    """What `nohup cmd &` or a script's background job hands a child: SIGINT ignored."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@pytest.mark.parametrize('stop_signal', ['SIGINT', 'SIGTERM'])
+def test_a_node_started_with_sigint_ignored_still_stops_on_sigint_and_sigterm(tmp_path, stop_signal):
+    """The stop signals reach push_common.node_main's handlers whatever the node inherited.
+    (The hang this guards against was a race, about one graph in four with every node
+    busy; a single idle node like this one stopped then too: this test checks the
+    behaviour, the stress run in the commit message measured the race.)"""
+    import signal
+    import subprocess
+    node = NodeProcess('push_sim', 'sim', params={'publish_rate': 0.0}, log_dir=tmp_path, preexec_fn=ignoring_sigint)
+    node.wait_for_log('sim node up', timeout=60)
+    with open(f'/proc/{node.process.pid}/status') as status:
+        ignored = int(next(line for line in status if line.startswith('SigIgn:')).split()[1], 16)
+    assert not ignored & (1 << (signal.SIGINT - 1)), 'the node must handle SIGINT itself'
+    node.process.send_signal(getattr(signal, stop_signal))
+    try:
+        assert node.process.wait(10) == 0, node.log()
+    except subprocess.TimeoutExpired:
+        pytest.fail(f'still running 10 s after {stop_signal}:\n{node.log()}')
+    finally:
+        node.close()

@@ -14,12 +14,15 @@ chunk), a type that is not installed here.
 
 CLI: `ros2 bag play` of the project's ros2 command takes the rosbag2 (jazzy) flags this
 player honours, with rosbag2's names, types and defaults; `python -m push_bringup.player`
-takes the same plus `--allow-truncated`, which rosbag2 does not have:
+takes the same plus `--allow-truncated` and `--wait-for-subscribers SECONDS` (play once
+every played topic has a subscriber: an event, where `--delay` is a guess), which
+rosbag2 does not have:
 
     ros2 bag play runs/episode1
     ros2 bag play run.mcap --rate 2 --topics /camera/image_raw --remap /camera/image_raw:=/replay/image
     ros2 bag play run.mcap -e '^/camera/' --exclude-topics /camera/pose
     python -m push_bringup.player killed.mcap --allow-truncated
+    python -m push_bringup.player run.mcap --wait-for-subscribers 30
 """
 import argparse
 import re
@@ -116,6 +119,22 @@ class BagPlayer:
             self.published += 1
         return self.published
 
+    def wait_for_subscribers(self, timeout, stop=None):
+        """Wait until every publisher has a matched subscription (at most `timeout` s, or
+        until `stop` is set); return the topics still without one."""
+        stop = stop or threading.Event()
+        deadline = time.monotonic() + timeout
+        while True:
+            missing = sorted(t for t, p in self.publishers.items() if p.get_subscription_count() == 0)
+            if not missing or time.monotonic() >= deadline or stop.wait(0.02):
+                return missing
+
+    def wait_for_delivery(self, timeout=5.0):
+        """Wait until the subscribers have acknowledged every message published (reliable
+        topics): a publisher destroyed at once may drop the last ones still in flight."""
+        from rclpy.duration import Duration
+        return all(p.wait_for_all_acked(Duration(seconds=timeout)) for p in self.publishers.values())
+
     def close(self):
         for publisher in self.publishers.values():
             self.node.destroy_publisher(publisher)
@@ -142,6 +161,9 @@ def add_arguments(parser, project_options=True):
         parser.add_argument('--allow-truncated', action='store_true',
                             help='play a file without summary (a killed recording) up to its last complete chunk '
                             '(not a rosbag2 option)')
+        parser.add_argument('--wait-for-subscribers', type=non_negative_float, default=0.0, metavar='SECONDS',
+                            help='before playing, wait up to SECONDS until every played topic has a subscriber '
+                            '(not a rosbag2 option; rosbag2 has only --delay)')
 
 
 def run(args):
@@ -160,7 +182,14 @@ def run(args):
             node.get_logger().info(f'Playing {player.reader.path} ({len(player.topics)} topics) at rate {args.rate}')
             if args.delay > 0:
                 stop.wait(args.delay)
+            wait = getattr(args, 'wait_for_subscribers', 0.0)
+            if wait > 0:
+                missing = player.wait_for_subscribers(wait, stop)
+                if missing:
+                    node.get_logger().warning(f"no subscriber after {wait:g} s on {', '.join(missing)}; playing anyway")
             count = player.play(stop)
+            if not player.wait_for_delivery():
+                node.get_logger().warning('some subscribers did not acknowledge the last messages within 5 s')
             node.get_logger().info(f'Played {count} messages')
             return 0
         except TruncatedBag as error:

@@ -18,15 +18,13 @@ and logged.
 from collections import OrderedDict
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import Point32
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy._rclpy_pybind11 import RCLError
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 
+from push_common.node_main import run_node
 from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectObservation
 from push_perception.camera_listener import CameraListener
 from push_perception.messages import mask_to_image_fields, stamp_key
@@ -184,20 +182,7 @@ class PerceptionNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = PerceptionNode()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RCLError:
-        # Ctrl-C shuts the context down at once; a wait set made in that instant fails
-        # with RCLError instead: a clean stop then, an error otherwise.
-        if rclpy.ok():
-            raise
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(PerceptionNode, args)
 
 
 if __name__ == '__main__':

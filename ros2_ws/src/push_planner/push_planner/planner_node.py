@@ -17,16 +17,15 @@ import math
 import threading
 import time
 
-import rclpy
 from geometry_msgs.msg import Point
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy._rclpy_pybind11 import RCLError
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from visualization_msgs.msg import Marker, MarkerArray
 
+from push_common.node_main import run_node
 from push_msgs.action import PushToPose
 from push_perception.camera_listener import CameraListener
 from push_perception.messages import mask_from_image
@@ -202,22 +201,7 @@ class PlannerNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = PlannerNode()
-    executor = MultiThreadedExecutor(num_threads=4)
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RCLError:
-        # Ctrl-C shuts the context down at once; a wait set made in that instant fails
-        # with RCLError instead: a clean stop then, an error otherwise.
-        if rclpy.ok():
-            raise
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(PlannerNode, args, make_executor=lambda: MultiThreadedExecutor(num_threads=4))
 
 
 if __name__ == '__main__':

@@ -16,14 +16,12 @@ observations before and after it and its contact features have all arrived.
 """
 from collections import OrderedDict
 
-import rclpy
 from geometry_msgs.msg import PointStamped
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy._rclpy_pybind11 import RCLError
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from push_common.node_main import run_node
 from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectObservation
 from push_perception.camera_listener import CameraListener
 from push_perception.messages import mask_from_image, stamp_key
@@ -138,20 +136,7 @@ class PpeNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = PpeNode()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RCLError:
-        # Ctrl-C shuts the context down at once; a wait set made in that instant fails
-        # with RCLError instead: a clean stop then, an error otherwise.
-        if rclpy.ok():
-            raise
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(PpeNode, args)
 
 
 if __name__ == '__main__':
