@@ -47,15 +47,35 @@ class Launcher:
         self._lock = threading.Lock()
 
     def start(self):
-        width = max(len(n.name) for n in self.nodes)
-        for spec in self.nodes:
-            command = [str(find_executable(spec.package, spec.executable)), '--ros-args',
-                       '-r', node_name_remap(spec), *parameter_arguments(spec.parameters)]
-            process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=self.env,
-                                       text=True, bufsize=1)
-            self.processes.append((spec, process))
-            threading.Thread(target=self._relay, args=(f'[{spec.name:<{width}}] ', process), daemon=True).start()
+        self.processes = [(spec, self._spawn(spec)) for spec in self.nodes]
         return self
+
+    def _spawn(self, spec):
+        width = max(len(n.name) for n in self.nodes)
+        command = [str(find_executable(spec.package, spec.executable)), '--ros-args',
+                   '-r', node_name_remap(spec), *parameter_arguments(spec.parameters)]
+        process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=self.env,
+                                   text=True, bufsize=1)
+        threading.Thread(target=self._relay, args=(f'[{spec.name:<{width}}] ', process), daemon=True).start()
+        return process
+
+    def process(self, name):
+        """The running process of node `name`."""
+        return next(p for spec, p in self.processes if spec.name == name)
+
+    def restart(self, name, timeout=10.0, kill=False):
+        """Stop node `name` (SIGINT, or SIGKILL if `kill`; SIGKILL after `timeout`) and
+        start it again; returns the old process's exit code."""
+        index = next(i for i, (spec, _) in enumerate(self.processes) if spec.name == name)
+        spec, process = self.processes[index]
+        process.send_signal(signal.SIGKILL if kill else signal.SIGINT)
+        try:
+            code = process.wait(timeout)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            code = process.wait()
+        self.processes[index] = (spec, self._spawn(spec))
+        return code
 
     def _relay(self, prefix, process):
         for line in process.stdout:

@@ -29,7 +29,10 @@ def mask_from_image(image) -> np.ndarray:
     """(H, W) bool mask of a mono8 sensor_msgs/Image (non-zero = object)."""
     if image.encoding != 'mono8':
         raise ValueError(f"mask image: encoding '{image.encoding}', expected mono8")
-    rows = np.frombuffer(bytes(image.data), dtype=np.uint8).reshape(image.height, image.step)
+    if image.step < image.width or len(image.data) < image.step * image.height or image.width * image.height == 0:
+        raise ValueError(f'mask image: {len(image.data)} bytes (step {image.step}) for '
+                         f'{image.width}x{image.height} mono8')
+    rows = np.frombuffer(bytes(image.data), dtype=np.uint8)[:image.step * image.height].reshape(image.height, image.step)
     return rows[:, :image.width] > 0
 
 

@@ -26,6 +26,8 @@ from push_planner.episode import EpisodeAborted, Environment, PushRejected
 RELIABLE = QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+CATCH_UP = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 
@@ -52,13 +54,31 @@ class StampedLatest:
         with self.condition:
             return self.messages[self.order[-1]] if self.order else None
 
-    def wait_for(self, key, timeout):
+    def wait_for_at_or_before(self, key, floor, timeout):
+        """The message at `key`, or else the newest one in [floor, key]; waits for one."""
         deadline = time.monotonic() + timeout
         with self.condition:
-            while key not in self.messages:
+            while True:
+                if key in self.messages:
+                    return self.messages[key]
+                earlier = [k for k in self.messages if floor <= k <= key]
+                if earlier:
+                    return self.messages[max(earlier)]
                 remaining = deadline - time.monotonic()
                 if remaining <= 0:
                     return None
+                self.condition.wait(remaining)
+
+    def wait_for(self, key, timeout, accept=lambda msg: True):
+        """The message at `key` once one that `accept`s has come (a later message with
+        the same stamp replaces an earlier one); None after `timeout`, or the last one
+        if it never was accepted."""
+        deadline = time.monotonic() + timeout
+        with self.condition:
+            while key not in self.messages or not accept(self.messages[key]):
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    return self.messages.get(key)
                 self.condition.wait(remaining)
             return self.messages[key]
 
@@ -81,18 +101,24 @@ class GraphEnvironment(Environment):
         node.create_subscription(ObjectObservation, '/perception/observation', self.observations.add,
                                  QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                                             durability=DurabilityPolicy.TRANSIENT_LOCAL), callback_group=group)
-        node.create_subscription(PointStamped, '/pcom', self.pcoms.add, RELIABLE, callback_group=group)
-        node.create_subscription(PointStamped, '/sim/pcom', self.true_pcoms.add, RELIABLE, callback_group=group)
+        # Transient local, as their publishers: a planner (re)started mid-episode gets the
+        # current estimate and ground truth at once.
+        node.create_subscription(PointStamped, '/pcom', self.pcoms.add, CATCH_UP, callback_group=group)
+        node.create_subscription(PointStamped, '/sim/pcom', self.true_pcoms.add, CATCH_UP, callback_group=group)
         self.episode = None
         node.create_subscription(Episode, '/sim/episode', self.on_episode, LATCHED, callback_group=group)
         # The action client lives on a node of its own, spun only by the thread that
         # sends the goal: rclpy's ActionClient drops a goal response that arrives (on an
         # executor thread) before send_goal_async has registered its future.
-        self.client_node = rclpy.create_node(f'{node.get_name()}_push_client', context=node.context)
+        # use_global_arguments=False: a bare `__node:=NAME` on the command line renames
+        # every node of the process, which would make this one a second /NAME.
+        self.client_node = rclpy.create_node(f'{node.get_name()}_push_client', context=node.context,
+                                             use_global_arguments=False)
         self.client_executor = SingleThreadedExecutor(context=node.context)
         self.client_executor.add_node(self.client_node)
         self.push_client = ActionClient(self.client_node, ExecutePush, '/execute_push')
         self.current = None          # (ObjectObservation msg, library Observation)
+        self.state_key = None        # stamp of the /pcom and /sim/pcom that go with it
 
     def on_episode(self, msg):
         self.episode = msg
@@ -105,7 +131,10 @@ class GraphEnvironment(Environment):
         return future.result()
 
     def _observation_at(self, key, what):
-        msg = self.observations.wait_for(key, self.observation_timeout)
+        # An image that reached a (re)started perception before the latched camera model
+        # is observed again, with the same stamp, once the model is in.
+        msg = self.observations.wait_for(key, self.observation_timeout,
+                                         accept=lambda m: m.status != ObjectObservation.STATUS_NO_CAMERA_INFO)
         if msg is None:
             raise EpisodeAborted(f'no observation of the image {key[0]}.{key[1]:09d} {what} within '
                                  f'{self.observation_timeout:.0f} s (is perception running?)')
@@ -120,6 +149,23 @@ class GraphEnvironment(Environment):
         if self.need_pcom and self.pcoms.wait_for(key, self.pcom_timeout) is None:
             raise EpisodeAborted(f'no /pcom for the image {key[0]}.{key[1]:09d} within '
                                  f'{self.pcom_timeout:.0f} s (is the PPE node running?)')
+        self.state_key = key
+
+    def _episode_floor(self):
+        return stamp_key(self.episode.header.stamp) if self.episode is not None else (0, 0)
+
+    def _start_pcom(self, key):
+        """At the start of a goal the PCOM estimate is the PPE's newest of this episode up
+        to the start image: frames that came without a push (a streaming camera) get no
+        /pcom of their own, and the estimate only changes with pushes."""
+        if self.need_pcom:
+            msg = self.pcoms.wait_for_at_or_before(key, self._episode_floor(), self.pcom_timeout)
+            if msg is None:
+                raise EpisodeAborted(f'no /pcom of this episode up to the image {key[0]}.{key[1]:09d} within '
+                                     f'{self.pcom_timeout:.0f} s (is the PPE node running?)')
+            self.state_key = stamp_key(msg.header.stamp)
+        else:
+            self.state_key = key
 
     # ---------------------------------------------------------- Environment
     def start(self, timeout=None):
@@ -133,7 +179,7 @@ class GraphEnvironment(Environment):
                     and (self.episode is None or latest.episode == self.episode.id)):
                 key = stamp_key(latest.header.stamp)
                 self.current = self._observation_at(key, 'at the start')
-                self._pcom_at(key)
+                self._start_pcom(key)
                 return self.current[1]
             time.sleep(0.02)
         raise EpisodeAborted('no good observation of the object to start from (is perception running?)')
@@ -164,13 +210,14 @@ class GraphEnvironment(Environment):
         return self.current[1]
 
     def estimated_pcom(self):
-        msg = self.pcoms.wait_for(stamp_key(self.current[0].header.stamp), self.pcom_timeout)
+        msg = self.pcoms.wait_for(self.state_key, self.pcom_timeout)
         if msg is None:
             raise EpisodeAborted('no /pcom for the current observation')
         return msg.point.x, msg.point.y
 
     def true_pcom(self):
-        msg = self.true_pcoms.wait_for(stamp_key(self.current[0].header.stamp), self.pcom_timeout)
+        msg = self.true_pcoms.wait_for_at_or_before(stamp_key(self.current[0].header.stamp), self._episode_floor(),
+                                                    self.pcom_timeout)
         if msg is None:
             raise EpisodeAborted('no ground-truth /sim/pcom (KNOWN_PCOM needs the simulator)')
         return msg.point.x, msg.point.y

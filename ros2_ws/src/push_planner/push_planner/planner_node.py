@@ -28,6 +28,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from push_common.node_main import run_node
 from push_msgs.action import PushToPose
 from push_perception.camera_listener import CameraListener
+from push_perception.goal_mask import check_goal_mask
 from push_perception.messages import mask_from_image
 from push_perception.registration import register_masks
 from push_planner.episode import EpisodeAborted, Goal, Mode, Stage, run_episode
@@ -104,6 +105,7 @@ class PlannerNode(Node):
         """(target_xy, target_rotation) of a pose goal, or of a mask goal by registration."""
         if request.goal_type == PushToPose.Goal.GOAL_MASK:
             target_mask = mask_from_image(request.target_mask)
+            check_goal_mask(target_mask, observation.mask)
             dx, dy, dtheta = register_masks(observation.mask, target_mask, self.camera,
                                             max_rotation=math.pi, plane_z=self.plane_z)
             vcom = observation.features.vcom

@@ -13,6 +13,11 @@ Publishes
 
 It keeps the LSTM state of the episode and steps it once per executed push, when the
 observations before and after it and its contact features have all arrived.
+
+A PPE that joins an episode late (started or restarted after the reset: the episode's
+first observation, stamped with the reset stamp of /sim/episode, is not among the
+transient-local ones it gets) has lost the episode's history: it starts from the newest
+observation it has, and moves that start to each newer one until it steps a push.
 """
 from collections import OrderedDict
 
@@ -50,10 +55,12 @@ class PpeNode(Node):
         self.ppe, self.crop_config = bundle.ppe, bundle.crop_config
         self.estimator = None
         self.episode = None
-        self.observations = OrderedDict()   # stamp -> ObjectObservation (OK ones)
+        self.episode_start = None           # stamp key of the episode's first image
+        self.observations = OrderedDict()   # stamp -> ObjectObservation (OK ones, any episode)
         self.contacts = {}                  # stamp before the push -> ContactFeatures
         self.pending = OrderedDict()        # stamp after the push -> ExecutedPush
-        self.started = False                # the episode's first observation is in
+        self.start_key = None               # stamp the estimate started from (None: not started)
+        self.steps = 0                      # pushes stepped since then
 
         # Transient local: a late subscriber (ros2 topic echo, a restarted planner) gets
         # the current estimate at once.
@@ -69,20 +76,24 @@ class PpeNode(Node):
 
     def on_camera(self, camera):
         self.estimator = PcomEstimator(self.ppe, camera, self.crop_config)
-        self.started = False
+        self.start_key = None
         self.step_ready_pushes()
 
     def on_episode(self, msg):
         if msg.id != self.episode:
-            self.episode = msg.id
-            self.observations.clear()
+            self.episode, self.episode_start = msg.id, stamp_key(msg.header.stamp)
+            # Observations of this episode may have come first (two topics, no order
+            # between them): keep those, drop the rest.
+            for key in [k for k, m in self.observations.items() if m.episode != msg.id]:
+                del self.observations[key]
             self.contacts.clear()
             self.pending.clear()
-            self.started = False
+            self.start_key = None
             self.get_logger().info(f'episode {msg.id}: PPE state reset')
+            self.step_ready_pushes()
 
     def on_observation(self, msg):
-        if msg.status != ObjectObservation.STATUS_OK or msg.episode != self.episode:
+        if msg.status != ObjectObservation.STATUS_OK:
             return
         key = stamp_key(msg.header.stamp)
         if key in self.observations:
@@ -101,18 +112,31 @@ class PpeNode(Node):
             self.pending[stamp_key(msg.header.stamp)] = msg
             self.step_ready_pushes()
 
+    def episode_observations(self):
+        return [(key, msg) for key, msg in self.observations.items() if msg.episode == self.episode]
+
     def step_ready_pushes(self):
-        """Start the episode at its first observation, then step the LSTM for each
-        pending push (in order) whose inputs have all arrived."""
-        if self.estimator is None or not self.observations:
+        """Start the episode at its first observation (a late joiner: at its newest),
+        then step the LSTM for each pending push (in order) whose inputs have all arrived."""
+        seen = self.episode_observations()
+        if self.estimator is None or not seen:
             return
-        if not self.started:
-            first = next(iter(self.observations.values()))
-            self.started = True
-            self.estimator.reset((first.vcom.x, first.vcom.y))
-            self.publish(first.header.stamp)
+        first_key, first = seen[0]
+        joined_late = first_key != self.episode_start
+        newest_key, newest = seen[-1]
+        if self.start_key is None or (joined_late and self.steps == 0 and newest_key > self.start_key):
+            start_key, start = (newest_key, newest) if joined_late else (first_key, first)
+            self.start_key, self.steps = start_key, 0
+            self.estimator.reset((start.vcom.x, start.vcom.y))
+            self.publish(start.header.stamp)
+            if joined_late:
+                self.get_logger().info(f'joined the episode late: PCOM estimate starts at image '
+                                       f'{start_key[0]}.{start_key[1]:09d}')
         while self.pending:
             after_key, push = next(iter(self.pending.items()))
+            if after_key <= self.start_key:
+                del self.pending[after_key]     # a push from before the start: its outcome is in it
+                continue
             before_key = stamp_key(push.before_stamp)
             before, after = self.observations.get(before_key), self.observations.get(after_key)
             contact = self.contacts.get(before_key)
@@ -120,6 +144,7 @@ class PpeNode(Node):
                 return
             del self.pending[after_key]
             self.contacts.pop(before_key, None)
+            self.steps += 1
             self.estimator.update(
                 mask_from_image(before.mask), mask_from_image(after.mask),
                 (before.vcom.x, before.vcom.y), (after.vcom.x, after.vcom.y),

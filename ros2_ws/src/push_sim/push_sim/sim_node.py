@@ -2,12 +2,13 @@
 
 Publishes
   /camera/image_raw    sensor_msgs/Image (rgb8), after every reset and push, and at
-                       `publish_rate` (re-sent with the stamp of the scene it shows)
+                       `publish_rate` and to each new subscriber (re-sent with the
+                       stamp of the scene it shows)
   /camera/camera_info  sensor_msgs/CameraInfo, transient local
   /camera/pose         geometry_msgs/PoseStamped of the optical frame in `table`,
                        transient local (the wheel install has no tf2)
-  /sim/object_pose     geometry_msgs/PoseStamped, ground truth (evaluation and recording only)
-  /sim/pcom            geometry_msgs/PointStamped, ground truth PCOM in `table` (idem)
+  /sim/object_pose     geometry_msgs/PoseStamped, ground truth (evaluation and recording only), transient local
+  /sim/pcom            geometry_msgs/PointStamped, ground truth PCOM in `table` (idem), transient local
   /sim/episode         push_msgs/Episode, transient local
   /push/executed       push_msgs/ExecutedPush
   /clock               rosgraph_msgs/Clock, if `publish_clock`
@@ -16,15 +17,20 @@ Serves
   /sim/reset           push_msgs/srv/ResetScene
 
 Stamps are simulated time: a clock that only advances while Bullet steps, kept across
-episodes so that stamps never go backwards.
+episodes so that stamps never go backwards. It starts at the wall-clock second the node
+started, and episode ids at that second too (then +1 per reset): a restarted sim never
+reuses an episode id of the one before, so perception, the PPE and the planner (which
+key their per-episode state on the id and their messages on the stamp) start afresh.
 """
 import math
+import time
 
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point32, PointStamped, PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.action import ActionServer, GoalResponse
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -46,6 +52,8 @@ IMAGE_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 EVENT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+GROUND_TRUTH_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def stamp_of(seconds):
@@ -87,17 +95,24 @@ class SimNode(Node):
             max_push_length=float(self.get_parameter('max_push_length').value),
             push_speed=float(self.get_parameter('push_speed').value),
             object_friction=float(self.get_parameter('object_friction').value)))
-        self.clock_offset = 0.0     # simulated seconds of the episodes before this one
-        self.episode = 0
+        started = int(time.time())
+        self.clock_offset = float(started)  # start + simulated seconds of the episodes before this one
+        self.episode = started % 2**31      # the first reset makes it start + 1
         self.episode_active = False
         self.last_image = None
         self.last_image_stamp = stamp_of(0.0)
 
-        self.image_pub = self.create_publisher(Image, '/camera/image_raw', IMAGE_QOS)
+        # A subscriber that joins after the last frame would wait for the next push (there
+        # is no re-send at publish_rate 0): each new one is sent the current frame.
+        self.image_pub = self.create_publisher(
+            Image, '/camera/image_raw', IMAGE_QOS,
+            event_callbacks=PublisherEventCallbacks(matched=self.on_image_subscriber_change))
         self.info_pub = self.create_publisher(CameraInfo, '/camera/camera_info', LATCHED_QOS)
         self.camera_pose_pub = self.create_publisher(PoseStamped, '/camera/pose', LATCHED_QOS)
-        self.pose_pub = self.create_publisher(PoseStamped, '/sim/object_pose', EVENT_QOS)
-        self.pcom_pub = self.create_publisher(PointStamped, '/sim/pcom', EVENT_QOS)
+        # Ground truth is state: the last few latched for late joiners (an evaluator, a
+        # restarted planner testing with the known PCOM).
+        self.pose_pub = self.create_publisher(PoseStamped, '/sim/object_pose', GROUND_TRUTH_QOS)
+        self.pcom_pub = self.create_publisher(PointStamped, '/sim/pcom', GROUND_TRUTH_QOS)
         self.episode_pub = self.create_publisher(Episode, '/sim/episode', LATCHED_QOS)
         self.executed_pub = self.create_publisher(ExecutedPush, '/push/executed', EVENT_QOS)
         self.clock_pub = (self.create_publisher(Clock, '/clock', 10)
@@ -157,6 +172,10 @@ class SimNode(Node):
         self.image_pub.publish(msg)
         if self.clock_pub is not None:
             self.clock_pub.publish(Clock(clock=msg.header.stamp))
+
+    def on_image_subscriber_change(self, status):
+        if status.current_count_change > 0:
+            self.republish_image()
 
     def republish_image(self):
         if self.last_image is not None:
