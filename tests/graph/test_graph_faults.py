@@ -8,6 +8,7 @@ frames that no push caused. Every wait is on an event: a goal's result, a graph
 endpoint appearing or going, a message arriving.
 """
 import math
+import time
 import sys
 from pathlib import Path
 
@@ -157,3 +158,26 @@ def test_mask_goals_are_checked(graph):
     # The object's own mask is a valid goal: reached where it stands.
     result = client.run(mask_goal(current), timeout=120)
     assert result.success and result.stage1_steps + result.stage2_steps == 0, result.message
+
+
+def test_a_killed_planner_is_noticed_by_the_commander_within_its_lease(graph):
+    """PushCommander (the main job's client) raises ServerLost instead of waiting for a
+    result that cannot come; then the planner is started again for the fixture's stop."""
+    launcher, client, log_path = graph
+    from push_bringup.commander import PushCommander, ServerLost, pose_goal as commander_goal
+    with PushCommander('faults_commander', lost_after=2.0) as commander:
+        commander.wait_until_ready(60)
+        response = commander.reset(shape='object4', x=0.0, y=0.0, yaw=0.0)
+        assert response.success, response.message
+        steps = []
+        handle = commander.send_goal(commander_goal((0.08, 0.05), max_steps=20), feedback=steps.append)
+        assert commander.spin_until(lambda: steps, 60), 'no feedback from the running goal'
+        launcher.process('planner').kill()
+        started = time.monotonic()
+        with pytest.raises(ServerLost, match='left the graph'):
+            commander.wait_for_result(handle, timeout=120)
+        noticed = time.monotonic() - started
+    # Fast DDS drops a killed participant when its lease (20 s by default) runs out.
+    assert noticed < 60, noticed
+    launcher.restart('planner')
+    assert spin_until(client.node, client.goal_client.server_is_ready, 60), log_path.read_text()[-2000:]

@@ -18,19 +18,16 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-import rclpy
 from geometry_msgs.msg import PoseStamped
-from rclpy.action import ActionClient
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image
 
 from push_bringup.bag_metadata import format_info
 from push_bringup.bag_reader import BagReader
+from push_bringup.commander import PushCommander, pose_goal
 from push_bringup.graph import graph_nodes
 from push_bringup.launcher import Launcher
 from push_msgs.action import PushToPose
-from push_msgs.srv import ResetScene
 from push_perception.messages import camera_from_messages
 from push_planner.episode import Mode
 from push_planner.evaluation.trials import TEST_SEEDS, make_trial
@@ -40,18 +37,16 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 GRAPH_TOPICS = ['/camera/image_raw', '/camera/camera_info', '/camera/pose', '/sim/episode', '/sim/object_pose',
                 '/push/executed', '/perception/observation', '/perception/contact', '/pcom', '/planner/markers']
+RECORDER_NODE = 'main_job_recorder'
 STAGES = {PushToPose.Feedback.STAGE_GREEDY: 'greedy', PushToPose.Feedback.STAGE_CAP_FDE: 'CAP+FDE'}
 
 
-class JobClient:
-    """The job's own node: reset, goal, and what it needs for the picture."""
+class JobClient(PushCommander):
+    """The job's commander, with what it needs for the picture: images, ground-truth
+    poses and the camera model."""
 
     def __init__(self):
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node('main_job', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
+        super().__init__('main_job')
         self.images = {}
         self.poses = []
         self.camera_messages = {}
@@ -61,33 +56,10 @@ class JobClient:
                                       lambda m: self.camera_messages.update(info=m), LATCHED)
         self.node.create_subscription(PoseStamped, '/camera/pose',
                                       lambda m: self.camera_messages.update(pose=m), LATCHED)
-        self.reset_client = self.node.create_client(ResetScene, '/sim/reset')
-        self.goal_client = ActionClient(self.node, PushToPose, '/push_to_pose')
 
     def on_image(self, msg):
         key = (msg.header.stamp.sec, msg.header.stamp.nanosec)
         self.images[key] = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.width, 3).copy()
-
-    def spin_until(self, predicate, timeout):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline and not predicate():
-            self.executor.spin_once(timeout_sec=0.05)
-        return predicate()
-
-    def graph_ready(self):
-        return (self.reset_client.service_is_ready() and self.goal_client.server_is_ready()
-                and self.node.count_publishers('/pcom') > 0
-                and self.node.count_publishers('/perception/observation') > 0)
-
-    def call(self, future, timeout):
-        if not self.spin_until(future.done, timeout):
-            raise TimeoutError('no answer in time')
-        return future.result()
-
-    def close(self):
-        self.goal_client.destroy()
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.context)
 
 
 def yaw_of(pose_msg):
@@ -122,7 +94,8 @@ def run_job(args):
                                     ppe_parameters=ppe_parameters), output=log, env=env).start()
     bag = out / 'episode.mcap'
     recorder_log = out / 'recorder.log'
-    recorder = subprocess.Popen([sys.executable, '-m', 'push_bringup.recorder', '-a', '-o', str(bag)],
+    recorder = subprocess.Popen([sys.executable, '-m', 'push_bringup.recorder', '-a', '-o', str(bag),
+                                 '--node-name', RECORDER_NODE],
                                 stdout=open(recorder_log, 'w'), stderr=subprocess.STDOUT, env=env)
     client = JobClient()
     try:
@@ -133,15 +106,14 @@ def run_job(args):
             spec, code = launcher.failed()
             raise RuntimeError(f'node {spec.name} exited with code {code}; see {out / "graph.log"}')
         # Discovery between processes can take seconds: start the episode only once the
-        # recorder subscribes to every topic of the graph.
-        if not client.spin_until(lambda: all(f"'{topic}'" in recorder_log.read_text() for topic in GRAPH_TOPICS),
+        # graph shows the recorder subscribed to every topic of the graph.
+        if not client.spin_until(lambda: client.subscribed(RECORDER_NODE, GRAPH_TOPICS),
                                  args.timeout):
             raise RuntimeError(f'the recorder did not find every topic of the graph; see {recorder_log}')
         trial = make_trial(args.shape, args.seed, Mode.FULL, seed=args.seed)
         seen_before = set(client.images)
-        response = client.call(client.reset_client.call_async(ResetScene.Request(
-            shape=trial.shape, x=trial.pose[0], y=trial.pose[1], yaw=trial.pose[2],
-            pcom_x=trial.pcom_offset[0], pcom_y=trial.pcom_offset[1])), 30)
+        response = client.reset(shape=trial.shape, x=trial.pose[0], y=trial.pose[1], yaw=trial.pose[2],
+                                pcom_x=trial.pcom_offset[0], pcom_y=trial.pcom_offset[1])
         if not response.success:
             raise RuntimeError(response.message)
         print(f'[job] {response.message}')
@@ -152,23 +124,16 @@ def run_job(args):
         start_yaw = trial.pose[2]
         first_stamp = min(set(client.images) - seen_before)
         labels = ['start']
-        goal = PushToPose.Goal(goal_type=PushToPose.Goal.GOAL_POSE, mode=PushToPose.Goal.MODE_FULL,
-                               target_rotation=math.pi, position_tolerance=0.05,
-                               orientation_tolerance=math.radians(10), max_steps=20, num_samples=args.samples,
-                               configuration=PushToPose.Goal.CONFIG_PROPOSED, seed=args.seed + 1)
-        goal.target_position.x, goal.target_position.y = trial.target_xy
+        goal = pose_goal(trial.target_xy, rotation=math.pi, num_samples=args.samples, seed=args.seed + 1)
 
-        def on_feedback(message):
-            f = message.feedback
+        def on_feedback(f):
             print(f'[job] {STAGES.get(f.stage, f.stage):>7} step {f.step:2d}: position error '
                   f'{f.position_error * 100:5.1f} cm, orientation error {math.degrees(f.orientation_error):5.1f} deg, '
                   f'PCOM ({f.pcom.x:+.3f}, {f.pcom.y:+.3f})')
             labels.append(f'{"G" if f.stage == PushToPose.Feedback.STAGE_GREEDY else "S"}{f.step}')
 
-        handle = client.call(client.goal_client.send_goal_async(goal, feedback_callback=on_feedback), 30)
-        if not handle.accepted:
-            raise RuntimeError('the planner refused the goal')
-        result = client.call(handle.get_result_async(), args.timeout + 600).result
+        # Bounded: a planner that dies mid-goal is noticed when it leaves the graph.
+        result = client.push_to_pose(goal, feedback=on_feedback, timeout=args.timeout + 600)
         client.spin_until(lambda: False, 0.5)   # the last image and pose
         gt = client.poses[-1]
         position_error = math.hypot(gt.pose.position.x - trial.target_xy[0], gt.pose.position.y - trial.target_xy[1])
@@ -219,7 +184,11 @@ def main(argv=None):
     if args.seed in TEST_SEEDS or args.seed < 0:
         parser.error(f'--seed: {args.seed}; use a seed >= 0 outside {TEST_SEEDS.start}..{TEST_SEEDS.stop - 1}, '
                      'which is reserved for the evaluation\'s test split (docs/evaluation.md)')
-    code, bag = run_job(args)
+    try:
+        code, bag = run_job(args)
+    except (RuntimeError, TimeoutError) as error:     # the commander's errors among them
+        print(f'[job] error: {error}', file=sys.stderr)
+        return 1
     if bag.exists():
         print(f'[job] recorded: {bag}')
         print(format_info(BagReader(bag).summary()))
