@@ -117,7 +117,7 @@ def _record_until_written(ros_node, topic, path, *flags, log_dir):
             if _message_count(path):
                 break
             assert time.monotonic() < deadline, recorder.log()
-            time.sleep(0.1)     # polling the file for the message, which the recorder flushes each second
+            time.sleep(0.1)     # polling the file for the message, which the recorder flushes every 0.1 s
         assert recorder.interrupt() == 0, recorder.log()
     finally:
         recorder.close()

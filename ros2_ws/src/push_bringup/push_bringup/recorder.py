@@ -52,7 +52,9 @@ from push_bringup.cli_graph import is_hidden, signal_stopped_node, spin_until_se
 from push_bringup.message_definitions import (UnknownMessageType, import_message_type,
                                               message_definition)
 
-DEFAULT_FLUSH_PERIOD = 1.0
+# A SIGKILLed recorder loses at most the messages of the last flush period: 0.1 s keeps
+# 99% of what it had received up to 0.2 s before (push_bringup.soak --kill-recorder).
+DEFAULT_FLUSH_PERIOD = 0.1
 # rosbag2's --polling-interval default: 100 ms between looks for new topics.
 DEFAULT_POLLING_INTERVAL_MS = 100
 # Subscription depth: deep enough that a burst (an image per push plus re-sends) is not

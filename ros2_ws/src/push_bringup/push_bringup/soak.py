@@ -1,0 +1,282 @@
+"""Soak the node graph: many episodes on one graph, with memory, latency and (optionally)
+a recorder that is killed mid-episode.
+
+    python -m push_bringup.soak --episodes 100                 # memory and latency
+    python -m push_bringup.soak --episodes 25 --kill-recorder  # recording never disturbs
+
+Brings the four nodes up once (push_bringup.launcher), then runs episodes through
+PushCommander: a reset to a development trial (novel shapes, seeds outside the test
+split), a push_to_pose goal with the main job's settings. Prints every episode, and
+every `--report-every` episodes the resident memory (VmRSS) of each node process.
+
+Latency per push is the time between consecutive feedback messages of a goal (the
+planner sends one per executed push: execute_push sent, the object settled, the
+post-push observation and /pcom in, the next decision made), and for the first push
+the time from the goal's acceptance to its first feedback. The same trials run
+in-process (push_planner.world_environment, no ROS) give the reference: the episode
+time of each loop, and the graph's time over the in-process one.
+
+With --kill-recorder a recorder (flush period `--flush-period`) records every topic
+and is SIGKILLed at the second push of each episode, then started again; a reference
+recorder that is never killed records beside it. Each killed file is read with the
+project's BagReader and with mcap's NonSeekingReader: per episode, the fraction of
+the reference's messages up to 0.2 s before the kill that the killed file holds.
+Episodes that abort are counted.
+
+Results (per-episode records, the summary, the command) go to `--out` as JSON.
+"""
+import argparse
+import json
+import math
+import os
+import signal
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from push_bringup.bag_reader import BagReader
+from push_bringup.commander import PushCommander, pose_goal
+from push_bringup.graph import graph_nodes
+from push_bringup.launcher import Launcher
+from push_sim import shapes
+
+SOAK_SEED = 500          # trials of the soak: development seeds, never the test split's
+RECORDED_TOPICS = ['/camera/image_raw', '/perception/observation', '/pcom', '/push/executed']
+
+
+def rss_mib(pid):
+    """Resident memory of a process [MiB] (Linux /proc)."""
+    with open(f'/proc/{pid}/status') as status:
+        for line in status:
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) / 1024.0
+    return float('nan')
+
+
+def percentile(values, q):
+    ordered = sorted(values)
+    if not ordered:
+        return float('nan')
+    index = min(len(ordered) - 1, max(0, math.ceil(q / 100.0 * len(ordered)) - 1))
+    return ordered[index]
+
+
+def start_recorder(path, node_name, flush_period, env):
+    return subprocess.Popen([sys.executable, '-m', 'push_bringup.recorder', '-a', '-o', str(path),
+                             '--node-name', node_name, '--flush-period', str(flush_period)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT, env=env)
+
+
+def log_times(path, streaming=False):
+    """Log times [ns] of the messages readable in a (possibly truncated) MCAP file."""
+    if streaming:
+        from mcap.exceptions import EndOfFile
+        from mcap.reader import NonSeekingReader
+        times = []
+        with open(path, 'rb') as stream:
+            try:
+                for _, _, message in NonSeekingReader(stream).iter_messages(log_time_order=False):
+                    times.append(message.log_time)
+            except EndOfFile:
+                pass
+        return times
+    with BagReader(path) as reader:
+        return [message.log_time for _, message in reader.messages()]
+
+
+def recoverable(killed_path, reference_path, ready_ns, killed_at_ns, margin_s=0.2):
+    """(fraction by BagReader, by mcap's stream reader) of the messages the reference
+    recorder received between the killed one's subscription (`ready_ns`) and margin_s
+    before its kill that the killed file holds."""
+    cutoff = killed_at_ns - int(margin_s * 1e9)
+    wanted = sum(1 for t in log_times(reference_path) if ready_ns <= t <= cutoff)
+    if wanted == 0:
+        return 1.0, 1.0
+    if not Path(killed_path).exists():
+        return 0.0, 0.0
+    ours = sum(1 for t in log_times(killed_path) if ready_ns <= t <= cutoff)
+    mcaps = sum(1 for t in log_times(killed_path, streaming=True) if ready_ns <= t <= cutoff)
+    return min(1.0, ours / wanted), min(1.0, mcaps / wanted)
+
+
+def in_process_times(trials, samples):
+    """Episode wall time [s] of each trial in the in-process loop (no ROS)."""
+    from push_planner.episode import Goal, Mode
+    from push_planner.evaluation.closed_loop import run_trial
+    from push_planner.models.bundle import load_bundle
+    from push_planner.planner import TwoStagePlanner
+    from push_planner.world_environment import WorldEnvironment
+    from push_sim.world import PushWorld
+    world = PushWorld()
+    bundle = load_bundle()
+    environment = WorldEnvironment(world, bundle)
+    planner = TwoStagePlanner(bundle, environment.perceiver.camera)
+    times = []
+    for trial, seed in trials:
+        started = time.perf_counter()
+        run_trial(world, environment, planner, trial, Goal(num_samples=samples, max_steps=20), seed)
+        times.append(time.perf_counter() - started)
+    world.close()
+    return times
+
+
+def run(args):
+    from push_planner.episode import Mode
+    from push_planner.evaluation.trials import make_trial
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    log = open(out / 'graph.log', 'w')
+    launcher = Launcher(graph_nodes(sim_parameters={'publish_rate': 1.0}), output=log, env=env).start()
+    commander = PushCommander('soak')
+    reference = killed = None
+    records, memory = [], []
+    novel = sorted(shapes.NOVEL_SHAPES)
+    trials = [(make_trial(novel[k % len(novel)], k // len(novel), Mode.FULL, seed=SOAK_SEED), SOAK_SEED + k)
+              for k in range(args.episodes)]
+    try:
+        commander.wait_until_ready(120)
+        pids = {spec.name: process.pid for spec, process in launcher.processes}
+        if args.kill_recorder:
+            reference = start_recorder(out / 'reference.mcap', 'soak_reference_recorder', args.flush_period, env)
+        for k, (trial, seed) in enumerate(trials):
+            killed_path, killed_at = None, None
+            if args.kill_recorder:
+                killed_path = out / f'killed_{k:03d}.mcap'
+                # A name of its own: a killed recorder stays in the graph until its lease ends.
+                name = f'soak_killed_recorder_{k}'
+                killed = start_recorder(killed_path, name, args.flush_period, env)
+                for recorder_name in ('soak_reference_recorder', name):
+                    if not commander.spin_until(lambda: commander.subscribed(recorder_name, RECORDED_TOPICS), 60):
+                        raise RuntimeError(f'{recorder_name} did not subscribe within 60 s')
+                killed_ready = time.time_ns()
+            response = commander.reset(shape=trial.shape, x=trial.pose[0], y=trial.pose[1], yaw=trial.pose[2],
+                                       pcom_x=trial.pcom_offset[0], pcom_y=trial.pcom_offset[1])
+            if not response.success:
+                raise RuntimeError(response.message)
+            stamps = []
+
+            def on_feedback(_feedback):
+                nonlocal killed_at
+                stamps.append(time.perf_counter())
+                if killed is not None and len(stamps) == 2 and killed_at is None:
+                    killed.send_signal(signal.SIGKILL)
+                    killed_at = time.time_ns()
+
+            started = time.perf_counter()
+            handle = commander.send_goal(pose_goal(trial.target_xy, rotation=math.pi, num_samples=args.samples,
+                                                   seed=seed), feedback=on_feedback)
+            accepted = time.perf_counter()
+            result = commander.wait_for_result(handle, timeout=600)
+            ended = time.perf_counter()
+            latencies = [b - a for a, b in zip([accepted] + stamps[:-1], stamps)]
+            record = dict(episode=k, shape=trial.shape, seed=seed, success=bool(result.success),
+                          aborted=result.message.startswith(('aborted', 'goal rejected')), message=result.message,
+                          pushes=int(result.stage1_steps + result.stage2_steps), seconds=ended - started,
+                          push_latencies_s=latencies)
+            if killed is not None:
+                if killed_at is None:       # ended before its second push
+                    killed.send_signal(signal.SIGKILL)
+                    killed_at = time.time_ns()
+                killed.wait(10)
+                killed = None
+                ours, theirs = recoverable(killed_path, out / 'reference.mcap', killed_ready, killed_at)
+                record.update(recoverable_bag_reader=ours, recoverable_mcap_stream=theirs)
+            records.append(record)
+            print(f'[soak] episode {k + 1:3d}/{len(trials)} {trial.shape}: '
+                  f'{"success" if result.success else "failure"} in {record["pushes"]} pushes, '
+                  f'{record["seconds"]:.1f} s; {result.message}'
+                  + (f'; recoverable {record["recoverable_bag_reader"]:.1%}' if 'recoverable_bag_reader' in record
+                     else ''), flush=True)
+            if (k + 1) % args.report_every == 0 or k + 1 == len(trials):
+                sample = {name: rss_mib(pid) for name, pid in pids.items()}
+                memory.append(dict(episodes=k + 1, rss_mib=sample))
+                print('[soak] RSS after %d episodes: %s' % (
+                    k + 1, ', '.join(f'{name} {mib:.1f} MiB' for name, mib in sample.items())), flush=True)
+    finally:
+        for recorder in (killed, reference):
+            if recorder is not None and recorder.poll() is None:
+                recorder.send_signal(signal.SIGINT)
+                recorder.wait(20)
+        commander.close()
+        launcher.stop()
+        log.close()
+    summary = summarise(records, memory)
+    if args.in_process:
+        reference_times = in_process_times(trials, args.samples)
+        summary['in_process_episode_s_median'] = statistics.median(reference_times)
+        summary['graph_over_in_process_median'] = statistics.median(
+            r['seconds'] / t for r, t in zip(records, reference_times))
+    (out / 'soak.json').write_text(json.dumps(dict(command=sys.argv, arguments=vars(args), summary=summary,
+                                                   memory=memory, episodes=records), indent=1) + '\n')
+    print_summary(summary)
+    print(f'[soak] results: {out / "soak.json"}')
+    return 0
+
+
+def summarise(records, memory):
+    latencies = [x for r in records for x in r['push_latencies_s']]
+    firsts = [r['push_latencies_s'][0] for r in records if r['push_latencies_s']]
+    rest = [x for r in records for x in r['push_latencies_s'][1:]]
+    summary = dict(episodes=len(records), successes=sum(r['success'] for r in records),
+                   aborted=sum(r['aborted'] for r in records),
+                   latency_s=dict(p50=percentile(latencies, 50), p90=percentile(latencies, 90),
+                                  p99=percentile(latencies, 99), max=max(latencies, default=float('nan'))),
+                   first_push_latency_s_median=percentile(firsts, 50),
+                   other_push_latency_s_median=percentile(rest, 50),
+                   episode_s_median=statistics.median(r['seconds'] for r in records) if records else float('nan'))
+    if len(memory) >= 2:
+        first = next((m for m in memory if m['episodes'] >= 10), memory[0])
+        summary['rss_growth_mib_after_first_10'] = {name: memory[-1]['rss_mib'][name] - first['rss_mib'][name]
+                                                    for name in memory[-1]['rss_mib']}
+    kills = [r for r in records if 'recoverable_bag_reader' in r]
+    if kills:
+        summary['recorder_kills'] = len(kills)
+        summary['aborted_with_kill'] = sum(r['aborted'] for r in kills)
+        for key in ('recoverable_bag_reader', 'recoverable_mcap_stream'):
+            values = [r[key] for r in kills]
+            summary[key] = dict(median=statistics.median(values), min=min(values))
+    return summary
+
+
+def print_summary(summary):
+    latency = summary['latency_s']
+    print(f"[soak] {summary['successes']}/{summary['episodes']} episodes reached the goal, {summary['aborted']} aborted")
+    print(f"[soak] per-push latency (feedback to feedback): p50 {latency['p50'] * 1e3:.0f} ms, "
+          f"p90 {latency['p90'] * 1e3:.0f} ms, p99 {latency['p99'] * 1e3:.0f} ms, max {latency['max'] * 1e3:.0f} ms; "
+          f"first push {summary['first_push_latency_s_median'] * 1e3:.0f} ms, "
+          f"others {summary['other_push_latency_s_median'] * 1e3:.0f} ms (medians)")
+    if 'graph_over_in_process_median' in summary:
+        print(f"[soak] episode time: graph {summary['episode_s_median']:.2f} s, in-process "
+              f"{summary['in_process_episode_s_median']:.2f} s (median ratio {summary['graph_over_in_process_median']:.2f})")
+    if 'rss_growth_mib_after_first_10' in summary:
+        print('[soak] RSS growth after the first 10 episodes: ' + ', '.join(
+            f'{name} {mib:+.1f} MiB' for name, mib in summary['rss_growth_mib_after_first_10'].items()))
+    if 'recorder_kills' in summary:
+        print(f"[soak] recorder SIGKILLed in {summary['recorder_kills']} episodes: {summary['aborted_with_kill']} "
+              f"aborted; messages up to 0.2 s before the kill readable: BagReader median "
+              f"{summary['recoverable_bag_reader']['median']:.1%} (worst {summary['recoverable_bag_reader']['min']:.1%}), "
+              f"mcap stream reader median {summary['recoverable_mcap_stream']['median']:.1%} "
+              f"(worst {summary['recoverable_mcap_stream']['min']:.1%})")
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog='soak', description=__doc__.split('\n\n')[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument('--episodes', type=int, default=100, help='episodes on one graph')
+    parser.add_argument('--report-every', type=int, default=10, help='print RSS per node every this many episodes')
+    parser.add_argument('--samples', type=int, default=50, help='CAP samples per stage-2 step')
+    parser.add_argument('--kill-recorder', action='store_true', help='SIGKILL a recorder at the 2nd push of each episode')
+    parser.add_argument('--flush-period', type=float, default=0.1, help='[s] flush period of the soak recorders')
+    parser.add_argument('--in-process', action='store_true', help='also run the same trials in-process, for the ratio')
+    parser.add_argument('--out', default=f'runs/soak-{time.strftime("%Y%m%d-%H%M%S")}', help='output folder')
+    args = parser.parse_args(argv)
+    if args.episodes < 1 or args.report_every < 1:
+        parser.error('--episodes and --report-every must be >= 1')
+    return run(args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
