@@ -122,9 +122,11 @@ def in_process_times(trials, samples):
     return times
 
 
-def run(args):
+def run(args, argv):
     from push_planner.episode import Mode
+    from push_planner.evaluation.provenance import run_record
     from push_planner.evaluation.trials import make_trial
+    provenance = run_record('push_bringup.soak', argv, 1)   # code version, weights hashes, machine
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
@@ -209,7 +211,7 @@ def run(args):
         summary['in_process_episode_s_median'] = statistics.median(reference_times)
         summary['graph_over_in_process_median'] = statistics.median(
             r['seconds'] / t for r, t in zip(records, reference_times))
-    (out / 'soak.json').write_text(json.dumps(dict(command=sys.argv, arguments=vars(args), summary=summary,
+    (out / 'soak.json').write_text(json.dumps(dict(provenance=provenance, arguments=vars(args), summary=summary,
                                                    memory=memory, episodes=records), indent=1) + '\n')
     print_summary(summary)
     print(f'[soak] results: {out / "soak.json"}')
@@ -272,10 +274,11 @@ def main(argv=None):
     parser.add_argument('--flush-period', type=float, default=0.1, help='[s] flush period of the soak recorders')
     parser.add_argument('--in-process', action='store_true', help='also run the same trials in-process, for the ratio')
     parser.add_argument('--out', default=f'runs/soak-{time.strftime("%Y%m%d-%H%M%S")}', help='output folder')
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = parser.parse_args(argv)
     if args.episodes < 1 or args.report_every < 1:
         parser.error('--episodes and --report-every must be >= 1')
-    return run(args)
+    return run(args, argv)
 
 
 if __name__ == '__main__':
