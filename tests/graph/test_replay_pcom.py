@@ -16,7 +16,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
-from ros_helpers import NodeProcess, flushed_messages, spin_until, subscribed  # noqa: E402
+from ros_helpers import NodeProcess, spin_until, subscribed  # noqa: E402
 from sim_client import SimClient  # noqa: E402
 
 PUSHES = [((-0.10, 0.012), (-0.07, 0.012)), ((-0.095, -0.01), (-0.065, -0.005)),
@@ -34,6 +34,21 @@ def recorded_pcom(bag):
     return {(m.header.stamp.sec, m.header.stamp.nanosec): (m.point.x, m.point.y)
             for _, channel, _, m in messages
             if channel.topic == '/pcom' and (m.header.stamp.sec, m.header.stamp.nanosec) >= reset}
+
+
+def stamp_of(msg):
+    return msg.header.stamp.sec, msg.header.stamp.nanosec
+
+
+def flushed_pcom_stamps(path):
+    """Stamps of the /pcom messages readable so far in the MCAP file a recorder is writing."""
+    from rclpy.serialization import deserialize_message
+    from push_bringup.bag_reader import BagError, BagReader
+    try:
+        with BagReader(path) as reader:
+            return {stamp_of(deserialize_message(m.data, PointStamped)) for _, m in reader.messages(topics=['/pcom'])}
+    except (OSError, BagError):     # not created yet, or its header not flushed yet
+        return set()
 
 
 @pytest.fixture(scope='module')
@@ -65,7 +80,8 @@ def recorded_run(tmp_path_factory):
         assert client.push(start, end).success
         assert spin_until(client.node, lambda: len(pcoms) > before, 20), nodes[2].log()
     # Stop the recorder once its flushed file holds every /pcom the client saw.
-    assert spin_until(client.node, lambda: flushed_messages(bag, '/pcom') >= len(pcoms), 30), recorder_log.read_text()
+    seen = {stamp_of(m) for m in pcoms}
+    assert spin_until(client.node, lambda: seen <= flushed_pcom_stamps(bag), 30), recorder_log.read_text()
     client.close()
     recorder.send_signal(signal.SIGINT)
     assert recorder.wait(30) == 0

@@ -23,7 +23,9 @@ project's BagReader and with mcap's NonSeekingReader: per episode, the fraction 
 the reference's messages up to 0.2 s before the kill that the killed file holds.
 Episodes that abort are counted.
 
-Results (per-episode records, the summary, the command) go to `--out` as JSON.
+Results (per-episode records, the summary, the run's provenance) go to `--out` as
+soak.json; `--publish docs/results/soak.json [docs/results/soak_kill.json]` writes the
+README's table from committed ones (`--check`: a test compares).
 """
 import argparse
 import json
@@ -69,35 +71,36 @@ def start_recorder(path, node_name, flush_period, env):
                             stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT, env=env)
 
 
-def log_times(path, streaming=False):
-    """Log times [ns] of the messages readable in a (possibly truncated) MCAP file."""
+def log_times(path, topics, streaming=False):
+    """Log times [ns] of the messages on `topics` readable in a (possibly truncated) MCAP file."""
     if streaming:
         from mcap.exceptions import EndOfFile
         from mcap.reader import NonSeekingReader
         times = []
         with open(path, 'rb') as stream:
             try:
-                for _, _, message in NonSeekingReader(stream).iter_messages(log_time_order=False):
-                    times.append(message.log_time)
+                for _, channel, message in NonSeekingReader(stream).iter_messages(log_time_order=False):
+                    if channel.topic in topics:
+                        times.append(message.log_time)
             except EndOfFile:
                 pass
         return times
     with BagReader(path) as reader:
-        return [message.log_time for _, message in reader.messages()]
+        return [message.log_time for _, message in reader.messages(topics=topics)]
 
 
 def recoverable(killed_path, reference_path, ready_ns, killed_at_ns, margin_s=0.2):
-    """(fraction by BagReader, by mcap's stream reader) of the messages the reference
-    recorder received between the killed one's subscription (`ready_ns`) and margin_s
-    before its kill that the killed file holds."""
+    """(fraction by BagReader, by mcap's stream reader) of the messages on RECORDED_TOPICS
+    (those both recorders were seen subscribed to at `ready_ns`) that the reference
+    recorder received from then to margin_s before the kill, found in the killed file."""
     cutoff = killed_at_ns - int(margin_s * 1e9)
-    wanted = sum(1 for t in log_times(reference_path) if ready_ns <= t <= cutoff)
+    wanted = sum(1 for t in log_times(reference_path, RECORDED_TOPICS) if ready_ns <= t <= cutoff)
     if wanted == 0:
         return 1.0, 1.0
     if not Path(killed_path).exists():
         return 0.0, 0.0
-    ours = sum(1 for t in log_times(killed_path) if ready_ns <= t <= cutoff)
-    mcaps = sum(1 for t in log_times(killed_path, streaming=True) if ready_ns <= t <= cutoff)
+    ours = sum(1 for t in log_times(killed_path, RECORDED_TOPICS) if ready_ns <= t <= cutoff)
+    mcaps = sum(1 for t in log_times(killed_path, RECORDED_TOPICS, streaming=True) if ready_ns <= t <= cutoff)
     return min(1.0, ours / wanted), min(1.0, mcaps / wanted)
 
 
@@ -264,6 +267,64 @@ def print_summary(summary):
               f"(worst {summary['recoverable_mcap_stream']['min']:.1%})")
 
 
+README_BEGIN, README_END = '<!-- graph-soak:begin -->', '<!-- graph-soak:end -->'
+# The goals of the graph's latency and memory budget (issue: the graph under faults and load).
+GOALS = dict(p50_ms=40, p99_ms=150, stall_ms=300, growth_mib=5.0, ratio=2.0)
+
+
+def readme_lines(document):
+    """The README's soak paragraph and table, from a soak.json."""
+    summary, provenance = document['summary'], document['provenance']
+    latency = summary['latency_s']
+    machine = provenance['machine']
+    lines = [f"`{provenance['command']}` on {machine['cpu_model']} ({machine['cores']} cores), code "
+             f"`{provenance['code']['version']}`: {summary['successes']} of {summary['episodes']} episodes reached "
+             f"the goal, {summary['aborted']} aborted.", '',
+             '| measure | measured | goal |', '| --- | --- | --- |',
+             f"| per-push latency p50 / p90 / p99 | {latency['p50'] * 1e3:.0f} / {latency['p90'] * 1e3:.0f} / "
+             f"{latency['p99'] * 1e3:.0f} ms | p50 <= {GOALS['p50_ms']} ms, p99 <= {GOALS['p99_ms']} ms |",
+             f"| longest push (stall) | {latency['max'] * 1e3:.0f} ms | <= {GOALS['stall_ms']} ms |",
+             f"| first push / the others (medians) | {summary['first_push_latency_s_median'] * 1e3:.0f} / "
+             f"{summary['other_push_latency_s_median'] * 1e3:.0f} ms | first no slower |"]
+    if 'graph_over_in_process_median' in summary:
+        lines.append(f"| episode time, graph / in-process (median ratio) | {summary['episode_s_median']:.2f} / "
+                     f"{summary['in_process_episode_s_median']:.2f} s ({summary['graph_over_in_process_median']:.2f}x) "
+                     f"| <= {GOALS['ratio']:g}x |")
+    for name, mib in summary.get('rss_growth_mib_after_first_10', {}).items():
+        lines.append(f"| RSS growth of `{name}` after the first 10 episodes | {mib:+.1f} MiB "
+                     f"(at the end {document['memory'][-1]['rss_mib'][name]:.0f} MiB) | <= {GOALS['growth_mib']:g} MiB |")
+    if 'recorder_kills' in summary:
+        lines.append(f"| episodes aborted when the recorder was SIGKILLed | {summary['aborted_with_kill']} of "
+                     f"{summary['recorder_kills']} | 0 |")
+        lines.append(f"| messages up to 0.2 s before a kill readable (worst) | "
+                     f"{summary['recoverable_bag_reader']['min']:.1%} (BagReader), "
+                     f"{summary['recoverable_mcap_stream']['min']:.1%} (mcap stream reader) | >= 99% |")
+    return lines + ['']
+
+
+def publish(results, readme, check=False):
+    """Write (or with check, compare) the README's soak block from the result files
+    `results` (soak.json, and soak_kill.json if there is one); returns 0 if up to date."""
+    documents = [json.loads(Path(path).read_text()) for path in results]
+    block = '\n'.join([README_BEGIN, '<!-- generated by `python -m push_bringup.soak --publish ...` from '
+                       'docs/results; do not edit -->', '', *(line for d in documents for line in readme_lines(d)),
+                       README_END])
+    text = Path(readme).read_text()
+    if README_BEGIN not in text or README_END not in text:
+        raise SystemExit(f'{readme}: no {README_BEGIN} ... {README_END} markers')
+    head, rest = text.split(README_BEGIN, 1)
+    new = head + block + rest.split(README_END, 1)[1]
+    if new == text:
+        print(f'{readme}: soak results up to date')
+        return 0
+    if check:
+        print(f'{readme}: soak results out of date')
+        return 1
+    Path(readme).write_text(new)
+    print(f'rewrote the soak results in {readme}')
+    return 0
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog='soak', description=__doc__.split('\n\n')[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
@@ -274,8 +335,14 @@ def main(argv=None):
     parser.add_argument('--flush-period', type=float, default=0.1, help='[s] flush period of the soak recorders')
     parser.add_argument('--in-process', action='store_true', help='also run the same trials in-process, for the ratio')
     parser.add_argument('--out', default=f'runs/soak-{time.strftime("%Y%m%d-%H%M%S")}', help='output folder')
+    parser.add_argument('--publish', nargs='+', metavar='SOAK_JSON', default=None,
+                        help='run nothing: write the README\'s soak block from these result files')
+    parser.add_argument('--check', action='store_true', help='with --publish: exit 1 if the README is out of date')
+    parser.add_argument('--readme', default='README.md', help='with --publish: the README to write')
     argv = sys.argv[1:] if argv is None else list(argv)
     args = parser.parse_args(argv)
+    if args.publish:
+        return publish(args.publish, args.readme, args.check)
     if args.episodes < 1 or args.report_every < 1:
         parser.error('--episodes and --report-every must be >= 1')
     return run(args, argv)
