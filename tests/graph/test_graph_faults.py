@@ -8,6 +8,7 @@ frames that no push caused. Every wait is on an event: a goal's result, a graph
 endpoint appearing or going, a message arriving.
 """
 import math
+import re
 import time
 import sys
 from pathlib import Path
@@ -78,7 +79,7 @@ def a_short_goal(client, log_path, dx=0.03):
     goal = pose_goal((vcom.x + dx, vcom.y), mode=TRANSLATE, max_steps=3, position_tolerance=0.01)
     result = client.run(goal, timeout=120)
     assert not result.message.startswith('goal rejected'), result.message
-    assert 'within' not in result.message, result.message        # no wait ran out
+    assert not re.search(r'within \d+ s', result.message), result.message    # no wait ran out
     assert result.stage2_steps >= 1 or result.success, (result.message, log_path.read_text()[-3000:])
     return result
 

@@ -96,8 +96,10 @@ class PpeNode(Node):
         if msg.status != ObjectObservation.STATUS_OK:
             return
         key = stamp_key(msg.header.stamp)
-        if key in self.observations:
+        if key in self.observations and self.observations[key].episode == msg.episode:
             return                      # a re-sent frame of a scene already seen
+        # (A frame observed again for a new episode, as perception does with the frame
+        # that beat /sim/episode, replaces the old observation of that stamp.)
         self.observations[key] = msg
         while len(self.observations) > HISTORY:
             self.observations.popitem(last=False)
