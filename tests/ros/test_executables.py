@@ -66,3 +66,25 @@ def test_a_node_started_with_sigint_ignored_still_stops_on_sigint_and_sigterm(tm
         pytest.fail(f'still running 10 s after {stop_signal}:\n{node.log()}')
     finally:
         node.close()
+
+
+def test_a_bare_node_remap_renames_only_the_planner_node(tmp_path):
+    """`ros2 run push_planner planner --ros-args -r __node:=planner` (a bare remap renames
+    every node of a process): one /planner, and its push client keeps its own name."""
+    import rclpy
+    from ros_helpers import spin_until
+    node = NodeProcess('push_planner', 'planner', args=['--ros-args', '-r', '__node:=planner'], log_dir=tmp_path)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    probe = rclpy.create_node('remap_probe', context=context)
+    try:
+        def names():
+            return [name for name, _ in probe.get_node_names_and_namespaces()]
+        assert spin_until(probe, lambda: 'planner_push_client' in names() and 'planner' in names(), 60), \
+            (names(), node.log())
+        assert names().count('planner') == 1, names()
+        assert 'Publisher already registered' not in node.log(), node.log()
+    finally:
+        probe.destroy_node()
+        rclpy.shutdown(context=context)
+        assert node.interrupt() == 0, node.log()
