@@ -125,7 +125,13 @@ class GraphEnvironment(Environment):
 
     # ------------------------------------------------------------ helpers
     def _wait_future(self, future, timeout, what):
-        self.client_executor.spin_until_future_complete(future, timeout_sec=timeout)
+        # Not executor.spin_until_future_complete: in rclpy 7.1 (jazzy) each of its spins
+        # adds a done callback to the future, each of which becomes a task of this
+        # executor, so repeated waits cost more and more (a push round trip went from 12 ms
+        # to 250 ms over 1,200 pushes, ros2/rclpy#1702); spin_once adds nothing.
+        deadline = time.monotonic() + timeout
+        while not future.done() and time.monotonic() < deadline:
+            self.client_executor.spin_once(timeout_sec=min(0.1, max(deadline - time.monotonic(), 0.0)))
         if not future.done():
             raise EpisodeAborted(f'no answer from {what} within {timeout:.0f} s')
         return future.result()

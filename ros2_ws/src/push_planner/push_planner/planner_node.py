@@ -79,7 +79,7 @@ class PlannerNode(Node):
         self.server = ActionServer(
             self, PushToPose, '/push_to_pose', execute_callback=self.execute,
             goal_callback=self.on_goal, cancel_callback=lambda goal: CancelResponse.ACCEPT,
-            callback_group=group)
+            callback_group=group, result_timeout=120)   # results kept 2 min, not rclpy's 15
         self.get_logger().info('planner node up')
 
     # -------------------------------------------------------------- camera

@@ -118,9 +118,11 @@ class SimNode(Node):
         self.clock_pub = (self.create_publisher(Clock, '/clock', 10)
                           if self.get_parameter('publish_clock').value else None)
         self.reset_srv = self.create_service(ResetScene, '/sim/reset', self.on_reset)
+        # Results are kept 30 s (rclpy's default is 900 s): the client takes a push's
+        # result at once, and every kept goal is in each status message the server sends.
         self.push_server = ActionServer(
             self, ExecutePush, '/execute_push', execute_callback=self.on_execute_push,
-            goal_callback=lambda goal: GoalResponse.ACCEPT)
+            goal_callback=lambda goal: GoalResponse.ACCEPT, result_timeout=30)
         rate = float(self.get_parameter('publish_rate').value)
         if rate > 0:
             self.create_timer(1.0 / rate, self.republish_image)
