@@ -209,6 +209,7 @@ def run(args, argv):
         launcher.stop()
         log.close()
     summary = summarise(records, memory)
+    summary['load_average_1min_end'] = os.getloadavg()[0]   # what else ran on the machine
     if args.in_process:
         reference_times = in_process_times(trials, args.samples)
         summary['in_process_episode_s_median'] = statistics.median(reference_times)
@@ -277,7 +278,9 @@ def readme_lines(document):
     summary, provenance = document['summary'], document['provenance']
     latency = summary['latency_s']
     machine = provenance['machine']
-    lines = [f"`{provenance['command']}` on {machine['cpu_model']} ({machine['cores']} cores), code "
+    load = summary.get('load_average_1min_end')
+    lines = [f"`{provenance['command']}` on {machine['cpu_model']} ({machine['cores']} cores"
+             + (f", load average {load:.1f} at the end" if load is not None else '') + "), code "
              f"`{provenance['code']['version']}`: {summary['successes']} of {summary['episodes']} episodes reached "
              f"the goal, {summary['aborted']} aborted.", '',
              '| measure | measured | goal |', '| --- | --- | --- |',
