@@ -21,3 +21,13 @@ def test_soak_reports_memory_latency_and_what_a_killed_recorder_kept(tmp_path):
     # (the >= 99 % figure is the soak's to report: a loaded machine delays the flushes).
     for episode in result['episodes']:
         assert 0.0 <= episode['recoverable_bag_reader'] == episode['recoverable_mcap_stream'] <= 1.0, episode
+
+
+def test_the_readme_soak_block_is_generated_from_the_committed_results():
+    from pathlib import Path
+    from push_bringup import soak
+    repo = Path(__file__).resolve().parents[2]
+    results = sorted(str(p) for p in (repo / 'docs' / 'results').glob('soak*.json'))
+    assert results, 'docs/results/soak.json is the README\'s source'
+    assert soak.publish(results, repo / 'README.md', check=True) == 0, \
+        'README out of date: python -m push_bringup.soak --publish ' + ' '.join(results)
