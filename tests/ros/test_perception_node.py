@@ -4,6 +4,7 @@ import math
 
 import pytest
 import rclpy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from push_msgs.msg import ContactFeatures, ObjectObservation
 from ros_helpers import NodeProcess, spin_until
@@ -19,7 +20,11 @@ def graph(tmp_path_factory):
     perception.wait_for_log('perception node up', 60)
     client = SimClient('perception_test_client')
     observations, contacts = [], []
-    client.node.create_subscription(ObjectObservation, '/perception/observation', observations.append, 10)
+    # Transient local, as perception offers it: observations published before this
+    # subscription matched still arrive.
+    client.node.create_subscription(ObjectObservation, '/perception/observation', observations.append,
+                                    QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                                               durability=DurabilityPolicy.TRANSIENT_LOCAL))
     client.node.create_subscription(ContactFeatures, '/perception/contact', contacts.append, 10)
     assert client.wait_ready(), sim.log()
     yield client, observations, contacts, perception
@@ -39,12 +44,15 @@ def test_observation_of_a_reset_scene_matches_ground_truth(graph):
     client, observations, _, _ = graph
     reset = client.reset(shape='object2', x=0.1, y=-0.05, yaw=0.4)
     assert reset.success, reset.message
-    assert spin_until(client.node, lambda: client.images and observation_of(
-        observations, client.images[-1].header.stamp) is not None, 15)
-    seen = observation_of(observations, client.images[-1].header.stamp)
+    # The event: an observation of the reset's episode. (The client may also hold the
+    # start-up frame, which the sim sends to each new image subscriber, and its observation.)
+    def of_the_reset():
+        return next((m for m in reversed(observations) if m.episode == reset.episode), None)
+    assert spin_until(client.node, lambda: of_the_reset() is not None, 15)
+    seen = of_the_reset()
     assert seen.status == ObjectObservation.STATUS_OK, seen.message
-    assert seen.episode == reset.episode
-    pixel = 0.6 / client.images[-1].width
+    assert observation_of(observations, seen.header.stamp) is seen
+    pixel = 0.6 / seen.mask.width      # the mask has the camera image's size
     assert math.hypot(seen.vcom.x - 0.1, seen.vcom.y + 0.05) < pixel
     assert abs(seen.area - reset.area) / reset.area < 0.05
     assert seen.mask.encoding == 'mono8' and len(seen.contour.points) >= 3

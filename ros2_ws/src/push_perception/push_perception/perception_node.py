@@ -72,6 +72,7 @@ class PerceptionNode(Node):
         self.pusher_radius = float(self.get_parameter('pusher_radius').value)
         self.perceiver = None
         self.episode = 0
+        self.episode_start = (0, 0)      # stamp of the episode's first image (its reset stamp)
         self.recent = OrderedDict()      # image stamp -> (ObjectObservation msg, contour)
         self.last_image = None
         self.last_image_unseen = False   # last_image came before the camera model
@@ -103,7 +104,7 @@ class PerceptionNode(Node):
     def on_episode(self, msg):
         if msg.id == self.episode:
             return
-        self.episode = msg.id
+        self.episode, self.episode_start = msg.id, stamp_key(msg.header.stamp)
         self.recent.clear()
         if self.perceiver is not None:
             self.perceiver.new_episode()
@@ -115,9 +116,14 @@ class PerceptionNode(Node):
 
     # ------------------------------------------------------------- images
     def on_image(self, msg):
-        self.last_image = msg
-        self.last_image_unseen = self.perceiver is None
         key = stamp_key(msg.header.stamp)
+        self.last_image = msg           # (on_episode looks at it: a frame that beat its episode)
+        if key < self.episode_start:
+            # A frame of the previous episode (re-sent, and overtaken by the small
+            # /sim/episode message): observing it now would label the old scene with the
+            # new episode id.
+            return
+        self.last_image_unseen = self.perceiver is None
         if key in self.recent:           # the sim re-sends the last frame: same scene
             self.observation_pub.publish(self.recent[key][0])
             return
