@@ -74,6 +74,10 @@ def recorded_run(tmp_path_factory):
     needed = ['/camera/camera_info', '/camera/pose', '/sim/episode', '/perception/observation',
               '/perception/contact', '/push/executed', '/pcom']
     assert spin_until(client.node, subscribed(client.node, needed, 'replay_recorder'), 30), recorder_log.read_text()
+    # ... and the PPE subscribed to what it steps on (a /push/executed published before it
+    # matched is lost to it: that push would never get its /pcom).
+    ppe_inputs = ['/sim/episode', '/perception/observation', '/perception/contact', '/push/executed']
+    assert spin_until(client.node, subscribed(client.node, ppe_inputs, 'ppe'), 30), nodes[2].log()
     assert client.reset(shape='object6', x=0.0, y=0.0, yaw=0.3, pcom_x=0.008, pcom_y=-0.004).success
     for start, end in PUSHES:
         before = len(pcoms)
