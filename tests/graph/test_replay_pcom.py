@@ -16,7 +16,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
-from ros_helpers import NodeProcess, spin_until, subscribed  # noqa: E402
+from ros_helpers import NodeProcess, flushed, spin_until, subscribed  # noqa: E402
 from sim_client import SimClient  # noqa: E402
 
 PUSHES = [((-0.10, 0.012), (-0.07, 0.012)), ((-0.095, -0.01), (-0.065, -0.005)),
@@ -38,17 +38,6 @@ def recorded_pcom(bag):
 
 def stamp_of(msg):
     return msg.header.stamp.sec, msg.header.stamp.nanosec
-
-
-def flushed_pcom_stamps(path):
-    """Stamps of the /pcom messages readable so far in the MCAP file a recorder is writing."""
-    from rclpy.serialization import deserialize_message
-    from push_bringup.bag_reader import BagError, BagReader
-    try:
-        with BagReader(path) as reader:
-            return {stamp_of(deserialize_message(m.data, PointStamped)) for _, m in reader.messages(topics=['/pcom'])}
-    except (OSError, BagError):     # not created yet, or its header not flushed yet
-        return set()
 
 
 @pytest.fixture(scope='module')
@@ -85,7 +74,7 @@ def recorded_run(tmp_path_factory):
         assert spin_until(client.node, lambda: len(pcoms) > before, 20), nodes[2].log()
     # Stop the recorder once its flushed file holds every /pcom the client saw.
     seen = {stamp_of(m) for m in pcoms}
-    assert spin_until(client.node, lambda: seen <= flushed_pcom_stamps(bag), 30), recorder_log.read_text()
+    assert spin_until(client.node, lambda: seen <= {stamp_of(m) for m in flushed(bag, '/pcom', PointStamped)}, 30), recorder_log.read_text()
     client.close()
     recorder.send_signal(signal.SIGINT)
     assert recorder.wait(30) == 0

@@ -85,15 +85,23 @@ def subscribed(node, topics, node_name):
     return check
 
 
-def flushed_messages(path, topic):
-    """Messages on `topic` readable so far in the MCAP file a recorder is writing (an
-    event to wait on: the recorder flushes every --flush-period)."""
+def flushed(path, topic, message_type=None):
+    """The messages on `topic` readable so far in the MCAP file a recorder is writing (an
+    event to wait on: the recorder flushes every --flush-period), decoded as
+    `message_type` if given, else raw records; [] before the file or its header exists."""
+    from rclpy.serialization import deserialize_message
     from push_bringup.bag_reader import BagError, BagReader
     try:
         with BagReader(path) as reader:
-            return sum(1 for _ in reader.messages(topics=[topic]))
+            records = [record for _, record in reader.messages(topics=[topic])]
     except (OSError, BagError):     # not created yet, or its header not flushed yet
-        return 0
+        return []
+    return [deserialize_message(r.data, message_type) for r in records] if message_type else records
+
+
+def flushed_messages(path, topic):
+    """How many messages on `topic` the recorder's file holds so far (see `flushed`)."""
+    return len(flushed(path, topic))
 
 
 def spin_until(node, predicate, timeout=10.0):
