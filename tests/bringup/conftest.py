@@ -37,7 +37,7 @@ def bringup_logs(tmp_path_factory):
 @pytest.fixture(scope='session')
 def sim(bringup_logs):
     node = NodeProcess('push_sim', 'sim', params=SIM_PARAMS, log_dir=bringup_logs)
-    node.wait_for_log('sim node up', timeout=60)
+    node.wait_until_up()
     yield node
     assert node.interrupt() == 0, node.log()
 

@@ -1,6 +1,7 @@
 """The wheel install's `ros2` verbs against the launched graph (the four nodes, separate
 processes over DDS): node, param, service, action, topic info/pub, in ros2cli jazzy's
 output forms; and a whole episode driven from the shell alone."""
+import dataclasses
 import os
 import re
 import subprocess
@@ -45,8 +46,12 @@ def ros2_until(done, *args, timeout=90):
 
 @pytest.fixture(scope='module')
 def graph(tmp_path_factory):
-    log = open(tmp_path_factory.mktemp('verbs') / 'graph.log', 'w')
-    nodes = graph_nodes(sim_parameters={'publish_rate': 1.0}, planner_parameters={'push_timeout': 25.0})
+    folder = tmp_path_factory.mktemp('verbs')
+    log = open(folder / 'graph.log', 'w')
+    # A user's configuration file: the planner's tuned constants are parameters too.
+    config = folder / 'graph.yaml'
+    config.write_text('planner:\n  ros__parameters:\n    planner.sample_rounds: 4\n    planner.candidate_gap: -1.0\n')
+    nodes = graph_nodes(sim_parameters={'publish_rate': 1.0}, planner_parameters={'push_timeout': 25.0}, config=config)
     launcher = Launcher(nodes, output=log).start()
     client = GraphClient()
     assert client.wait_graph(120), open(log.name).read()
@@ -116,6 +121,26 @@ def test_param_list_get_set_dump(graph):
     assert ros2('param', 'set', '/planner', 'seed', '0').stdout == 'Set parameter successful\n'
     missing = ros2('param', 'get', '/nobody', 'seed', '--timeout', '1')
     assert (missing.returncode, missing.stderr) == (1, 'Node not found\n')
+
+
+def test_the_planners_tuned_constants_are_described_read_only_parameters_set_from_the_file(graph):
+    from rclpy.parameter_client import AsyncParameterClient
+    from push_planner.planner import PlannerConfig
+    names = [line[2:] for line in ros2('param', 'list', '/planner').stdout.splitlines()]
+    assert {f'planner.{field.name}' for field in dataclasses.fields(PlannerConfig)} <= set(names)
+    assert ros2('param', 'get', '/planner', 'planner.sample_rounds').stdout == 'Integer value is: 4\n'
+    assert ros2('param', 'get', '/planner', 'planner.candidate_gap').stdout == 'Double value is: -1.0\n'
+    assert ros2('param', 'get', '/planner', 'planner.push_length').stdout == 'Double value is: 0.025\n'
+    refused = ros2('param', 'set', '/planner', 'planner.push_length', '0.03')
+    assert refused.stderr.startswith('Setting parameter failed: ') and 'read-only' in refused.stderr, refused
+    client = AsyncParameterClient(graph.node, '/planner')
+    assert spin_until(graph.node, lambda: client.services_are_ready(), 30)
+    future = client.describe_parameters(['planner.push_length', 'planner.candidate_gap'])
+    assert spin_until(graph.node, future.done, 30)
+    push_length, gap = future.result().descriptors
+    assert push_length.read_only and push_length.description.startswith('m (paper: 2.5 cm)')
+    assert (push_length.floating_point_range[0].from_value, push_length.floating_point_range[0].to_value) == (0.005, 0.1)
+    assert 'a negative value: none' in gap.description
 
 
 def test_service_and_action_lists_and_info(graph):

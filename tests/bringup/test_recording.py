@@ -1,5 +1,4 @@
 """A real sim node recorded to MCAP: the file has the form rosbag2 writes and mcap reads."""
-import time
 
 import yaml
 from geometry_msgs.msg import PointStamped
@@ -11,6 +10,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 import pytest
 
 from conftest import ros2
+from ros_helpers import flushed_messages, spin_until
 from push_bringup.bag_metadata import parse_metadata_yaml
 from push_bringup.bag_reader import BagReader, TruncatedBag
 from push_bringup.message_definitions import message_definition
@@ -154,8 +154,9 @@ def test_ctrl_c_finalises_the_bag_too(ros_node, tmp_path, bringup_logs):
     ros_node.create_publisher(PointStamped, '/bringup_test/sigint', latched).publish(PointStamped())
     path = tmp_path / 'ctrl_c.mcap'
     recorder = ros2('bag', 'record', '/bringup_test/sigint', '-o', path, log_dir=bringup_logs)
-    recorder.wait_for_log("Subscribed to topic '/bringup_test/sigint'", timeout=30)
-    time.sleep(1.0)
+    # The event: the latched message is in the recorder's flushed file (it flushes every
+    # 0.1 s), so what Ctrl-C must keep is there to keep.
+    assert spin_until(ros_node, lambda: flushed_messages(path, '/bringup_test/sigint') == 1, 30), recorder.log()
     assert recorder.interrupt() == 0, recorder.log_path.read_text()
     with BagReader(path, allow_truncated=False) as reader:
         summary = reader.summary()

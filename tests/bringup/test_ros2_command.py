@@ -2,13 +2,13 @@
 import re
 import subprocess
 import threading
-import time
 
 import pytest
 from geometry_msgs.msg import PointStamped
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from conftest import ros2 as ros2_process
+from ros_helpers import Endpoints, spin_until
 from push_bringup.bag_reader import BagReader
 from push_bringup.executables import find_executable
 
@@ -72,18 +72,19 @@ def test_topic_hz_reports_the_rate_in_ros2clis_form(ros_node, bringup_logs):
     thread = threading.Thread(target=publish)
     thread.start()
     hz = ros2_process('topic', 'hz', '/bringup_test/hz', '--window', '20', log_dir=bringup_logs)
+
+    def reports():
+        return re.findall(r'average rate: (\d+\.\d{3})\n\tmin: \d+\.\d{3}s max: \d+\.\d{3}s '
+                          r'std dev: \d+\.\d{5}s window: (\d+)\n', hz.log())
     try:
-        hz.wait_for_log('window: ', timeout=20)
-        time.sleep(1.2)
+        # What is under test is hz's report: wait for one over a full window of 20.
+        assert spin_until(ros_node, lambda: any(int(window) == 20 for _, window in reports()), 30), hz.log()
         assert hz.interrupt() == 0, hz.log()
     finally:
         done.set()
         thread.join()
-    reports = re.findall(r'average rate: (\d+\.\d{3})\n\tmin: \d+\.\d{3}s max: \d+\.\d{3}s '
-                         r'std dev: \d+\.\d{5}s window: (\d+)\n', hz.log_path.read_text())
-    assert reports, hz.log_path.read_text()
-    rate, window = float(reports[-1][0]), int(reports[-1][1])
-    assert 12 < rate < 25 and 2 <= window <= 20
+    rate, window = reports()[-1]
+    assert 12 < float(rate) < 25 and int(window) == 20, hz.log()
 
 
 def test_bag_info_summarises_the_bag_in_ros2_bag_infos_form(recordings):
@@ -114,7 +115,8 @@ def test_run_starts_a_node_that_stops_on_ctrl_c(bringup_logs):
     node = ros2_process('run', 'push_sim', 'sim', '--ros-args', '-r', '__node:=sim_via_ros2_run',
                         '-p', 'image_size:=64', '-p', 'publish_rate:=0.0',
                         log_dir=bringup_logs)
-    node.wait_for_log('sim node up', timeout=60)
+    node.wait_until_up(endpoints=Endpoints('sim_via_ros2_run', services=['/sim/reset'],
+                                           action_servers=['/execute_push']))
     assert node.interrupt() == 0, node.log()
 
 

@@ -38,8 +38,8 @@ def test_ros2_run_planner_and_topic_echo_pcom(tmp_path):
     planner = shell('ros2 run push_planner planner')
     echo = None
     try:
-        for node, ready in ((sim, 'sim node up'), (perception, 'perception node up'), (ppe, 'PPE node up')):
-            node.wait_for_log(ready, 60)
+        for node in (sim, perception, ppe):
+            node.wait_until_up()
         echo = shell('ros2 topic echo /pcom --once')
         output, _ = echo.communicate(timeout=60)
         assert echo.returncode == 0, output

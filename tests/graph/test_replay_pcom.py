@@ -15,9 +15,11 @@ from geometry_msgs.msg import PointStamped
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
+from push_msgs.msg import Episode
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
 from ros_helpers import NodeProcess, flushed, spin_until, subscribed  # noqa: E402
-from sim_client import SimClient  # noqa: E402
+from sim_client import LATCHED, SimClient  # noqa: E402
 
 PUSHES = [((-0.10, 0.012), (-0.07, 0.012)), ((-0.095, -0.01), (-0.065, -0.005)),
           ((-0.09, 0.02), (-0.06, 0.015)), ((0.0, -0.09), (0.005, -0.06))]
@@ -47,15 +49,16 @@ def recorded_run(tmp_path_factory):
     nodes = [NodeProcess('push_sim', 'sim', params={'publish_rate': 0.0}, log_dir=logs),
              NodeProcess('push_perception', 'perception', log_dir=logs),
              NodeProcess('push_planner', 'ppe', log_dir=logs)]
-    for node, ready in zip(nodes, ('sim node up', 'perception node up', 'PPE node up')):
-        node.wait_for_log(ready, 60)
+    for node in nodes:
+        node.wait_until_up()
     recorder_log = logs / 'recorder.log'
     recorder = subprocess.Popen([sys.executable, '-m', 'push_bringup.recorder', '-a', '-o', str(bag),
                                  '--node-name', 'replay_recorder', '--flush-period', '0.2'],
                                 stdout=open(recorder_log, 'w'), stderr=subprocess.STDOUT)
     client = SimClient('replay_test_client')
-    pcoms = []
+    pcoms, episodes = [], []
     client.node.create_subscription(PointStamped, '/pcom', pcoms.append, 20)
+    client.node.create_subscription(Episode, '/sim/episode', episodes.append, LATCHED)
     assert client.wait_ready()
     # Discovery between processes can take seconds: wait until the graph shows the
     # recorder subscribed to every topic the replay needs (volatile ones published
@@ -67,11 +70,22 @@ def recorded_run(tmp_path_factory):
     # matched is lost to it: that push would never get its /pcom).
     ppe_inputs = ['/sim/episode', '/perception/observation', '/perception/contact', '/push/executed']
     assert spin_until(client.node, subscribed(client.node, ppe_inputs, 'ppe'), 30), nodes[2].log()
-    assert client.reset(shape='object6', x=0.0, y=0.0, yaw=0.3, pcom_x=0.008, pcom_y=-0.004).success
+    reset = client.reset(shape='object6', x=0.0, y=0.0, yaw=0.3, pcom_x=0.008, pcom_y=-0.004)
+    assert reset.success
+    # The events: the /pcom of the reset's image (stamped as its /sim/episode), then of
+    # each push's post-push image (its settled stamp). Counting /pcom messages instead
+    # let a late start /pcom stand in for the first push's, and the last push's /pcom
+    # could then miss the recording.
+    def wait_for_pcom_at(stamp):
+        assert spin_until(client.node, lambda: stamp in {stamp_of(m) for m in pcoms}, 20), \
+            f'no /pcom at {stamp}; {nodes[2].log()}'
+    assert spin_until(client.node, lambda: any(e.id == reset.episode for e in episodes), 20)
+    wait_for_pcom_at(stamp_of(next(e for e in episodes if e.id == reset.episode)))
     for start, end in PUSHES:
-        before = len(pcoms)
-        assert client.push(start, end).success
-        assert spin_until(client.node, lambda: len(pcoms) > before, 20), nodes[2].log()
+        result = client.push(start, end)
+        assert result.success
+        wait_for_pcom_at((result.settled_stamp.sec, result.settled_stamp.nanosec))
+
     # Stop the recorder once its flushed file holds every /pcom the client saw.
     seen = {stamp_of(m) for m in pcoms}
     assert spin_until(client.node, lambda: seen <= {stamp_of(m) for m in flushed(bag, '/pcom', PointStamped)}, 30), recorder_log.read_text()
@@ -88,7 +102,7 @@ def test_replay_through_a_fresh_ppe_reproduces_pcom(recorded_run):
     expected = recorded_pcom(bag)
     assert len(expected) >= len(PUSHES) + 1, 'the run must have recorded /pcom for the start and every push'
     ppe = NodeProcess('push_planner', 'ppe', log_dir=logs)
-    ppe.wait_for_log('PPE node up', 60)
+    ppe.wait_until_up()
     context = rclpy.Context()
     rclpy.init(context=context)
     node = rclpy.create_node('replay_listener', context=context)

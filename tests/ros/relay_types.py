@@ -22,7 +22,6 @@ def main():
         node.create_subscription(
             msg_type, f'/roundtrip/in/{suffix}',
             lambda msg, s=suffix: publishers[s].publish(msg), qos)
-    node.get_logger().info('relay ready')
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):

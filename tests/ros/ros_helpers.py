@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 
 import rclpy
+from rclpy.action import get_action_server_names_and_types_by_node
 from rclpy.executors import SingleThreadedExecutor
 
 from push_bringup.executables import find_executable
@@ -34,15 +35,15 @@ class NodeProcess:
             self._log.flush()
         return self.log_path.read_text()
 
-    def wait_for_log(self, text, timeout=20.0):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if text in self.log():
-                return True
-            if self.process.poll() is not None:
-                break
-            time.sleep(0.05)
-        raise AssertionError(f'{self.name} did not log {text!r} in {timeout} s; log:\n{self.log()}')
+    def wait_until_up(self, timeout=60.0, endpoints=None):
+        """Wait until the graph shows this node with the endpoints it creates last in its
+        constructor (`endpoints`, by default UP_WHEN's for this executable): a discovery
+        event, not its log line. Fails with the log if the process exits first or the
+        endpoints never appear."""
+        up = endpoints or UP_WHEN[self.name]
+        if not wait_for_endpoints(up, timeout, alive=lambda: self.process.poll() is None):
+            state = 'exited' if self.process.poll() is not None else f'not up in {timeout} s'
+            raise AssertionError(f'{self.name} {state} (the graph shows no {up}); log:\n{self.log()}')
 
     def interrupt(self, timeout=10.0):
         """Send SIGINT (Ctrl-C) and return the exit code; a process still running after
@@ -62,6 +63,64 @@ class NodeProcess:
             self.process.kill()
             self.process.wait()
         self._log.close()
+
+
+class Endpoints:
+    """A node's name and some of its endpoints, as the graph shows them once discovered."""
+
+    def __init__(self, node, publishers=(), subscriptions=(), services=(), action_servers=()):
+        self.node, self.publishers, self.subscriptions = node, set(publishers), set(subscriptions)
+        self.services, self.action_servers = set(services), set(action_servers)
+
+    def seen_by(self, probe):
+        namespace = '/'
+        if (self.node, namespace) not in probe.get_node_names_and_namespaces():
+            return False
+        try:
+            shown = (
+                (self.publishers, probe.get_publisher_names_and_types_by_node(self.node, namespace)),
+                (self.subscriptions, probe.get_subscriber_names_and_types_by_node(self.node, namespace)),
+                (self.services, probe.get_service_names_and_types_by_node(self.node, namespace)),
+                (self.action_servers, get_action_server_names_and_types_by_node(probe, self.node, namespace)))
+        except Exception:   # the node left the graph between the two queries
+            return False
+        return all(wanted <= {name for name, _ in names} for wanted, names in shown)
+
+    def __str__(self):
+        parts = [f'{kind} {sorted(names)}' for kind, names in (
+            ('publishers', self.publishers), ('subscriptions', self.subscriptions),
+            ('services', self.services), ('action servers', self.action_servers)) if names]
+        return f'/{self.node} with ' + ', '.join(parts)
+
+
+# What says each node executable is up: every node creates these at the end of its
+# constructor (the planner after loading its models), so once they are discovered the
+# node has finished starting and serves.
+UP_WHEN = {
+    'push_sim/sim': Endpoints('sim', publishers=['/push/executed', '/sim/episode'], services=['/sim/reset'],
+                              action_servers=['/execute_push']),
+    'push_perception/perception': Endpoints(
+        'perception', publishers=['/perception/observation', '/perception/contact'],
+        subscriptions=['/sim/episode', '/camera/image_raw', '/push/executed']),
+    'push_planner/ppe': Endpoints(
+        'ppe', publishers=['/pcom'],
+        subscriptions=['/sim/episode', '/perception/observation', '/perception/contact', '/push/executed']),
+    'push_planner/planner': Endpoints('planner', publishers=['/planner/markers'], action_servers=['/push_to_pose']),
+}
+
+
+def wait_for_endpoints(endpoints, timeout, alive=lambda: True):
+    """Watch the graph from a probe node of our own until `endpoints` appear (True), the
+    timeout passes or alive() turns false (False)."""
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    probe = rclpy.create_node(f'graph_probe_{os.getpid()}', context=context)
+    try:
+        spin_until(probe, lambda: endpoints.seen_by(probe) or not alive(), timeout)
+        return endpoints.seen_by(probe) and alive()
+    finally:
+        probe.destroy_node()
+        rclpy.shutdown(context=context)
 
 
 def python_process(script, *args, log_dir=None):

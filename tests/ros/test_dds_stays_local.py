@@ -7,7 +7,6 @@ messages: some must be seen on `lo` (so the sniffer works) and none anywhere els
 import socket
 import struct
 import threading
-import time
 from pathlib import Path
 
 import pytest
@@ -20,22 +19,43 @@ ETH_P_ALL = 0x0003
 
 
 def _rtps_payload(frame):
-    """True if an Ethernet frame carries a UDP datagram whose payload starts with RTPS."""
+    """The RTPS message an Ethernet frame carries in a UDP datagram, or None."""
     if len(frame) < 14:
-        return False
+        return None
     ethertype = struct.unpack('!H', frame[12:14])[0]
     if ethertype == 0x0800:
         ihl = (frame[14] & 0x0F) * 4
         if frame[14 + 9] != 17:
-            return False
+            return None
         udp = 14 + ihl
     elif ethertype == 0x86DD:
         if frame[14 + 6] != 17:
-            return False
+            return None
         udp = 14 + 40
     else:
-        return False
-    return frame[udp + 8:udp + 12] == b'RTPS'
+        return None
+    payload = frame[udp + 8:]
+    return payload if payload[:4] == b'RTPS' else None
+
+
+SPDP_WRITER = bytes.fromhex('000100c2')     # ENTITYID_SPDP_BUILTIN_PARTICIPANT_WRITER
+DATA = 0x15
+
+
+def participant_announcement(message):
+    """The GUID prefix of the participant if an RTPS message carries its SPDP
+    announcement (a DATA submessage from the builtin participant writer), else None."""
+    offset = 20                         # 'RTPS', version, vendor id, GUID prefix (12 bytes)
+    while offset + 4 <= len(message):
+        kind, flags = message[offset], message[offset + 1]
+        length = int.from_bytes(message[offset + 2:offset + 4], 'little' if flags & 1 else 'big')
+        body = message[offset + 4:]
+        if kind == DATA and body[8:12] == SPDP_WRITER:      # extra flags, inline QoS offset, reader id, writer id
+            return message[8:20]
+        if length == 0:                 # the last submessage runs to the end
+            break
+        offset += 4 + length
+    return None
 
 
 class RtpsSniffer(threading.Thread):
@@ -45,6 +65,7 @@ class RtpsSniffer(threading.Thread):
         self.sock = socket.socket(socket.AF_PACKET, socket.SOCK_RAW, socket.htons(ETH_P_ALL))
         self.sock.settimeout(0.2)
         self.counts = {}
+        self.announcements = []         # GUID prefixes of SPDP announcements, in order seen
         self.running = True
 
     def run(self):
@@ -53,8 +74,12 @@ class RtpsSniffer(threading.Thread):
                 frame, address = self.sock.recvfrom(65535)
             except socket.timeout:
                 continue
-            if _rtps_payload(frame):
+            message = _rtps_payload(frame)
+            if message is not None:
                 self.counts[address[0]] = self.counts.get(address[0], 0) + 1
+                participant = participant_announcement(message)
+                if participant is not None:
+                    self.announcements.append(participant)
 
     def stop(self):
         self.running = False
@@ -82,7 +107,13 @@ def test_no_rtps_packet_leaves_loopback(sniffer, tmp_path):
     node.create_subscription(String, '/dds_locality', heard.append, 10)
     try:
         assert spin_until(node, lambda: len(heard) >= 5, 30), talker.log()
-        time.sleep(1.0)  # let periodic discovery traffic flow as well
+        # Periodic discovery traffic too: wait for a participant announcement (SPDP, every
+        # few seconds) of both participants after they matched; that is the traffic a
+        # wrong setting would multicast on the network interface.
+        matched = len(sniffer.announcements)
+        assert spin_until(node, lambda: len(set(sniffer.announcements[matched:])) >= 2, 30), \
+            f'{len(set(sniffer.announcements))} participants announced, none twice'
+
     finally:
         node.destroy_node()
         rclpy.shutdown(context=context)

@@ -7,17 +7,12 @@ import pytest
 from push_bringup.executables import ExecutableNotFound, find_executable, package_prefix
 from ros_helpers import NodeProcess
 
-# (package, executable, what the node logs once it is up)
-NODES = [
-    ('push_sim', 'sim', 'sim node up'),
-    ('push_perception', 'perception', 'perception node up'),
-    ('push_planner', 'planner', 'planner node up'),
-    ('push_planner', 'ppe', 'PPE node up'),
-]
+NODES = [('push_sim', 'sim'), ('push_perception', 'perception'), ('push_planner', 'planner'),
+         ('push_planner', 'ppe')]
 
 
-@pytest.mark.parametrize('package,executable,_', NODES)
-def test_found_as_ros2_run_finds_it(package, executable, _):
+@pytest.mark.parametrize('package,executable', NODES)
+def test_found_as_ros2_run_finds_it(package, executable):
     prefix = package_prefix(package)
     assert (prefix / 'share/ament_index/resource_index/packages' / package).is_file()
     assert (prefix / 'share' / package / 'package.xml').is_file()
@@ -33,10 +28,10 @@ def test_unknown_package_and_executable_are_named_in_the_error():
         find_executable('push_sim', 'nope')
 
 
-@pytest.mark.parametrize('package,executable,ready', NODES)
-def test_starts_and_exits_0_on_sigint(tmp_path, package, executable, ready):
+@pytest.mark.parametrize('package,executable', NODES)
+def test_starts_and_exits_0_on_sigint(tmp_path, package, executable):
     node = NodeProcess(package, executable, log_dir=tmp_path)
-    node.wait_for_log(ready, timeout=60)
+    node.wait_until_up()
     assert node.interrupt() == 0, node.log()
 
 
@@ -55,7 +50,7 @@ def test_a_node_started_with_sigint_ignored_still_stops_on_sigint_and_sigterm(tm
     import signal
     import subprocess
     node = NodeProcess('push_sim', 'sim', params={'publish_rate': 0.0}, log_dir=tmp_path, preexec_fn=ignoring_sigint)
-    node.wait_for_log('sim node up', timeout=60)
+    node.wait_until_up()
     with open(f'/proc/{node.process.pid}/status') as status:
         ignored = int(next(line for line in status if line.startswith('SigIgn:')).split()[1], 16)
     assert not ignored & (1 << (signal.SIGINT - 1)), 'the node must handle SIGINT itself'
@@ -88,3 +83,18 @@ def test_a_bare_node_remap_renames_only_the_planner_node(tmp_path):
         probe.destroy_node()
         rclpy.shutdown(context=context)
         assert node.interrupt() == 0, node.log()
+
+
+@pytest.mark.parametrize('argument,message', [
+    ('planner.push_length:=0.5', 'planner.push_length'),
+    ('planner.proposal:=random', "planner.proposal: 'random', expected one of ['cap', 'uniform']"),
+    ('planner.sample_rounds:=1.5', 'planner.sample_rounds'),
+])
+def test_the_planner_refuses_a_bad_tuned_constant_at_start_naming_it(tmp_path, argument, message):
+    node = NodeProcess('push_planner', 'planner', args=['--ros-args', '-p', argument], log_dir=tmp_path)
+    try:
+        assert node.process.wait(60) == 2, node.log()
+    finally:
+        node.close()
+    assert '[ERROR] bad parameter: ' in node.log() and message in node.log(), node.log()
+    assert 'Traceback' not in node.log(), node.log()

@@ -7,7 +7,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, DurabilityPolicy
 
 from interface_types import fill_message, push_msgs_types, type_name
 from relay_types import topic_suffix
-from ros_helpers import python_process, spin_until
+from ros_helpers import Endpoints, python_process, spin_until
 
 TYPES = push_msgs_types()
 
@@ -24,7 +24,7 @@ def test_push_msgs_defines_the_interfaces_the_graph_needs():
 def relay(tmp_path_factory):
     proc = python_process(Path(__file__).with_name('relay_types.py'),
                           log_dir=tmp_path_factory.mktemp('relay'))
-    proc.wait_for_log('relay ready', timeout=30)
+    proc.wait_until_up(30, Endpoints('type_relay', subscriptions=[f'/roundtrip/in/{topic_suffix(t)}' for t in TYPES]))
     yield proc
     assert proc.interrupt() == 0, proc.log()
 

@@ -47,7 +47,7 @@ def image_message(array, encoding='rgb8', stamp_ns=1):
 @pytest.fixture(scope='module')
 def perception(tmp_path_factory):
     node = NodeProcess('push_perception', 'perception', log_dir=tmp_path_factory.mktemp('perception_bad'))
-    node.wait_for_log('perception node up', 60)
+    node.wait_until_up()
     context = rclpy.Context()
     rclpy.init(context=context)
     client = rclpy.create_node('fake_camera', context=context)

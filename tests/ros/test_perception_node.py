@@ -16,8 +16,8 @@ def graph(tmp_path_factory):
     logs = tmp_path_factory.mktemp('perception')
     sim = NodeProcess('push_sim', 'sim', params={'publish_rate': 0.0}, log_dir=logs)
     perception = NodeProcess('push_perception', 'perception', log_dir=logs)
-    sim.wait_for_log('sim node up', 60)
-    perception.wait_for_log('perception node up', 60)
+    sim.wait_until_up()
+    perception.wait_until_up()
     client = SimClient('perception_test_client')
     observations, contacts = [], []
     # Transient local, as perception offers it: observations published before this

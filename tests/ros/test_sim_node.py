@@ -12,7 +12,7 @@ from sim_client import SimClient
 def sim(tmp_path_factory):
     node = NodeProcess('push_sim', 'sim', params={'image_size': 160, 'publish_rate': 5.0},
                        log_dir=tmp_path_factory.mktemp('sim'))
-    node.wait_for_log('sim node up', timeout=60)
+    node.wait_until_up()
     client = SimClient()
     assert client.wait_ready(), node.log()
     yield node, client

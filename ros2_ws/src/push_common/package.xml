@@ -3,11 +3,12 @@
 <package format="3">
   <name>push_common</name>
   <version>0.1.0</version>
-  <description>What the node processes share: how a node runs and stops on SIGINT/SIGTERM.</description>
+  <description>What the packages share: the physical workspace's constants, configuration dataclasses as ROS parameters, how a node runs and stops on SIGINT/SIGTERM.</description>
   <maintainer email="maintainers@push-unknown-objects.invalid">push maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

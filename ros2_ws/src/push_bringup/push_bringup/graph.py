@@ -2,9 +2,16 @@
 
 One definition read by both ways of bringing the graph up: the launch file
 (launch/push_graph.launch.py, full ROS 2 installs) and `push_bringup.launcher` (the wheel
-install, which has no `launch`). Keep them in step by changing only this.
+install, which has no `launch`). Keep them in step by changing only this. The
+parameters come from one parameter file, config/graph.yaml (or a user's, `config=`),
+then from the caller's overrides.
 """
 from dataclasses import dataclass, field
+from pathlib import Path
+
+from push_common.dataclass_parameters import load_parameter_file
+
+NODE_NAMES = ('sim', 'perception', 'ppe', 'planner')
 
 
 @dataclass(frozen=True)
@@ -15,11 +22,31 @@ class NodeSpec:
     parameters: dict = field(default_factory=dict)
 
 
-def graph_nodes(sim_parameters=None, planner_parameters=None, ppe_parameters=None, perception_parameters=None):
-    """The four nodes of the graph; each argument adds or overrides that node's parameters."""
+def default_config_path() -> Path:
+    """The installed config/graph.yaml of push_bringup."""
+    from push_bringup.executables import package_prefix
+    return package_prefix('push_bringup') / 'share' / 'push_bringup' / 'config' / 'graph.yaml'
+
+
+def load_graph_config(path=None) -> dict:
+    """{node name: {parameter: value}} from a ROS 2 parameter file of the graph
+    (default: the shipped config/graph.yaml); ValueError naming what is wrong."""
+    return load_parameter_file(path or default_config_path(), NODE_NAMES)
+
+
+def graph_nodes(sim_parameters=None, planner_parameters=None, ppe_parameters=None, perception_parameters=None,
+                config=None):
+    """The four nodes of the graph, with the parameters of the configuration file
+    `config` (default: the shipped one); each *_parameters argument adds or overrides."""
+    from_file = load_graph_config(config)
+    overrides = dict(sim=sim_parameters, perception=perception_parameters, ppe=ppe_parameters,
+                     planner=planner_parameters)
+
+    def parameters(name):
+        return {**from_file.get(name, {}), **(overrides[name] or {})}
     return [
-        NodeSpec('push_sim', 'sim', 'sim', {'publish_rate': 2.0, **(sim_parameters or {})}),
-        NodeSpec('push_perception', 'perception', 'perception', dict(perception_parameters or {})),
-        NodeSpec('push_planner', 'ppe', 'ppe', dict(ppe_parameters or {})),
-        NodeSpec('push_planner', 'planner', 'planner', dict(planner_parameters or {})),
+        NodeSpec('push_sim', 'sim', 'sim', parameters('sim')),
+        NodeSpec('push_perception', 'perception', 'perception', parameters('perception')),
+        NodeSpec('push_planner', 'ppe', 'ppe', parameters('ppe')),
+        NodeSpec('push_planner', 'planner', 'planner', parameters('planner')),
     ]

@@ -5,7 +5,7 @@ Starts each node of push_bringup.graph as its own process, found by the rules of
 with the node's name; on Ctrl-C (or SIGTERM) stops them all with SIGINT, then SIGTERM,
 then SIGKILL, waiting a bounded time at each step.
 
-    python -m push_bringup.launcher [--param node.name:=value ...]
+    python -m push_bringup.launcher [--config FILE] [--param node.name:=value ...]
 """
 import argparse
 import os
@@ -127,15 +127,20 @@ def parse_overrides(items):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--config', default=None, metavar='FILE',
+                        help='a ROS 2 parameter file for the graph (default: push_bringup\'s config/graph.yaml)')
     parser.add_argument('--param', action='append', default=[], metavar='NODE.NAME:=VALUE',
-                        help='override a node parameter (repeatable)')
+                        help='override a node parameter (repeatable; wins over --config)')
     args = parser.parse_args(argv)
     try:
         overrides = parse_overrides(args.param)
     except ValueError as error:
         parser.error(str(error))
-    nodes = graph_nodes(overrides.get('sim'), overrides.get('planner'), overrides.get('ppe'),
-                        overrides.get('perception'))
+    try:
+        nodes = graph_nodes(overrides.get('sim'), overrides.get('planner'), overrides.get('ppe'),
+                            overrides.get('perception'), config=args.config)
+    except ValueError as error:
+        parser.error(f'--config: {error}')
     unknown = set(overrides) - {n.name for n in nodes}
     if unknown:
         parser.error(f'--param: unknown node(s) {sorted(unknown)}; nodes are {[n.name for n in nodes]}')

@@ -28,7 +28,9 @@ from push_bringup.commander import PushCommander, pose_goal
 from push_bringup.graph import graph_nodes
 from push_bringup.launcher import Launcher
 from push_msgs.action import PushToPose
-from push_perception.messages import camera_from_messages
+from push_msgs.msg import ExecutedPush
+from push_perception.camera import DEFAULT_PLANE_Z
+from push_perception.messages import camera_from_messages, stamp_key
 from push_planner.episode import Mode
 from push_planner.evaluation.trials import TEST_SEEDS, make_trial
 from push_sim import scenes, shapes
@@ -43,13 +45,16 @@ STAGES = {PushToPose.Feedback.STAGE_GREEDY: 'greedy', PushToPose.Feedback.STAGE_
 
 class JobClient(PushCommander):
     """The job's commander, with what it needs for the picture: images, ground-truth
-    poses and the camera model."""
+    poses, executed pushes and the camera model."""
 
     def __init__(self):
         super().__init__('main_job')
         self.images = {}
         self.poses = []
+        self.executed = []      # settled stamps of the executed pushes
         self.camera_messages = {}
+        self.node.create_subscription(ExecutedPush, '/push/executed',
+                                      lambda m: self.executed.append(stamp_key(m.header.stamp)), 50)
         self.node.create_subscription(Image, '/camera/image_raw', self.on_image, 10)
         self.node.create_subscription(PoseStamped, '/sim/object_pose', self.poses.append, 10)
         self.node.create_subscription(CameraInfo, '/camera/camera_info',
@@ -58,8 +63,8 @@ class JobClient(PushCommander):
                                       lambda m: self.camera_messages.update(pose=m), LATCHED)
 
     def on_image(self, msg):
-        key = (msg.header.stamp.sec, msg.header.stamp.nanosec)
-        self.images[key] = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.width, 3).copy()
+        image = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.width, 3)
+        self.images[stamp_key(msg.header.stamp)] = image.copy()
 
 
 def yaw_of(pose_msg):
@@ -67,7 +72,7 @@ def yaw_of(pose_msg):
     return 2.0 * math.atan2(q.z, q.w)
 
 
-def episode_picture(frames, camera, target_polygon, path, columns=8, plane_z=0.02):
+def episode_picture(frames, camera, target_polygon, path, columns=8, plane_z=DEFAULT_PLANE_Z):
     """A grid of the frames (start, then after each push) with the target outline."""
     outline = np.round(camera.table_to_pixel(target_polygon, plane_z)).astype(np.int32)
     tiles = []
@@ -134,7 +139,16 @@ def run_job(args):
 
         # Bounded: a planner that dies mid-goal is noticed when it leaves the graph.
         result = client.push_to_pose(goal, feedback=on_feedback, timeout=args.timeout + 600)
-        client.spin_until(lambda: False, 0.5)   # the last image and pose
+        # The picture and the ground-truth check need the scene after the last push: wait
+        # (bounded) for its /push/executed, its image and a pose at least as new.
+        pushes = result.stage1_steps + result.stage2_steps
+
+        def final_scene_received():
+            executed = [key for key in client.executed if key >= first_stamp]
+            last = max(executed, default=first_stamp)
+            return (len(executed) >= pushes and last in client.images and client.poses
+                    and stamp_key(client.poses[-1].header.stamp) >= last)
+        client.spin_until(final_scene_received, 10)
         gt = client.poses[-1]
         position_error = math.hypot(gt.pose.position.x - trial.target_xy[0], gt.pose.position.y - trial.target_xy[1])
         orientation_error = abs(math.remainder(yaw_of(gt) - start_yaw - math.pi, 2 * math.pi))

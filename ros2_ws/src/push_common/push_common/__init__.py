@@ -1,1 +1,3 @@
-"""What every node process of the project shares: how it runs and stops (`node_main`)."""
+"""What every package of the project shares: the physical set-up (`workspace`), configuration
+dataclasses as ROS parameters and parameter files (`dataclass_parameters`), how a node
+process runs and stops (`node_main`)."""

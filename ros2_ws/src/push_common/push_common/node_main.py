@@ -13,7 +13,10 @@ our own signal handlers, not rclpy's:
   the tests stop nodes with SIGINT and expect exit code 0.
 """
 import signal
+import sys
 import threading
+
+from push_common.dataclass_parameters import ParameterError
 
 POLL_PERIOD = 0.1   # [s] longest wait of the spin loop: how late a stop signal is seen
 
@@ -33,7 +36,11 @@ def run_node(make_node, args=None, make_executor=None):
     node = None
     executor = (make_executor or SingleThreadedExecutor)()
     try:
-        node = make_node()
+        try:
+            node = make_node()
+        except ParameterError as error:     # a user's mistake: say which, no traceback
+            print(f'[ERROR] bad parameter: {error}', file=sys.stderr, flush=True)
+            raise SystemExit(2)
         executor.add_node(node)
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=POLL_PERIOD)

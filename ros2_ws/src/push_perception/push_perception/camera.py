@@ -18,8 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Height of the top face of an object of the default thickness (docs/contracts.md).
-DEFAULT_PLANE_Z = 0.02
+from push_common.workspace import OBJECT_THICKNESS
+
+#: Height of the objects' top face, the plane pixels are mapped to (docs/contracts.md).
+DEFAULT_PLANE_Z = OBJECT_THICKNESS
 
 
 def quaternion_to_matrix(quaternion_xyzw) -> np.ndarray:

@@ -13,10 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from push_common.workspace import PUSHER_RADIUS
+
 from .geometry import closest_points_on_segments, points_in_polygon, polygon_edges, signed_area
 
-#: Default pusher radius (docs/contracts.md), metres.
-PUSHER_RADIUS = 0.005
 #: Tolerance (metres) so a contact exactly at the start or grazing an edge end counts.
 _EPS = 1e-12
 

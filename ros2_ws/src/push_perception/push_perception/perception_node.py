@@ -26,6 +26,7 @@ from sensor_msgs.msg import Image
 
 from push_common.node_main import run_node
 from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectObservation
+from push_perception.camera import DEFAULT_PLANE_Z
 from push_perception.camera_listener import CameraListener
 from push_perception.messages import mask_to_image_fields, stamp_key
 from push_perception.contacts import PUSHER_RADIUS, contact_features
@@ -60,7 +61,7 @@ class PerceptionNode(Node):
 
     def __init__(self):
         super().__init__('perception')
-        self.declare_parameter('plane_height', 0.02, ParameterDescriptor(
+        self.declare_parameter('plane_height', DEFAULT_PLANE_Z, ParameterDescriptor(
             description='[m] height above the table of the object top face the mask is projected to'))
         self.declare_parameter('max_step_rotation_deg', 90.0, ParameterDescriptor(
             description='[deg] largest rotation between two images the tracker resolves'))

@@ -15,6 +15,7 @@ from typing import Callable, Optional
 import numpy as np
 import torch
 
+from push_common.workspace import TABLE_HALF_SIZE
 from push_perception.geometry import wrap_angle
 from push_planner.planner import PUSH_LENGTH_ROUNDING, Configuration, Decision, Stage2, TwoStagePlanner
 
@@ -47,7 +48,7 @@ class Goal:
     num_samples: int = 50
     configuration: Configuration = Configuration.PROPOSED
 
-    def validate(self, table_half_size=0.3):
+    def validate(self, table_half_size=TABLE_HALF_SIZE):
         """Raise ValueError naming the first bad field and its allowed range."""
         if len(self.target_xy) != 2:
             raise ValueError(f'target_position: {self.target_xy!r}, expected two numbers (x, y) in m')
@@ -105,13 +106,6 @@ class EpisodeAborted(RuntimeError):
 
 class PushRejected(EpisodeAborted):
     """The executor refused a push and nothing moved (e.g. its start touches the object)."""
-
-
-# A refused push is retried with its start moved back along the push by this much, at
-# most this often: the perceived contour cuts acute corners by a few millimetres, so a
-# start that clears the perceived outline can still touch the true one.
-BACK_OFF = 0.004
-MAX_BACK_OFFS = 6
 
 
 class Environment:
@@ -172,18 +166,19 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
         nonlocal observation
         start, end = np.asarray(decision.start, dtype=float), np.asarray(decision.end, dtype=float)
         direction = (end - start) / max(float(np.linalg.norm(end - start)), 1e-9)
-        for attempt in range(MAX_BACK_OFFS + 1):
+        back_off, max_back_offs = planner.config.refused_push_back_off, planner.config.refused_push_retries
+        for attempt in range(max_back_offs + 1):
             try:
                 observation = environment.execute(start, end)
                 break
             except PushRejected:
-                backed_off = start - direction * BACK_OFF
-                if attempt == MAX_BACK_OFFS or not planner.within_reach([backed_off]):
+                backed_off = start - direction * back_off
+                if attempt == max_back_offs or not planner.within_reach([backed_off]):
                     raise
                 start = backed_off
                 # A push already as long as the executor takes moves back whole.
                 if float(np.linalg.norm(end - start)) > planner.config.max_push_length - PUSH_LENGTH_ROUNDING:
-                    end = end - direction * BACK_OFF
+                    end = end - direction * back_off
         decision.start, decision.end = start, end
         counts[stage] += 1
         position, orientation = errors(observation, target_xy, target_yaw, goal.mode)

@@ -15,10 +15,13 @@ import dataclasses
 import enum
 import math
 import time
+import typing
 
 import numpy as np
 import torch
 
+from push_common import workspace
+from push_common.dataclass_parameters import config_from_file
 from push_perception.contacts import ContactFeatures, contact_features
 from push_perception.crops import transform_mask
 from push_perception.geometry import closest_points_on_segments, points_in_polygon, polygon_edges, wrap_angle
@@ -52,7 +55,7 @@ class Configuration(enum.IntEnum):
 
 @dataclasses.dataclass(frozen=True)
 class PlannerConfig:
-    push_length: float = 0.025                      # m (paper: 2.5 cm)
+    push_length: float = workspace.PUSH_LENGTH      # m (paper: 2.5 cm)
     subgoal_translation: float = 0.025              # m per stage-2 step (paper)
     subgoal_rotation: float = math.radians(17)      # rad per stage-2 step (paper)
     stage1_switch_distance: float = 0.03            # m: stage 1 hands over within this
@@ -61,14 +64,14 @@ class PlannerConfig:
     # drifting 1.5 cm lose to one that turns 8 deg in place, so reorienting took too many
     # pushes; drift inside the 5 cm tolerance costs less (measured: see the README).
     score_translation_scale: float = 0.05
-    stage1_max_steps: int = 60
+    stage1_max_steps: int = 60                      # greedy pushes before stage 1 gives up
     stage1_edge_margin: float = 0.02                # m: stage 1 hands over this close to the edge
     # m between pusher and perceived contour at a greedy start: the perceived outline cuts
     # acute corners by up to ~8 mm (object7's tip), so the greedy push starts well clear
     # and travels stage1_travel after reaching the contour (its length is ours: the paper
     # fixes 2.5 cm for data and stage 2 only).
     stage1_gap: float = 0.012
-    stage1_travel: float = 0.02
+    stage1_travel: float = 0.02                     # m of a greedy push's travel after contact
     # m: a greedy push travels up to this far after contact while the target is further
     # away than that (shrunk to keep the object's expected centre on the table, capped by
     # max_push_length). None: stage1_travel for every push (before issue 10). Chosen on
@@ -79,12 +82,12 @@ class PlannerConfig:
     # m: the executor's longest push (push_sim WorldConfig.max_push_length, the
     # ExecutePush limit); a long greedy push is capped to it (the episode's back-offs of
     # a refused push then move its end back too).
-    max_push_length: float = 0.1
+    max_push_length: float = workspace.MAX_PUSH_LENGTH
     # Stage 2 stops once the PERCEIVED errors are this far inside the goal's tolerances:
     # perception's error (median 0.3 mm VCOM, 0.4 deg yaw; p90 1.3 deg) must not turn a
     # "reached" into a miss by ground truth.
     stop_margin_position: float = 0.005
-    stop_margin_orientation: float = math.radians(1.5)
+    stop_margin_orientation: float = math.radians(1.5)   # rad, as stop_margin_position
     # Add CAP's component means to the N samples (notes/mdn.md: for planning consider the
     # means too): C more candidates, the most likely pushes of each mode. Off by default:
     # the paper's N is exactly N candidates; with it on, a step scores N + C.
@@ -92,7 +95,7 @@ class PlannerConfig:
     # Stage 2's candidates and planner (the paper's: CAP, CAP + FDE); the others are the
     # evaluation's baselines.
     proposal: Proposal = Proposal.CAP
-    stage2: Stage2 = Stage2.CAP_FDE
+    stage2: Stage2 = Stage2.CAP_FDE                 # 'cap_fde' (the paper) or 'greedy' (baseline)
     # Rounds of num_samples CAP samples drawn before a step gives up on stage 2 and
     # falls back to a greedy push (all candidates can be unusable near the table edge).
     sample_rounds: int = 3
@@ -100,11 +103,11 @@ class PlannerConfig:
     # the perceived outline can be ~1 px (3.8 mm) off the true one at a corner, and the
     # executor refuses a start on the object.
     start_clearance: float = 0.003
-    pusher_radius: float = 0.005                    # m
-    table_half_size: float = 0.3                    # m
+    pusher_radius: float = workspace.PUSHER_RADIUS      # m of the pusher disc (push_common.workspace)
+    table_half_size: float = workspace.TABLE_HALF_SIZE  # m: the table spans +/- this (push_common.workspace)
     # m: pushes may start and end this far past the table edge (as the sim allows), to
     # turn an object that overhangs it.
-    pusher_reach_beyond_table: float = 0.03
+    pusher_reach_beyond_table: float = workspace.PUSHER_REACH_BEYOND_TABLE
     # m: no push is chosen that is expected (stage 1: straight along the push; stage 2:
     # by FDE) to take the object's centre closer than this to the table edge; past the
     # edge the object falls off.
@@ -117,11 +120,44 @@ class PlannerConfig:
     # close to the object (not executable). Lines that miss the object stay misses.
     # Chosen on the dev split (docs/evaluation.md): 4 mm against as drawn, 2 and 8 mm.
     candidate_gap: float | None = 0.004
+    # m: a push the executor refuses (its start touches the object) is retried with its
+    # start moved back along the push by this much, at most refused_push_retries times:
+    # the perceived contour cuts acute corners by a few millimetres, so a start that
+    # clears the perceived outline can still touch the true one.
+    refused_push_back_off: float = 0.004
+    refused_push_retries: int = 6                   # see refused_push_back_off
+
+    # (low, high) of each number a user may set (a ROS parameter's range too).
+    RANGES: typing.ClassVar[dict] = dict(
+        push_length=(0.005, 0.1), subgoal_translation=(0.001, 0.2), subgoal_rotation=(0.01, math.pi),
+        stage1_switch_distance=(0.0, 0.3), score_translation_scale=(1e-3, 1.0), stage1_max_steps=(1, 1000),
+        stage1_edge_margin=(0.0, 0.2), stage1_gap=(0.0, 0.05), stage1_travel=(0.001, 0.1),
+        stage1_max_travel=(0.001, 0.2), max_push_length=(0.01, 1.0), stop_margin_position=(0.0, 0.05),
+        stop_margin_orientation=(0.0, 0.5), sample_rounds=(1, 100), start_clearance=(0.0, 0.02),
+        pusher_radius=(0.001, 0.05), table_half_size=(0.05, 5.0), pusher_reach_beyond_table=(0.0, 0.5),
+        expected_edge_margin=(0.0, 0.2), candidate_gap=(0.0, 0.05), refused_push_back_off=(0.0, 0.05),
+        refused_push_retries=(0, 50))
 
     def __post_init__(self):
         # Accept the enums' values ('uniform', 'greedy') as well as their members.
         object.__setattr__(self, 'proposal', Proposal(self.proposal))
         object.__setattr__(self, 'stage2', Stage2(self.stage2))
+
+    def validate(self):
+        """Raise ValueError naming the first field outside its range (RANGES)."""
+        for name, (low, high) in self.RANGES.items():
+            value = getattr(self, name)
+            if value is None:
+                continue
+            if not (isinstance(value, (int, float)) and low <= value <= high):
+                raise ValueError(f'{name}: {value!r}, expected a number in [{low:g}, {high:g}]')
+        return self
+
+
+def planner_config_from_file(path) -> PlannerConfig:
+    """PlannerConfig from the planner node's planner.* parameters in a graph parameter
+    file (push_bringup's config/graph.yaml form); ValueError naming a bad one."""
+    return config_from_file(PlannerConfig, path, node='planner', prefix='planner')
 
 
 @dataclasses.dataclass

@@ -25,6 +25,7 @@ from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from visualization_msgs.msg import Marker, MarkerArray
 
+from push_common.dataclass_parameters import declare_config
 from push_common.node_main import run_node
 from push_msgs.action import PushToPose
 from push_perception.camera_listener import CameraListener
@@ -59,12 +60,14 @@ class PlannerNode(Node):
             description='[s] longest wait for /pcom of a post-push image'))
         self.declare_parameter('seed', 0, ParameterDescriptor(
             description='seed of CAP sampling; goal k of this node uses seed + k'))
+        # Every tuned constant of the planner, as read-only parameters planner.<field>.
+        self.config = declare_config(self, PlannerConfig, 'planner')
         self.bundle = load_bundle(self.get_parameter('weights_dir').value or None)
         self.plane_z = float(self.bundle.crop_config['plane_z'])
         self.camera = None
         self.planner = None
         self.goals_served = 0
-        self.table_half_size = PlannerConfig().table_half_size
+        self.table_half_size = self.config.table_half_size
         group = ReentrantCallbackGroup()
         self.camera_listener = CameraListener(self, self.on_camera, callback_group=group)
         self.marker_pub = self.create_publisher(MarkerArray, '/planner/markers', 10)
@@ -85,7 +88,7 @@ class PlannerNode(Node):
     # -------------------------------------------------------------- camera
     def on_camera(self, camera):
         self.camera = camera
-        self.planner = TwoStagePlanner(self.bundle, camera)
+        self.planner = TwoStagePlanner(self.bundle, camera, self.config)
 
     # --------------------------------------------------------------- goals
     def on_goal(self, goal):

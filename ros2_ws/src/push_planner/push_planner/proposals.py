@@ -10,10 +10,10 @@ import math
 
 import numpy as np
 
-PUSH_LENGTH = 0.025                  # m (paper: 2.5 cm)
+from push_common.workspace import PUSH_LENGTH, PUSHER_RADIUS
+
 APPROACH_ANGLE = math.radians(60)    # push direction within this of the inward normal
 GAP_RANGE = (0.001, 0.012)           # m between pusher disc and contour at the start
-PUSHER_RADIUS = 0.005                # m
 START_MARGIN = 0.002                 # m added to the gap, so a start never grazes the outline
 
 

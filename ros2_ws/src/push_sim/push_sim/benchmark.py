@@ -20,7 +20,7 @@ from tqdm import tqdm
 from .shapes import TRAINING_SHAPES
 from .world import PushWorld, WorldConfig
 
-PUSH_LENGTH = 0.025   # m, the paper's push length
+from push_common.workspace import PUSH_LENGTH
 APPROACH = 0.01       # m of free travel before the pusher meets the object
 
 

@@ -9,7 +9,8 @@ import numpy as np
 from shapely import constrained_delaunay_triangles
 from shapely.geometry import Polygon, box
 
-TABLE_HALF_SIZE = 0.3        # m
+from push_common.workspace import TABLE_HALF_SIZE
+
 POSITION_RANGE = 0.28        # m: paper §IV samples positions in [-0.28, 0.28]
 PCOM_BOX_FRACTION = 0.5      # paper §IV: PCOM within half the object's bounding box
 # m: a PCOM closer than this to the outline leaves the object balanced on an edge; Bullet

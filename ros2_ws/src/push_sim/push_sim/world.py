@@ -26,6 +26,8 @@ import pybullet as pb
 from pybullet_utils import bullet_client
 from shapely.geometry import Point, Polygon
 
+from push_common import workspace
+
 from . import shapes as shp
 
 PolygonLike = Union[str, np.ndarray, Sequence[Sequence[float]]]
@@ -49,22 +51,22 @@ class WorldConfig:
     # still see all of it (an object cut by the image border has no valid VCOM).
     # 184 px over 0.7 m keeps the pixel of 160 px over 0.6 m (3.8 mm).
     image_size: int = 184
-    table_size: float = 0.6            # m, square; x, y in [-0.3, 0.3]
+    table_size: float = 2 * workspace.TABLE_HALF_SIZE   # m, square, centred
     table_thickness: float = 0.05      # m
     view_size: float = 0.7             # m of the table plane the image spans (square)
     camera_height: float = 10.0        # m; far + narrow FOV ~ orthographic
-    object_thickness: float = 0.02     # m; top face at z = thickness
+    object_thickness: float = workspace.OBJECT_THICKNESS   # m; top face at z = thickness
     object_mass: float = 0.1           # kg
     object_friction: float = 0.5       # lateral friction coefficient of the object
     table_friction: float = 0.5        # Bullet multiplies the two: mu = 0.25 default
     pusher_friction: float = 0.3       # object-pusher mu = 0.15 (times object_friction)
-    pusher_radius: float = 0.005       # m (paper: 0.5 cm)
+    pusher_radius: float = workspace.PUSHER_RADIUS         # m
     pusher_length: float = 0.20        # m (paper: 20 cm)
     pusher_height: float = 0.005       # m, bottom tip above the table top
     pusher_max_force: float = 200.0    # N, constraint force holding the pusher
     push_speed: float = 0.05           # m/s, quasi-static
-    max_push_length: float = 0.1       # m
-    pusher_reach_beyond_table: float = 0.03  # m the pusher may move past the table edge
+    max_push_length: float = workspace.MAX_PUSH_LENGTH     # m
+    pusher_reach_beyond_table: float = workspace.PUSHER_REACH_BEYOND_TABLE  # m past the edge
     time_step: float = 1.0 / 240.0     # s
     settle_linear_speed: float = 1e-3  # m/s, object "at rest" below this ...
     settle_angular_speed: float = 1e-2  # rad/s ... and this

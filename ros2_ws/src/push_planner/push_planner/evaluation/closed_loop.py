@@ -25,7 +25,7 @@ from tqdm import tqdm
 from push_planner.episode import Mode, Stage, run_episode
 from push_planner.models.bundle import load_bundle
 from push_planner.parallel import imap_in_workers
-from push_planner.planner import Configuration, TwoStagePlanner
+from push_planner.planner import Configuration, PlannerConfig, TwoStagePlanner, planner_config_from_file
 from push_planner.world_environment import WorldEnvironment
 from push_planner.evaluation.trials import SPLITS, Trial, check_seed, make_trial  # noqa: F401 (re-exported)
 from push_planner.evaluation.provenance import run_record
@@ -111,11 +111,12 @@ def trials_for(experiment, split='dev', trials=20, shapes_to_run=None, seed=None
 
 
 def evaluate(experiment='full', variant=Variant(), trials=20, split='dev', shapes_to_run=None, seed=None,
-             processes=None, weights=None, world_config=None, progress=True):
-    """Run one experiment with one variant; returns the list of per-trial dicts."""
+             processes=None, weights=None, world_config=None, progress=True, base_config=None):
+    """Run one experiment with one variant (on `base_config`, a PlannerConfig; default
+    the shipped one); returns the list of per-trial dicts."""
     goal = variant.goal(EXPERIMENTS[experiment])
     goal.validate()
-    config = variant.planner_config()
+    config = variant.planner_config(base_config or PlannerConfig())
     jobs = [(None, trial, goal, config) for trial in trials_for(experiment, split, trials, shapes_to_run, seed)]
     processes = processes or os.cpu_count() or 1
     return [result for _, result in tqdm(run_jobs(jobs, processes, weights, world_config), total=len(jobs),
@@ -165,6 +166,9 @@ def main(argv=None):
     parser.add_argument('--seed', type=int, default=None, help="default: the split's seed")
     parser.add_argument('--processes', type=int, default=None)
     parser.add_argument('--weights', default=None, help='directory with cap.pt, fde.pt, ppe.pt (default: shipped)')
+    parser.add_argument('--config', default=None, metavar='FILE',
+                        help="a graph parameter file (push_bringup's config/graph.yaml form): its planner.* "
+                             'parameters replace the PlannerConfig defaults')
     parser.add_argument('--out', default=None, help='write all results as JSON here')
     args = parser.parse_args(argv)
     split = SPLITS[args.split]
@@ -178,16 +182,20 @@ def main(argv=None):
         check_seed(split.name, split.seed if args.seed is None else args.seed)
     except ValueError as error:
         parser.error(f'--{error}')
+    try:
+        base_config = planner_config_from_file(args.config) if args.config else PlannerConfig()
+    except ValueError as error:
+        parser.error(f'--config: {error}')
     report, planner_configs = {}, {}
     for configuration in args.configuration:
         for samples in args.samples:
             variant = Variant(Configuration[configuration.upper()], samples, component_means=args.component_means)
             started = time.monotonic()
             results = evaluate(args.experiment, variant, args.trials, split.name, args.shapes, args.seed,
-                               args.processes, args.weights)
+                               args.processes, args.weights, base_config=base_config)
             table = summarise(results)
             key = f'{args.experiment}/{variant.key}'
-            planner_configs[key] = variant.planner_config()
+            planner_configs[key] = variant.planner_config(base_config)
             report[key] = {'table': table, 'results': results, 'seconds': time.monotonic() - started}
             print(format_table(table, f'{key} ({time.monotonic() - started:.0f} s)'))
     if args.out:

@@ -1,0 +1,23 @@
+# The graph's configuration, as a ROS 2 parameter file: the launcher
+# (python -m push_bringup.launcher [--config FILE]) and the launch file
+# (ros2 launch push_bringup push_graph.launch.py [config:=FILE]) both read it, and the
+# evaluation commands read its planner section (--config FILE).
+#
+# A parameter not set here keeps the default its node declares. To see every parameter
+# of a running node with its value, units and reason:
+#     ros2 param dump /planner          ros2 param describe /planner planner.candidate_gap
+# The planner's tuned constants are parameters planner.<field> of push_planner's
+# PlannerConfig (the dataclass holds each default, with its reason, once); an optional
+# length (candidate_gap, stage1_max_travel) is switched off with a negative value.
+sim:
+  ros__parameters:
+    publish_rate: 2.0             # [Hz] camera frames between pushes (0: only after resets and pushes)
+perception:
+  ros__parameters: {}
+ppe:
+  ros__parameters: {}
+planner:
+  ros__parameters: {}
+    # For example, the paper's CAP samples as drawn and 2 cm greedy pushes:
+    #   planner.candidate_gap: -1.0
+    #   planner.stage1_max_travel: -1.0
