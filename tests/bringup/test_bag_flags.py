@@ -8,6 +8,7 @@ from geometry_msgs.msg import PointStamped
 from mcap.reader import make_reader
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from ros_helpers import spin_until
 from conftest import ros2 as ros2_process
 from push_bringup import ros2cli, storage_options
 from push_bringup.bag_reader import BagError, BagReader
@@ -64,6 +65,33 @@ def test_record_explains_options_it_cannot_honour(tmp_path, args, message):
     result = ros2('bag', 'record', *args, '-o', tmp_path / 'never')
     assert result.returncode == 2 and message in result.stderr, result.stderr
     assert not (tmp_path / 'never').exists()
+
+
+def test_qos_overrides_file_is_checked_before_recording(tmp_path):
+    missing = ros2('bag', 'record', '-a', '--qos-profile-overrides-path', tmp_path / 'none.yaml', '-o', tmp_path / 'a')
+    assert missing.returncode == 2 and '--qos-profile-overrides-path: No such file or directory' in missing.stderr
+    bad = tmp_path / 'qos.yaml'
+    bad.write_text('/camera/image_raw: {reliability: maybe}\n')
+    result = ros2('bag', 'record', '-a', '--qos-profile-overrides-path', bad, '-o', tmp_path / 'b')
+    assert result.returncode == 2 and "/camera/image_raw: reliability 'maybe'" in result.stderr, result.stderr
+    assert not (tmp_path / 'a').exists() and not (tmp_path / 'b').exists()
+
+
+def test_recording_with_a_best_effort_override_subscribes_best_effort(ros_node, tmp_path, bringup_logs):
+    overrides = tmp_path / 'qos.yaml'
+    overrides.write_text('/bringup_test/best_effort: {reliability: best_effort}\n')
+    ros_node.create_publisher(PointStamped, '/bringup_test/best_effort', LATCHED).publish(PointStamped())
+    recorder = ros2_process('bag', 'record', '/bringup_test/best_effort', '--node-name', 'qos_override_recorder',
+                            '--qos-profile-overrides-path', overrides, '-o', tmp_path / 'be.mcap', log_dir=bringup_logs)
+    try:
+        def subscription():
+            return [info for info in ros_node.get_subscriptions_info_by_topic('/bringup_test/best_effort')
+                    if info.node_name == 'qos_override_recorder']
+        assert spin_until(ros_node, lambda: subscription(), 30), recorder.log()
+        assert subscription()[0].qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
+        assert recorder.interrupt() == 0, recorder.log()
+    finally:
+        recorder.close()
 
 
 def test_storage_config_file_fields_are_checked_by_name(tmp_path):

@@ -113,6 +113,32 @@ def test_playback_offers_the_recorded_qos_when_publishers_agreed():
     assert 'different QoS' in warning and qos.durability == DurabilityPolicy.VOLATILE
 
 
+def test_qos_overrides_by_topic_replace_only_the_keys_given():
+    overrides = qos_yaml.overrides_from_yaml('/camera/image_raw:\n  reliability: best_effort\n  depth: 5\n'
+                                             '/pcom: {durability: volatile, deadline: {sec: 1, nsec: 0}}\n')
+    requested = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    image = qos_yaml.with_override(requested, overrides['/camera/image_raw'])
+    assert (image.reliability, image.depth, image.durability) == (
+        ReliabilityPolicy.BEST_EFFORT, 5, DurabilityPolicy.TRANSIENT_LOCAL)
+    pcom = qos_yaml.with_override(requested, overrides['/pcom'])
+    assert (pcom.durability, pcom.deadline, pcom.reliability) == (
+        DurabilityPolicy.VOLATILE, Duration(seconds=1), ReliabilityPolicy.RELIABLE)
+    assert qos_yaml.with_override(requested, None) == requested
+
+
+@pytest.mark.parametrize('text,message', [
+    ('/a: {reliability: sometimes}', "/a: reliability 'sometimes' is not one of"),
+    ('/a: {relaibility: best_effort}', r"/a: unknown QoS key\(s\) \['relaibility'\]"),
+    ('/a: {depth: -1}', '/a: depth must be a non-negative integer'),
+    ('- /a', 'expected a mapping of topic names to QoS profiles'),
+    ('/a: [1', 'not YAML'),
+])
+def test_bad_qos_overrides_name_the_topic_and_key(text, message):
+    with pytest.raises(qos_yaml.QosYamlError, match=message):
+        qos_yaml.overrides_from_yaml(text, 'overrides.yaml')
+
+
 def test_echo_yaml_of_a_stamped_point():
     point = PointStamped()
     point.header.stamp.sec, point.header.stamp.nanosec = 3, 7

@@ -1,4 +1,5 @@
-"""The soak command, small: two episodes on one graph, a recorder SIGKILLed in each."""
+"""The soak command, small: two episodes on one graph, a recorder SIGKILLed in each, and
+the latency split by stage."""
 import json
 import subprocess
 import sys
@@ -7,7 +8,8 @@ import sys
 def test_soak_reports_memory_latency_and_what_a_killed_recorder_kept(tmp_path):
     out = tmp_path / 'soak'
     run = subprocess.run([sys.executable, '-m', 'push_bringup.soak', '--episodes', '2', '--report-every', '1',
-                          '--kill-recorder', '--out', str(out)], capture_output=True, text=True, timeout=400)
+                          '--kill-recorder', '--breakdown', '--out', str(out)], capture_output=True, text=True,
+                         timeout=400)
     assert run.returncode == 0, run.stdout + run.stderr
     assert '[soak] RSS after 2 episodes: sim ' in run.stdout and 'per-push latency' in run.stdout, run.stdout
     result = json.loads((out / 'soak.json').read_text())
@@ -21,6 +23,23 @@ def test_soak_reports_memory_latency_and_what_a_killed_recorder_kept(tmp_path):
     # (the >= 99 % figure is the soak's to report: a loaded machine delays the flushes).
     for episode in result['episodes']:
         assert 0.0 <= episode['recoverable_bag_reader'] == episode['recoverable_mcap_stream'] <= 1.0, episode
+    # Each stage comes after the one before it: the medians are positive.
+    assert summary['latency_breakdown_pushes'] >= 2, summary
+    assert all(part['p50'] > 0 for part in summary['latency_breakdown_ms'].values()), summary
+    assert "where a push's time goes" in run.stdout, run.stdout
+
+
+def test_the_breakdown_takes_the_last_executed_push_before_each_feedback_and_its_stamp():
+    from push_bringup.soak import latency_breakdown
+    ms = 1_000_000
+    times = {'/push/executed': {(1, 0): 10 * ms, (2, 0): 110 * ms, (3, 0): 190 * ms},
+             '/perception/observation': {(1, 0): 30 * ms, (2, 0): 125 * ms, (3, 0): 200 * ms},
+             '/pcom': {(1, 0): 40 * ms, (2, 0): 140 * ms}}
+    # Feedback at 50 ms (push 1), at 150 ms (push 2); push 3 has no /pcom: left out.
+    records = [dict(feedback_wall_ns=[0, 50 * ms, 150 * ms, 250 * ms])]
+    assert latency_breakdown(records, times) == [
+        dict(to_executed=10.0, perception=20.0, ppe=10.0, planner=10.0),
+        dict(to_executed=60.0, perception=15.0, ppe=15.0, planner=10.0)]
 
 
 def test_the_readme_soak_block_is_generated_from_the_committed_results():

@@ -51,6 +51,17 @@ def test_update_before_reset_raises(estimator, pushes):
         step(estimator, pushes[0])
 
 
+def test_warm_up_leaves_no_state_and_changes_no_estimate(estimator, pushes, bundle, environment):
+    assert estimator.warm_up() > 0
+    assert estimator.state is None and estimator.estimate is None and estimator.pushes == 0
+    with pytest.raises(RuntimeError, match="before reset"):
+        step(estimator, pushes[0])
+    estimator.reset(pushes[0][0].features.vcom)
+    cold = PcomEstimator(bundle.ppe, environment.perceiver.camera, bundle.crop_config)
+    cold.reset(pushes[0][0].features.vcom)
+    assert np.array_equal(step(estimator, pushes[0]), step(cold, pushes[0]))
+
+
 def test_update_moves_the_estimate_and_is_deterministic(estimator, pushes):
     estimator.reset(pushes[0][0].features.vcom)
     first = step(estimator, pushes[0])

@@ -176,6 +176,15 @@ def test_same_generator_seed_same_decision(planner, scene):
     assert not np.array_equal(first.candidates, other.candidates)
 
 
+def test_a_warm_up_changes_no_decision(planner, bundle, scene):
+    """The warm-up (run when the planner node gets its camera) only runs the models."""
+    warmed = TwoStagePlanner(bundle, planner.camera, planner.config)
+    assert warmed.warm_up() > 0
+    first, second = decide(planner, scene, seed=3), decide(warmed, scene, seed=3)
+    assert np.array_equal(first.candidates, second.candidates)
+    assert np.array_equal(first.start, second.start) and np.array_equal(first.end, second.end)
+
+
 def test_no_executable_candidate_gives_none(bundle, scene, planner):
     tiny_table = TwoStagePlanner(bundle, planner.camera, PlannerConfig(table_half_size=0.001))
     assert decide(tiny_table, scene, seed=0) is None

@@ -154,6 +154,45 @@ def playback_qos(profiles):
         '(reliable, volatile, keep_last 10)')
 
 
+def overrides_from_yaml(text, source='QoS overrides'):
+    """{topic: {policy: value}} of a rosbag2 QoS-override file (`--qos-profile-overrides-path`):
+    a mapping of topic names to profiles in the offered_qos_profiles form, each key
+    optional. QosYamlError naming the topic and key that are wrong."""
+    try:
+        document = yaml.safe_load(text) if text and text.strip() else {}
+    except yaml.YAMLError as error:
+        raise QosYamlError(f'{source}: not YAML: {error}') from None
+    if not isinstance(document, dict) or not all(isinstance(v, dict) for v in document.values()):
+        raise QosYamlError(f'{source}: expected a mapping of topic names to QoS profiles')
+    overrides = {}
+    for topic, entry in document.items():
+        unknown = set(entry) - set(_KEYS)
+        if unknown:
+            raise QosYamlError(f'{source}: {topic}: unknown QoS key(s) {sorted(unknown)}; known: {list(_KEYS)}')
+        values = {}
+        for key, enum in _POLICIES:
+            if key in entry:
+                values[key] = _policy(enum, entry[key], f'{topic}: {key}')
+        for key in _DURATIONS:
+            if key in entry:
+                values[key] = _duration(entry[key], f'{topic}: {key}')
+        if 'depth' in entry:
+            if isinstance(entry['depth'], bool) or not isinstance(entry['depth'], int) or entry['depth'] < 0:
+                raise QosYamlError(f'{source}: {topic}: depth must be a non-negative integer, got {entry["depth"]!r}')
+            values['depth'] = entry['depth']
+        if 'avoid_ros_namespace_conventions' in entry:
+            values['avoid_ros_namespace_conventions'] = bool(entry['avoid_ros_namespace_conventions'])
+        overrides[str(topic)] = values
+    return overrides
+
+
+def with_override(profile, override):
+    """A copy of `profile` with the policies of `override` (overrides_from_yaml) set."""
+    values = {key: getattr(profile, key) for key in _KEYS}
+    values.update(override or {})
+    return QoSProfile(**values)
+
+
 def request_for_offers(profiles, depth=100):
     """A subscription QoS that matches every offer (for a recorder or `topic echo`):
     reliable only if all publishers are, transient local only if all are."""

@@ -84,7 +84,8 @@ class TopicTap:
     verb = 'recording'
 
     def __init__(self, node, topics=None, regex=None, exclude_regex=None, exclude_topics=None,
-                 include_hidden=False, discovery_period=DEFAULT_POLLING_INTERVAL_MS / 1000.0, depth=DEFAULT_DEPTH):
+                 include_hidden=False, discovery_period=DEFAULT_POLLING_INTERVAL_MS / 1000.0, depth=DEFAULT_DEPTH,
+                 qos_overrides=None):
         self.node = node
         self.topic_names = None if topics is None else {full_name(t) for t in topics}
         self.exclude_topics = {full_name(t) for t in exclude_topics or ()}
@@ -92,6 +93,7 @@ class TopicTap:
         self.exclude_regex = re.compile(exclude_regex) if exclude_regex else None
         self.include_hidden = include_hidden
         self.discovery_period, self.depth = float(discovery_period), int(depth)
+        self.qos_overrides = dict(qos_overrides or {})    # topic -> policies (qos_yaml.overrides_from_yaml)
         self._channels = {}         # topic name -> the sink's channel
         self._definitions = {}      # type name -> ros2msg schema text
         self._subscriptions = []
@@ -174,8 +176,8 @@ class TopicTap:
                 if not self.closed:
                     self._take(channel, topic, bytes(data), received, info.get('source_timestamp') or received)
 
-        self._subscriptions.append(self.node.create_subscription(
-            message_class, topic, on_message, qos_yaml.request_for_offers(offers, self.depth), raw=True))
+        qos = qos_yaml.with_override(qos_yaml.request_for_offers(offers, self.depth), self.qos_overrides.get(topic))
+        self._subscriptions.append(self.node.create_subscription(message_class, topic, on_message, qos, raw=True))
         self.node.get_logger().info(f"Subscribed to topic '{topic}'")
 
     def _open_channel(self, topic, type_name, definition, publishers):
@@ -291,6 +293,9 @@ def add_arguments(parser, project_options=True):
     parser.add_argument('-p', '--polling-interval', type=int, default=DEFAULT_POLLING_INTERVAL_MS,
                         help='time in ms to wait between querying available topics for recording (default 100)')
     parser.add_argument('--node-name', default='rosbag2_recorder', help='the recorder node name (default rosbag2_recorder)')
+    parser.add_argument('--qos-profile-overrides-path', default='', metavar='FILE',
+                        help='YAML of QoS profiles by topic that replace the ones the recorder would request '
+                             '(keys as in offered_qos_profiles; e.g. "/camera/image_raw: {reliability: best_effort}")')
     parser.add_argument('--storage-preset-profile', default='none', choices=storage_options.PRESET_PROFILES,
                         help="MCAP writer preset: 'zstd_fast' and 'zstd_small' compress chunks with zstd "
                         "(default 'none': uncompressed, as rosbag2)")
@@ -330,6 +335,15 @@ def run(args):
                 args.storage_preset_profile, args.storage_config_file, args.compression_mode, args.compression_format)
         except storage_options.StorageOptionsError as error:
             problem = str(error)
+    overrides = {}
+    if problem is None and args.qos_profile_overrides_path:
+        try:
+            path = Path(args.qos_profile_overrides_path)
+            overrides = qos_yaml.overrides_from_yaml(path.read_text(), str(path))
+        except OSError as error:
+            problem = f'--qos-profile-overrides-path: {error.strerror}: {args.qos_profile_overrides_path}'
+        except qos_yaml.QosYamlError as error:
+            problem = f'--qos-profile-overrides-path: {error}'
     if problem is not None:
         print(f'error: {problem}', file=sys.stderr)
         return 2
@@ -341,7 +355,7 @@ def run(args):
                                exclude_regex=args.exclude_regex or None, exclude_topics=args.exclude_topics,
                                include_hidden=args.include_hidden_topics, writer_options=writer_options,
                                flush_period=getattr(args, 'flush_period', DEFAULT_FLUSH_PERIOD),
-                               discovery_period=args.polling_interval / 1000.0)
+                               discovery_period=args.polling_interval / 1000.0, qos_overrides=overrides)
         try:
             try:
                 recorder.start()

@@ -3,6 +3,7 @@ a recorder that is killed mid-episode.
 
     python -m push_bringup.soak --episodes 100                 # memory and latency
     python -m push_bringup.soak --episodes 25 --kill-recorder  # recording never disturbs
+    python -m push_bringup.soak --episodes 14 --breakdown      # where a push's time goes
 
 Brings the four nodes up once (push_bringup.launcher), then runs episodes through
 PushCommander: a reset to a development trial (novel shapes, seeds outside the test
@@ -22,6 +23,13 @@ recorder that is never killed records beside it. Each killed file is read with t
 project's BagReader and with mcap's NonSeekingReader: per episode, the fraction of
 the reference's messages up to 0.2 s before the kill that the killed file holds.
 Episodes that abort are counted.
+
+With --breakdown a recorder records /push/executed, /perception/observation and /pcom;
+each push's latency is then split by the recorder's receive times of the messages of
+its post-push image (same stamp): from the previous feedback to /push/executed (the
+planner's decision, the execute_push round trip, the push's physics and rendering),
+to perception's observation, to the PPE's /pcom, and to the planner's feedback. The
+recorder's own work adds to the machine's load.
 
 Results (per-episode records, the summary, the run's provenance) go to `--out` as
 soak.json; `--publish docs/results/soak.json [docs/results/soak_kill.json]` writes the
@@ -46,6 +54,10 @@ from push_sim import shapes
 
 SOAK_SEED = 500          # trials of the soak: development seeds, never the test split's
 RECORDED_TOPICS = ['/camera/image_raw', '/perception/observation', '/pcom', '/push/executed']
+BREAKDOWN_TOPICS = ['/push/executed', '/perception/observation', '/pcom']
+BREAKDOWN_PARTS = ('to_executed', 'perception', 'ppe', 'planner')
+BREAKDOWN_LABELS = dict(to_executed='decision + execute_push + physics', perception='perception',
+                        ppe='PPE', planner='planner to feedback')
 
 
 def rss_mib(pid):
@@ -65,9 +77,13 @@ def percentile(values, q):
     return ordered[index]
 
 
-def start_recorder(path, node_name, flush_period, env):
-    return subprocess.Popen([sys.executable, '-m', 'push_bringup.recorder', '-a', '-o', str(path),
-                             '--node-name', node_name, '--flush-period', str(flush_period)],
+def start_recorder(path, node_name, flush_period, env, topics=None, qos_overrides=None):
+    """A recorder process of every topic (or of `topics`), with rosbag2's QoS-override
+    file `qos_overrides` if given."""
+    selection = list(topics) if topics else ['-a']
+    overrides = ['--qos-profile-overrides-path', str(qos_overrides)] if qos_overrides else []
+    return subprocess.Popen([sys.executable, '-m', 'push_bringup.recorder', *selection, '-o', str(path),
+                             '--node-name', node_name, '--flush-period', str(flush_period), *overrides],
                             stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT, env=env)
 
 
@@ -104,6 +120,43 @@ def recoverable(killed_path, reference_path, ready_ns, killed_at_ns, margin_s=0.
     return min(1.0, ours / wanted), min(1.0, mcaps / wanted)
 
 
+def receive_times_by_stamp(path, topics):
+    """{topic: {(sec, nanosec) of the message's header stamp: first log time [ns]}}."""
+    from rclpy.serialization import deserialize_message
+    from geometry_msgs.msg import PointStamped
+    from push_msgs.msg import ExecutedPush, ObjectObservation
+    types = {'/push/executed': ExecutedPush, '/perception/observation': ObjectObservation, '/pcom': PointStamped}
+    times = {topic: {} for topic in topics}
+    with BagReader(path) as reader:
+        for topic in topics:
+            for _, message in reader.messages(topics=[topic]):
+                stamp = deserialize_message(message.data, types[topic]).header.stamp
+                times[topic].setdefault((stamp.sec, stamp.nanosec), message.log_time)
+    return times
+
+
+def latency_breakdown(records, times):
+    """Per push, {part: ms} (BREAKDOWN_PARTS) from the feedback wall times of each
+    episode and the recorder's receive times: the push's /push/executed is the last one
+    received between the previous feedback and this one."""
+    executed = sorted((t, stamp) for stamp, t in times['/push/executed'].items())
+    pushes = []
+    for record in records:
+        walls = record.get('feedback_wall_ns', [])
+        for previous, feedback in zip(walls, walls[1:]):
+            inside = [(t, stamp) for t, stamp in executed if previous < t < feedback]
+            if not inside:
+                continue
+            t_executed, stamp = inside[-1]
+            t_observation = times['/perception/observation'].get(stamp)
+            t_pcom = times['/pcom'].get(stamp)
+            if t_observation is None or t_pcom is None:
+                continue
+            pushes.append(dict(to_executed=(t_executed - previous) / 1e6, perception=(t_observation - t_executed) / 1e6,
+                               ppe=(t_pcom - t_observation) / 1e6, planner=(feedback - t_pcom) / 1e6))
+    return pushes
+
+
 def in_process_times(trials, samples):
     """Episode wall time [s] of each trial in the in-process loop (no ROS)."""
     from push_planner.episode import Goal, Mode
@@ -136,7 +189,7 @@ def run(args, argv):
     log = open(out / 'graph.log', 'w')
     launcher = Launcher(graph_nodes(sim_parameters={'publish_rate': 1.0}), output=log, env=env).start()
     commander = PushCommander('soak')
-    reference = killed = None
+    reference = killed = breakdown_recorder = None
     records, memory = [], []
     novel = sorted(shapes.NOVEL_SHAPES)
     trials = [(make_trial(novel[k % len(novel)], k // len(novel), Mode.FULL, seed=SOAK_SEED), SOAK_SEED + k)
@@ -146,13 +199,18 @@ def run(args, argv):
         pids = {spec.name: process.pid for spec, process in launcher.processes}
         if args.kill_recorder:
             reference = start_recorder(out / 'reference.mcap', 'soak_reference_recorder', args.flush_period, env)
+        if args.breakdown:
+            breakdown_recorder = start_recorder(out / 'breakdown.mcap', 'soak_breakdown_recorder', args.flush_period,
+                                                env, BREAKDOWN_TOPICS)
+            if not commander.spin_until(lambda: commander.subscribed('soak_breakdown_recorder', BREAKDOWN_TOPICS), 60):
+                raise RuntimeError('soak_breakdown_recorder did not subscribe within 60 s')
         for k, (trial, seed) in enumerate(trials):
             killed_path, killed_at = None, None
             if args.kill_recorder:
                 killed_path = out / f'killed_{k:03d}.mcap'
                 # A name of its own: a killed recorder stays in the graph until its lease ends.
                 name = f'soak_killed_recorder_{k}'
-                killed = start_recorder(killed_path, name, args.flush_period, env)
+                killed = start_recorder(killed_path, name, args.flush_period, env, qos_overrides=args.killed_qos)
                 for recorder_name in ('soak_reference_recorder', name):
                     if not commander.spin_until(lambda: commander.subscribed(recorder_name, RECORDED_TOPICS), 60):
                         raise RuntimeError(f'{recorder_name} did not subscribe within 60 s')
@@ -161,11 +219,12 @@ def run(args, argv):
                                        pcom_x=trial.pcom_offset[0], pcom_y=trial.pcom_offset[1])
             if not response.success:
                 raise RuntimeError(response.message)
-            stamps = []
+            stamps, walls = [], []
 
             def on_feedback(_feedback):
                 nonlocal killed_at
                 stamps.append(time.perf_counter())
+                walls.append(time.time_ns())
                 if killed is not None and len(stamps) == 2 and killed_at is None:
                     killed.send_signal(signal.SIGKILL)
                     killed_at = time.time_ns()
@@ -173,7 +232,7 @@ def run(args, argv):
             started = time.perf_counter()
             handle = commander.send_goal(pose_goal(trial.target_xy, rotation=math.pi, num_samples=args.samples,
                                                    seed=seed), feedback=on_feedback)
-            accepted = time.perf_counter()
+            accepted, accepted_wall = time.perf_counter(), time.time_ns()
             result = commander.wait_for_result(handle, timeout=600)
             ended = time.perf_counter()
             latencies = [b - a for a, b in zip([accepted] + stamps[:-1], stamps)]
@@ -181,6 +240,8 @@ def run(args, argv):
                           aborted=result.message.startswith(('aborted', 'goal rejected')), message=result.message,
                           pushes=int(result.stage1_steps + result.stage2_steps), seconds=ended - started,
                           push_latencies_s=latencies)
+            if args.breakdown:
+                record['feedback_wall_ns'] = [accepted_wall] + walls
             if killed is not None:
                 if killed_at is None:       # ended before its second push
                     killed.send_signal(signal.SIGKILL)
@@ -201,7 +262,7 @@ def run(args, argv):
                 print('[soak] RSS after %d episodes: %s' % (
                     k + 1, ', '.join(f'{name} {mib:.1f} MiB' for name, mib in sample.items())), flush=True)
     finally:
-        for recorder in (killed, reference):
+        for recorder in (killed, reference, breakdown_recorder):
             if recorder is not None and recorder.poll() is None:
                 recorder.send_signal(signal.SIGINT)
                 recorder.wait(20)
@@ -209,6 +270,12 @@ def run(args, argv):
         launcher.stop()
         log.close()
     summary = summarise(records, memory)
+    if args.breakdown:
+        parts = latency_breakdown(records, receive_times_by_stamp(out / 'breakdown.mcap', BREAKDOWN_TOPICS))
+        summary['latency_breakdown_ms'] = {
+            part: dict(p50=percentile([p[part] for p in parts], 50), p90=percentile([p[part] for p in parts], 90))
+            for part in BREAKDOWN_PARTS}
+        summary['latency_breakdown_pushes'] = len(parts)
     summary['load_average_1min_end'] = os.getloadavg()[0]   # what else ran on the machine
     if args.in_process:
         reference_times = in_process_times(trials, args.samples)
@@ -260,6 +327,11 @@ def print_summary(summary):
     if 'rss_growth_mib_after_first_10' in summary:
         print('[soak] RSS growth after the first 10 episodes: ' + ', '.join(
             f'{name} {mib:+.1f} MiB' for name, mib in summary['rss_growth_mib_after_first_10'].items()))
+    if 'latency_breakdown_ms' in summary:
+        parts = summary['latency_breakdown_ms']
+        print(f"[soak] where a push's time goes ({summary['latency_breakdown_pushes']} pushes, p50 / p90): "
+              + ', '.join(f"{BREAKDOWN_LABELS[part]} {parts[part]['p50']:.0f} / {parts[part]['p90']:.0f} ms"
+                          for part in BREAKDOWN_PARTS))
     if 'recorder_kills' in summary:
         print(f"[soak] recorder SIGKILLed in {summary['recorder_kills']} episodes: {summary['aborted_with_kill']} "
               f"aborted; messages up to 0.2 s before the kill readable: BagReader median "
@@ -296,6 +368,11 @@ def readme_lines(document):
     for name, mib in summary.get('rss_growth_mib_after_first_10', {}).items():
         lines.append(f"| RSS growth of `{name}` after the first 10 episodes | {mib:+.1f} MiB "
                      f"(at the end {document['memory'][-1]['rss_mib'][name]:.0f} MiB) | <= {GOALS['growth_mib']:g} MiB |")
+    if 'latency_breakdown_ms' in summary:
+        parts = summary['latency_breakdown_ms']
+        lines.append(f"| where a push's time goes, p50 (p90) | " + ', '.join(
+            f"{BREAKDOWN_LABELS[part]} {parts[part]['p50']:.0f} ({parts[part]['p90']:.0f}) ms" for part in BREAKDOWN_PARTS)
+            + ' | - |')
     if 'recorder_kills' in summary:
         lines.append(f"| episodes aborted when the recorder was SIGKILLed | {summary['aborted_with_kill']} of "
                      f"{summary['recorder_kills']} | 0 |")
@@ -336,7 +413,12 @@ def main(argv=None):
     parser.add_argument('--samples', type=int, default=50, help='CAP samples per stage-2 step')
     parser.add_argument('--kill-recorder', action='store_true', help='SIGKILL a recorder at the 2nd push of each episode')
     parser.add_argument('--flush-period', type=float, default=0.1, help='[s] flush period of the soak recorders')
+    parser.add_argument('--killed-qos', default=None, metavar='FILE',
+                        help='with --kill-recorder: a QoS-override file (--qos-profile-overrides-path) for the '
+                             'killed recorders')
     parser.add_argument('--in-process', action='store_true', help='also run the same trials in-process, for the ratio')
+    parser.add_argument('--breakdown', action='store_true',
+                        help="record the graph's messages and split each push's latency by stage")
     parser.add_argument('--out', default=f'runs/soak-{time.strftime("%Y%m%d-%H%M%S")}', help='output folder')
     parser.add_argument('--publish', nargs='+', metavar='SOAK_JSON', default=None,
                         help='run nothing: write the README\'s soak block from these result files')

@@ -5,8 +5,12 @@ Before the first push of an episode the estimate is the VCOM (nothing is known y
 """
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import torch
+
+from push_perception.crops import polygon_mask
 
 from push_planner.dataset.transitions import crop_fn_for_camera
 from push_planner.models.inputs import as_tensor, crops_tensor, ppe_lowdim
@@ -22,6 +26,19 @@ class PcomEstimator:
         self.state = None
         self.estimate = None
         self.pushes = 0
+
+    def warm_up(self):
+        """One LSTM step on a synthetic 6 cm square pushed 1 cm, so that an episode's
+        first push does not pay for torch's first calls; the state is left unset (call
+        reset before the episode). Returns the seconds it took."""
+        started = time.perf_counter()
+        square = np.array([[-0.03, -0.03], [0.03, -0.03], [0.03, 0.03], [-0.03, 0.03]])
+        camera, plane_z = self.crop.camera, self.crop.plane_z
+        before, after = polygon_mask(square, camera, plane_z), polygon_mask(square + [0.01, 0.0], camera, plane_z)
+        self.reset((0.0, 0.0))
+        self.update(before, after, (0.0, 0.0), (0.01, 0.0), (-0.03, 0.0), (-1.0, 0.0), (-0.05, 0.0, -0.02, 0.0))
+        self.state, self.estimate, self.pushes = None, None, 0
+        return time.perf_counter() - started
 
     def reset(self, vcom):
         """New episode: forget the LSTM state; the estimate starts at the VCOM."""

@@ -23,7 +23,8 @@ import torch
 from push_common import workspace
 from push_common.dataclass_parameters import config_from_file
 from push_perception.contacts import ContactFeatures, contact_features
-from push_perception.crops import transform_mask
+from push_perception.crops import polygon_mask, transform_mask
+from push_perception.features import compute_features
 from push_perception.geometry import closest_points_on_segments, points_in_polygon, polygon_edges, wrap_angle
 from push_planner.dataset.transitions import crop_fn_for_camera
 from push_planner.models.inputs import as_tensor, crops_tensor, fde_inputs
@@ -304,6 +305,21 @@ class TwoStagePlanner:
         self.config = config
         self.crop = crop_fn_for_camera(camera, bundle.crop_config)
         self.plane_z = float(bundle.crop_config['plane_z'])
+
+    def warm_up(self, num_samples=50):
+        """One stage-1 and one stage-2 decision on a synthetic 6 cm square at the table's
+        centre, so that the first real push does not pay for torch's first calls (kernel
+        choice, allocations): without it the first stage-2 step of a goal was the
+        slowest. Returns the seconds it took."""
+        started = time.perf_counter()
+        square = np.array([[-0.03, -0.03], [0.03, -0.03], [0.03, 0.03], [-0.03, 0.03]])
+        mask = polygon_mask(square, self.camera, self.plane_z)
+        features = compute_features(mask, self.camera, self.plane_z)
+        vcom = np.asarray(features.vcom, dtype=float)
+        self.greedy_push(features.contour, vcom, (0.1, 0.0), 0.1, vcom=vcom)
+        self.choose_push(mask, features, 0.0, vcom, (0.1, 0.0), math.pi / 2, num_samples,
+                         torch.Generator().manual_seed(0))
+        return time.perf_counter() - started
 
     # ------------------------------------------------------------ stage 1
     def within_reach(self, points):

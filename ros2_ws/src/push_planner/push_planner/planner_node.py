@@ -87,8 +87,10 @@ class PlannerNode(Node):
 
     # -------------------------------------------------------------- camera
     def on_camera(self, camera):
-        self.camera = camera
-        self.planner = TwoStagePlanner(self.bundle, camera, self.config)
+        planner = TwoStagePlanner(self.bundle, camera, self.config)
+        seconds = planner.warm_up()
+        self.get_logger().info(f'camera model in; models warmed up in {seconds * 1e3:.0f} ms')
+        self.camera, self.planner = camera, planner
 
     # --------------------------------------------------------------- goals
     def on_goal(self, goal):

@@ -76,6 +76,8 @@ class PpeNode(Node):
 
     def on_camera(self, camera):
         self.estimator = PcomEstimator(self.ppe, camera, self.crop_config)
+        seconds = self.estimator.warm_up()
+        self.get_logger().info(f'camera model in; PPE warmed up in {seconds * 1e3:.0f} ms')
         self.start_key = None
         self.step_ready_pushes()
 
