@@ -21,7 +21,7 @@ from push_bringup import recorder as recorder_module  # noqa: E402
 SIM_PARAMS = {'image_size': 64, 'publish_rate': 10.0}
 # What the sim publishes (the recordings' tests read each back).
 SIM_TOPICS = ['/camera/image_raw', '/camera/camera_info', '/camera/pose', '/sim/object_pose', '/sim/pcom',
-              '/sim/episode', '/push/executed']
+              '/push/episode', '/push/executed']
 
 
 def ros2(*args, log_dir):

@@ -169,12 +169,12 @@ def test_service_and_action_lists_and_info(graph):
 
 def test_topic_info(graph):
     expected = 'Type: push_msgs/msg/Episode\nPublisher count: 1\nSubscription count: 3\n'
-    info = ros2_until(lambda out: out == expected, 'topic', 'info', '/sim/episode')
+    info = ros2_until(lambda out: out == expected, 'topic', 'info', '/push/episode')
     assert info.stdout == expected, info.stderr
     # Discovery names an endpoint's node only once its participant's announcement is in
     # (until then '_NODE_NAME_UNKNOWN_', as ros2cli shows too): wait for the full answer.
     verbose = ros2_until(lambda out: 'Subscription count: 3' in out and '_NODE_NAME_UNKNOWN_' not in out,
-                         'topic', 'info', '/sim/episode', '-v')
+                         'topic', 'info', '/push/episode', '-v')
     blocks = verbose.stdout.split('\n\n')
     assert blocks[:2] == ['Type: push_msgs/msg/Episode', 'Publisher count: 1']
     assert blocks[2].startswith('Node name: sim\nNode namespace: /\nTopic type: push_msgs/msg/Episode\n'

@@ -22,7 +22,7 @@ SIM_TOPICS = {
     '/camera/pose': 'geometry_msgs/msg/PoseStamped',
     '/sim/object_pose': 'geometry_msgs/msg/PoseStamped',
     '/sim/pcom': 'geometry_msgs/msg/PointStamped',
-    '/sim/episode': 'push_msgs/msg/Episode',
+    '/push/episode': 'push_msgs/msg/Episode',
     '/push/executed': 'push_msgs/msg/ExecutedPush',
 }
 
@@ -82,7 +82,7 @@ def test_every_message_decodes_and_the_push_was_recorded(bag):
     # Latched before the recorder started, delivered by transient-local durability.
     assert topics['/camera/camera_info'][0].width == 64
     assert topics['/push/executed'][0].touched
-    assert topics['/sim/pcom'] and topics['/sim/episode']
+    assert topics['/sim/pcom'] and topics['/push/episode']
 
 
 def test_statistics_count_what_is_in_the_file(bag):

@@ -31,7 +31,7 @@ from push_perception.messages import mask_from_image, mask_to_image_fields  # no
 
 TRANSLATE = 2
 # An endpoint of each node, to see it go and come back in the graph.
-ENDPOINTS = {'planner': '/push_to_pose/_action/status', 'ppe': '/pcom', 'sim': '/sim/episode',
+ENDPOINTS = {'planner': '/push_to_pose/_action/status', 'ppe': '/pcom', 'sim': '/push/episode',
              'perception': '/perception/observation'}
 
 

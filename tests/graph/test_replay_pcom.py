@@ -30,9 +30,9 @@ def recorded_pcom(bag):
     any push, may be superseded on replay before the fresh PPE has seen its image."""
     with open(bag, 'rb') as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
-        messages = list(reader.iter_decoded_messages(topics=['/pcom', '/sim/episode']))
+        messages = list(reader.iter_decoded_messages(topics=['/pcom', '/push/episode']))
     reset = max((m.header.stamp.sec, m.header.stamp.nanosec)
-                for _, channel, _, m in messages if channel.topic == '/sim/episode')
+                for _, channel, _, m in messages if channel.topic == '/push/episode')
     return {(m.header.stamp.sec, m.header.stamp.nanosec): (m.point.x, m.point.y)
             for _, channel, _, m in messages
             if channel.topic == '/pcom' and (m.header.stamp.sec, m.header.stamp.nanosec) >= reset}
@@ -58,21 +58,21 @@ def recorded_run(tmp_path_factory):
     client = SimClient('replay_test_client')
     pcoms, episodes = [], []
     client.node.create_subscription(PointStamped, '/pcom', pcoms.append, 20)
-    client.node.create_subscription(Episode, '/sim/episode', episodes.append, LATCHED)
+    client.node.create_subscription(Episode, '/push/episode', episodes.append, LATCHED)
     assert client.wait_ready()
     # Discovery between processes can take seconds: wait until the graph shows the
     # recorder subscribed to every topic the replay needs (volatile ones published
     # before that would be lost).
-    needed = ['/camera/camera_info', '/camera/pose', '/sim/episode', '/perception/observation',
+    needed = ['/camera/camera_info', '/camera/pose', '/push/episode', '/perception/observation',
               '/perception/contact', '/push/executed', '/pcom']
     assert spin_until(client.node, subscribed(client.node, needed, 'replay_recorder'), 30), recorder_log.read_text()
     # ... and the PPE subscribed to what it steps on (a /push/executed published before it
     # matched is lost to it: that push would never get its /pcom).
-    ppe_inputs = ['/sim/episode', '/perception/observation', '/perception/contact', '/push/executed']
+    ppe_inputs = ['/push/episode', '/perception/observation', '/perception/contact', '/push/executed']
     assert spin_until(client.node, subscribed(client.node, ppe_inputs, 'ppe'), 30), nodes[2].log()
     reset = client.reset(shape='object6', x=0.0, y=0.0, yaw=0.3, pcom_x=0.008, pcom_y=-0.004)
     assert reset.success
-    # The events: the /pcom of the reset's image (stamped as its /sim/episode), then of
+    # The events: the /pcom of the reset's image (stamped as its /push/episode), then of
     # each push's post-push image (its settled stamp). Counting /pcom messages instead
     # let a late start /pcom stand in for the first push's, and the last push's /pcom
     # could then miss the recording.
@@ -112,7 +112,7 @@ def test_replay_through_a_fresh_ppe_reproduces_pcom(recorded_run):
                                                         (m.point.x, m.point.y)}), 20)
     # The player publishes once every played topic has a subscriber (the PPE); volatile
     # topics published before the PPE matched would be lost.
-    topics = ['/camera/camera_info', '/camera/pose', '/sim/episode', '/perception/observation',
+    topics = ['/camera/camera_info', '/camera/pose', '/push/episode', '/perception/observation',
               '/perception/contact', '/push/executed']
     player = subprocess.Popen([sys.executable, '-m', 'push_bringup.player', str(bag), '--wait-for-subscribers', '60',
                                '--topics', *topics], stdout=open(logs / 'player.log', 'w'), stderr=subprocess.STDOUT)

@@ -31,3 +31,24 @@ def test_what_is_not_the_object_is_rejected_with_the_reason(target, message):
     with pytest.raises(ValueError, match=message) as error:
         check_goal_mask(target, disc())
     assert str(error.value).startswith('target_mask: ')
+
+
+def test_a_mask_goal_resolves_to_the_pose_that_takes_the_object_onto_it():
+    from push_perception.camera import DEFAULT_PLANE_Z
+    from push_perception.crops import polygon_mask
+    from push_perception.features import compute_features
+    from push_perception.goal_mask import target_of_goal_mask
+    from push_perception.observation import Observation
+    from push_perception.segmentation import ObservationStatus
+    from synthetic import camera, rotate
+    cam = camera(160)
+    shape = np.array([[-0.04, -0.02], [0.04, -0.02], [0.04, 0.0], [0.0, 0.03], [-0.04, 0.0]])
+    now = polygon_mask(shape, cam, DEFAULT_PLANE_Z)
+    observation = Observation(ObservationStatus.OK, '', now, compute_features(now, cam, DEFAULT_PLANE_Z))
+    goal_polygon = rotate(shape, 2.0) + [0.1, -0.05]
+    (x, y), rotation = target_of_goal_mask(polygon_mask(goal_polygon, cam, DEFAULT_PLANE_Z), observation, cam)
+    expected = compute_features(polygon_mask(goal_polygon, cam, DEFAULT_PLANE_Z), cam, DEFAULT_PLANE_Z).vcom
+    assert np.hypot(x - expected[0], y - expected[1]) < 1e-6      # the target's VCOM
+    assert abs(rotation - 2.0) < np.radians(2)
+    with pytest.raises(ValueError, match='target_mask: no object pixel'):
+        target_of_goal_mask(np.zeros_like(now), observation, cam)

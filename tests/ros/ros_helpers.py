@@ -97,14 +97,14 @@ class Endpoints:
 # constructor (the planner after loading its models), so once they are discovered the
 # node has finished starting and serves.
 UP_WHEN = {
-    'push_sim/sim': Endpoints('sim', publishers=['/push/executed', '/sim/episode'], services=['/sim/reset'],
+    'push_sim/sim': Endpoints('sim', publishers=['/push/executed', '/push/episode'], services=['/sim/reset'],
                               action_servers=['/execute_push']),
     'push_perception/perception': Endpoints(
         'perception', publishers=['/perception/observation', '/perception/contact'],
-        subscriptions=['/sim/episode', '/camera/image_raw', '/push/executed']),
+        subscriptions=['/push/episode', '/camera/image_raw', '/push/executed']),
     'push_planner/ppe': Endpoints(
         'ppe', publishers=['/pcom'],
-        subscriptions=['/sim/episode', '/perception/observation', '/perception/contact', '/push/executed']),
+        subscriptions=['/push/episode', '/perception/observation', '/perception/contact', '/push/executed']),
     'push_planner/planner': Endpoints('planner', publishers=['/planner/markers'], action_servers=['/push_to_pose']),
 }
 

@@ -37,7 +37,7 @@ from push_sim import scenes, shapes
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
-GRAPH_TOPICS = ['/camera/image_raw', '/camera/camera_info', '/camera/pose', '/sim/episode', '/sim/object_pose',
+GRAPH_TOPICS = ['/camera/image_raw', '/camera/camera_info', '/camera/pose', '/push/episode', '/sim/object_pose',
                 '/push/executed', '/perception/observation', '/perception/contact', '/pcom', '/planner/markers']
 RECORDER_NODE = 'main_job_recorder'
 STAGES = {PushToPose.Feedback.STAGE_GREEDY: 'greedy', PushToPose.Feedback.STAGE_CAP_FDE: 'CAP+FDE'}

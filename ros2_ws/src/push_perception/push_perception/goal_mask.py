@@ -3,10 +3,14 @@
 A mask goal (PushToPose GOAL_MASK) is registered against the current mask to find the
 target pose; registration returns *some* motion for any input, so a mask of noise, an
 all-object image or another object's silhouette would make a goal that "succeeds"
-against a meaningless target. `check_goal_mask` rejects those with the reason.
+against a meaningless target. `check_goal_mask` rejects those with the reason;
+`target_of_goal_mask` turns a plausible one into the goal's target pose.
 """
 import cv2
 import numpy as np
+
+from .camera import DEFAULT_PLANE_Z
+from .registration import register_masks
 
 # The target's area may differ from the current mask's by this fraction: the same top
 # face seen elsewhere in the image changes its pixel area by perspective (a few percent
@@ -36,3 +40,14 @@ def check_goal_mask(target, current, area_tolerance=AREA_TOLERANCE):
     if abs(ratio - 1.0) > area_tolerance:
         raise ValueError(f'target_mask: object area {ratio:.0%} of the current object\'s; '
                          f'within {1 - area_tolerance:.0%}..{1 + area_tolerance:.0%} expected')
+
+
+def target_of_goal_mask(target, observation, camera, plane_z=DEFAULT_PLANE_Z):
+    """(target_xy, target_rotation) of a mask goal: the pose change that takes the
+    object's current mask (`observation`, an OK push_perception Observation) onto the
+    (H, W) bool `target`, by a full-circle registration, as a VCOM position in `table`
+    and a rotation [rad]. ValueError (check_goal_mask) if the target is implausible."""
+    check_goal_mask(target, observation.mask)
+    dx, dy, dtheta = register_masks(observation.mask, target, camera, max_rotation=np.pi, plane_z=plane_z)
+    vcom = observation.features.vcom
+    return (float(vcom[0] + dx), float(vcom[1] + dy)), float(dtheta)

@@ -4,7 +4,7 @@ Subscribes
   /camera/image_raw     sensor_msgs/Image (rgb8, bgr8, rgba8 or bgra8)
   /camera/camera_info   sensor_msgs/CameraInfo (transient local)
   /camera/pose          geometry_msgs/PoseStamped, optical frame in `table` (transient local)
-  /sim/episode          push_msgs/Episode: a new id restarts the tracker
+  /push/episode          push_msgs/Episode: a new id restarts the tracker
   /push/executed        push_msgs/ExecutedPush
 Publishes
   /perception/observation  push_msgs/ObjectObservation, stamp copied from the image
@@ -84,7 +84,7 @@ class PerceptionNode(Node):
         self.contact_pub = self.create_publisher(ContactFeatures, '/perception/contact', RELIABLE)
         # Created before the image subscription: when both are ready at once the
         # executor serves them in creation order, so a reset is seen before its image.
-        self.create_subscription(Episode, '/sim/episode', self.on_episode, LATCHED)
+        self.create_subscription(Episode, '/push/episode', self.on_episode, LATCHED)
         self.camera_listener = CameraListener(self, self.on_camera)
         self.create_subscription(Image, '/camera/image_raw', self.on_image,
                                  QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE))
@@ -121,7 +121,7 @@ class PerceptionNode(Node):
         self.last_image = msg           # (on_episode looks at it: a frame that beat its episode)
         if key < self.episode_start:
             # A frame of the previous episode (re-sent, and overtaken by the small
-            # /sim/episode message): observing it now would label the old scene with the
+            # /push/episode message): observing it now would label the old scene with the
             # new episode id.
             return
         self.last_image_unseen = self.perceiver is None

@@ -106,7 +106,7 @@ class GraphEnvironment(Environment):
         node.create_subscription(PointStamped, '/pcom', self.pcoms.add, CATCH_UP, callback_group=group)
         node.create_subscription(PointStamped, '/sim/pcom', self.true_pcoms.add, CATCH_UP, callback_group=group)
         self.episode = None
-        node.create_subscription(Episode, '/sim/episode', self.on_episode, LATCHED, callback_group=group)
+        node.create_subscription(Episode, '/push/episode', self.on_episode, LATCHED, callback_group=group)
         # The action client lives on a node of its own, spun only by the thread that
         # sends the goal: rclpy's ActionClient drops a goal response that arrives (on an
         # executor thread) before send_goal_async has registered its future.

@@ -29,9 +29,8 @@ from push_common.dataclass_parameters import declare_config
 from push_common.node_main import run_node
 from push_msgs.action import PushToPose
 from push_perception.camera_listener import CameraListener
-from push_perception.goal_mask import check_goal_mask
+from push_perception.goal_mask import target_of_goal_mask
 from push_perception.messages import mask_from_image
-from push_perception.registration import register_masks
 from push_planner.episode import EpisodeAborted, Goal, Mode, Stage, run_episode
 from push_planner.graph_environment import GraphEnvironment
 from push_planner.models.bundle import load_bundle
@@ -109,12 +108,7 @@ class PlannerNode(Node):
     def resolve_target(self, request, observation):
         """(target_xy, target_rotation) of a pose goal, or of a mask goal by registration."""
         if request.goal_type == PushToPose.Goal.GOAL_MASK:
-            target_mask = mask_from_image(request.target_mask)
-            check_goal_mask(target_mask, observation.mask)
-            dx, dy, dtheta = register_masks(observation.mask, target_mask, self.camera,
-                                            max_rotation=math.pi, plane_z=self.plane_z)
-            vcom = observation.features.vcom
-            return (float(vcom[0] + dx), float(vcom[1] + dy)), float(dtheta)
+            return target_of_goal_mask(mask_from_image(request.target_mask), observation, self.camera, self.plane_z)
         if request.goal_type != PushToPose.Goal.GOAL_POSE:
             raise ValueError(f'goal_type: {request.goal_type}, allowed GOAL_POSE (0) or GOAL_MASK (1)')
         return (request.target_position.x, request.target_position.y), request.target_rotation

@@ -4,7 +4,7 @@ Subscribes
   /perception/observation  push_msgs/ObjectObservation
   /perception/contact      push_msgs/ContactFeatures (stamp of the image before the push)
   /push/executed           push_msgs/ExecutedPush (stamps of the images before and after)
-  /sim/episode             push_msgs/Episode: a new id resets the LSTM
+  /push/episode             push_msgs/Episode: a new id resets the LSTM
   /camera/camera_info, /camera/pose   the camera model, for the mask crops
 Publishes
   /pcom                    geometry_msgs/PointStamped in `table`: the VCOM at the first
@@ -15,7 +15,7 @@ It keeps the LSTM state of the episode and steps it once per executed push, when
 observations before and after it and its contact features have all arrived.
 
 A PPE that joins an episode late (started or restarted after the reset: the episode's
-first observation, stamped with the reset stamp of /sim/episode, is not among the
+first observation, stamped with the reset stamp of /push/episode, is not among the
 transient-local ones it gets) has lost the episode's history: it starts from the newest
 observation it has, and moves that start to each newer one until it steps a push.
 """
@@ -65,7 +65,7 @@ class PpeNode(Node):
         # Transient local: a late subscriber (ros2 topic echo, a restarted planner) gets
         # the current estimate at once.
         self.pcom_pub = self.create_publisher(PointStamped, '/pcom', CATCH_UP_QOS)
-        self.create_subscription(Episode, '/sim/episode', self.on_episode, LATCHED)
+        self.create_subscription(Episode, '/push/episode', self.on_episode, LATCHED)
         self.camera_listener = CameraListener(self, self.on_camera)
         # Transient local: a PPE started after a reset still gets the episode's observation.
         self.create_subscription(ObjectObservation, '/perception/observation', self.on_observation,
@@ -101,7 +101,7 @@ class PpeNode(Node):
         if key in self.observations and self.observations[key].episode == msg.episode:
             return                      # a re-sent frame of a scene already seen
         # (A frame observed again for a new episode, as perception does with the frame
-        # that beat /sim/episode, replaces the old observation of that stamp.)
+        # that beat /push/episode, replaces the old observation of that stamp.)
         self.observations[key] = msg
         while len(self.observations) > HISTORY:
             self.observations.popitem(last=False)

@@ -9,7 +9,7 @@ Publishes
                        transient local (the wheel install has no tf2)
   /sim/object_pose     geometry_msgs/PoseStamped, ground truth (evaluation and recording only), transient local
   /sim/pcom            geometry_msgs/PointStamped, ground truth PCOM in `table` (idem), transient local
-  /sim/episode         push_msgs/Episode, transient local
+  /push/episode         push_msgs/Episode, transient local
   /push/executed       push_msgs/ExecutedPush
   /clock               rosgraph_msgs/Clock, if `publish_clock`
 Serves
@@ -113,7 +113,7 @@ class SimNode(Node):
         # restarted planner testing with the known PCOM).
         self.pose_pub = self.create_publisher(PoseStamped, '/sim/object_pose', GROUND_TRUTH_QOS)
         self.pcom_pub = self.create_publisher(PointStamped, '/sim/pcom', GROUND_TRUTH_QOS)
-        self.episode_pub = self.create_publisher(Episode, '/sim/episode', LATCHED_QOS)
+        self.episode_pub = self.create_publisher(Episode, '/push/episode', LATCHED_QOS)
         self.executed_pub = self.create_publisher(ExecutedPush, '/push/executed', EVENT_QOS)
         self.clock_pub = (self.create_publisher(Clock, '/clock', 10)
                           if self.get_parameter('publish_clock').value else None)
