@@ -15,7 +15,6 @@ from geometry_msgs.msg import PointStamped
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'graph'))
 from graph_client import GraphClient  # noqa: E402
-from ros_helpers import spin_until  # noqa: E402
 
 from push_bringup.executables import find_executable  # noqa: E402
 from push_bringup.graph import graph_nodes  # noqa: E402
@@ -134,9 +133,9 @@ def test_the_planners_tuned_constants_are_described_read_only_parameters_set_fro
     refused = ros2('param', 'set', '/planner', 'planner.push_length', '0.03')
     assert refused.stderr.startswith('Setting parameter failed: ') and 'read-only' in refused.stderr, refused
     client = AsyncParameterClient(graph.node, '/planner')
-    assert spin_until(graph.node, lambda: client.services_are_ready(), 30)
+    assert graph.spin_until(lambda: client.services_are_ready(), 30)
     future = client.describe_parameters(['planner.push_length', 'planner.candidate_gap'])
-    assert spin_until(graph.node, future.done, 30)
+    assert graph.spin_until(future.done, 30)
     push_length, gap = future.result().descriptors
     assert push_length.read_only and push_length.description.startswith('m (paper: 2.5 cm)')
     assert (push_length.floating_point_range[0].from_value, push_length.floating_point_range[0].to_value) == (0.005, 0.1)
@@ -157,13 +156,10 @@ def test_service_and_action_lists_and_info(graph):
     # The test's own GraphClient is a client of /push_to_pose too.
     expected = 'Action: /push_to_pose\nAction clients: 1\n    /graph_test_client\nAction servers: 1\n    /planner\n'
     assert ros2_until(lambda out: out == expected, 'action', 'info', '/push_to_pose').stdout == expected
-    info = ros2_until(lambda out: 'Action clients: 2\n' in out, 'action', 'info', '/execute_push', '-t')
-    lines = info.stdout.splitlines()
-    assert lines[:2] == ['Action: /execute_push', 'Action clients: 2'], info.stdout
-    assert sorted(lines[2:4]) == ['    /graph_test_client [push_msgs/action/ExecutePush]',
-                                  '    /planner_push_client [push_msgs/action/ExecutePush]']
-    assert lines[4:] == ['Action servers: 1', '    /sim [push_msgs/action/ExecutePush]']
-    counted = 'Action: /execute_push\nAction clients: 2\nAction servers: 1\n'
+    typed = ('Action: /execute_push\nAction clients: 1\n    /planner_push_client [push_msgs/action/ExecutePush]\n'
+             'Action servers: 1\n    /sim [push_msgs/action/ExecutePush]\n')
+    assert ros2_until(lambda out: out == typed, 'action', 'info', '/execute_push', '-t').stdout == typed
+    counted = 'Action: /execute_push\nAction clients: 1\nAction servers: 1\n'
     assert ros2_until(lambda out: out == counted, 'action', 'info', '/execute_push', '-c').stdout == counted
 
 
@@ -195,7 +191,7 @@ def test_topic_pub_once_waits_for_a_subscriber_and_publishes_the_values(graph):
     process = subprocess.Popen([str(find_executable('push_bringup', 'ros2')), 'topic', 'pub', '/verbs_test/point',
                                 'geometry_msgs/msg/PointStamped', '{header: {frame_id: table}, point: {x: 0.5, y: -1}}',
                                 '--once'], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    assert spin_until(graph.node, lambda: received, 60)
+    assert graph.spin_until(lambda: received, 60)
     out, err = process.communicate(timeout=30)
     assert process.returncode == 0, err
     (message,) = received

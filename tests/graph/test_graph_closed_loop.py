@@ -14,7 +14,6 @@ import pytest
 from action_msgs.msg import GoalStatus
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
-from ros_helpers import spin_until  # noqa: E402
 
 from graph_client import GraphClient, pose_goal  # noqa: E402
 from push_bringup.graph import graph_nodes  # noqa: E402
@@ -115,12 +114,12 @@ def test_one_goal_at_a_time_and_a_goal_can_be_cancelled(graph):
     n_feedback = len(client.feedback)
     handle = client.send(pose_goal(trial.target_xy, seed=5))
     assert handle is not None
-    assert spin_until(client.node, lambda: len(client.feedback) > n_feedback, 60)
+    assert client.spin_until(lambda: len(client.feedback) > n_feedback, 60)
     # A second goal while the first runs is rejected (the planner owns one robot).
     assert client.send(pose_goal(trial.target_xy, seed=6)) is None
-    client.call(handle.cancel_goal_async(), 10)
+    assert client.cancel(), "the planner refused to cancel"
     future = handle.get_result_async()
-    assert spin_until(client.node, future.done, 60), 'the cancelled goal did not end'
+    assert client.spin_until(future.done, 60), 'the cancelled goal did not end'
     response = future.result()
     assert response.status == GoalStatus.STATUS_CANCELED, response.status
     assert response.result.message == 'cancelled' and not response.result.success
@@ -132,10 +131,10 @@ def test_killing_the_ppe_aborts_the_goal_with_a_message(graph):
     reset_for(client, trial)
     handle = client.send(pose_goal(trial.target_xy))
     assert handle is not None
-    assert spin_until(client.node, lambda: len(client.feedback) > 0, 60)
+    assert client.spin_until(lambda: len(client.feedback) > 0, 60)
     ppe = next(p for spec, p in launcher.processes if spec.name == 'ppe')
     ppe.send_signal(signal.SIGKILL)
     future = handle.get_result_async()
-    assert spin_until(client.node, future.done, 60), 'the planner hung after the PPE died'
+    assert client.spin_until(future.done, 60), 'the planner hung after the PPE died'
     result = future.result().result
     assert not result.success and '/pcom' in result.message, result.message

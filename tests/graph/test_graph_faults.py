@@ -20,7 +20,6 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
-from ros_helpers import spin_until  # noqa: E402
 
 from graph_client import GraphClient, pose_goal  # noqa: E402
 from push_bringup.graph import graph_nodes  # noqa: E402
@@ -67,14 +66,14 @@ def restart(launcher, client, node_name, kill=False):
     old = publisher_gids(client, node_name)
     assert old, f'{node_name} is not in the graph'
     launcher.restart(node_name, kill=kill)
-    assert spin_until(client.node, lambda: publisher_gids(client, node_name) and not publisher_gids(client, node_name) & old,
+    assert client.spin_until(lambda: publisher_gids(client, node_name) and not publisher_gids(client, node_name) & old,
                       60), f'{node_name} did not come back'
 
 
 def a_short_goal(client, log_path, dx=0.03):
     """A translation goal a few cm from the object's VCOM now; the goal must start (no
     rejection, no wait that ran out) and push at least once through the whole graph."""
-    assert spin_until(client.node, lambda: client.observations and client.observations[-1].status == 0, 30)
+    assert client.spin_until(lambda: client.observations and client.observations[-1].status == 0, 30)
     vcom = client.observations[-1].vcom
     goal = pose_goal((vcom.x + dx, vcom.y), mode=TRANSLATE, max_steps=3, position_tolerance=0.01)
     result = client.run(goal, timeout=120)
@@ -100,7 +99,7 @@ def test_one_node_per_executable_and_no_rcl_warnings(graph):
 
 def test_a_goal_after_extra_camera_frames_works(graph):
     launcher, client, log_path = graph
-    assert spin_until(client.node, lambda: client.images, 10)
+    assert client.spin_until(lambda: client.images, 10)
     frame = client.images[-1]
     seen = len(client.observations)
     for k in range(5):      # the same scene, newer stamps: a camera that streams
@@ -109,7 +108,7 @@ def test_a_goal_after_extra_camera_frames_works(graph):
         ns = frame.header.stamp.sec * 1_000_000_000 + frame.header.stamp.nanosec + 1_000_000 * (k + 1)
         extra.header.stamp.sec, extra.header.stamp.nanosec = divmod(ns, 1_000_000_000)
         client.camera_pub.publish(extra)
-    assert spin_until(client.node, lambda: len(client.observations) >= seen + 5, 30), 'perception saw no extra frame'
+    assert client.spin_until(lambda: len(client.observations) >= seen + 5, 30), 'perception saw no extra frame'
     a_short_goal(client, log_path)
 
 
@@ -118,7 +117,7 @@ def test_a_goal_after_a_node_restart_works_without_a_reset(graph, node_name):
     launcher, client, log_path = graph
     restart(launcher, client, node_name)
     if node_name == 'planner':
-        assert spin_until(client.node, client.goal_client.server_is_ready, 60)
+        assert client.spin_until(client.goal_client.server_is_ready, 60)
     a_short_goal(client, log_path)
 
 
@@ -143,7 +142,7 @@ def test_mask_goals_are_checked(graph):
     _, client, _ = graph
     response = client.reset(shape='object2', x=0.0, y=0.0, yaw=0.0)
     assert response.success, response.message
-    assert spin_until(client.node, lambda: client.observations[-1].episode == response.episode
+    assert client.spin_until(lambda: client.observations[-1].episode == response.episode
                       and client.observations[-1].status == 0, 30)
     current = mask_from_image(client.observations[-1].mask)
     rng = np.random.default_rng(0)
@@ -181,4 +180,4 @@ def test_a_killed_planner_is_noticed_by_the_commander_within_its_lease(graph):
     # Fast DDS drops a killed participant when its lease (20 s by default) runs out.
     assert noticed < 60, noticed
     launcher.restart('planner')
-    assert spin_until(client.node, client.goal_client.server_is_ready, 60), log_path.read_text()[-2000:]
+    assert client.spin_until(client.goal_client.server_is_ready, 60), log_path.read_text()[-2000:]

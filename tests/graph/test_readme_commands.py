@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
-from ros_helpers import NodeProcess, spin_until  # noqa: E402
+from ros_helpers import NodeProcess  # noqa: E402
 from graph_client import GraphClient  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
@@ -50,7 +50,7 @@ def test_ros2_run_planner_and_topic_echo_pcom(tmp_path):
         # its models never says it was up.
         client = GraphClient()
         try:
-            assert spin_until(client.node, client.goal_client.server_is_ready, 120), 'the planner never came up'
+            assert client.spin_until(client.goal_client.server_is_ready, 120), 'the planner never came up'
         finally:
             client.close()
         planner.send_signal(signal.SIGINT)

@@ -370,7 +370,7 @@ def readme_lines(document):
                      f"(at the end {document['memory'][-1]['rss_mib'][name]:.0f} MiB) | <= {GOALS['growth_mib']:g} MiB |")
     if 'latency_breakdown_ms' in summary:
         parts = summary['latency_breakdown_ms']
-        lines.append(f"| where a push's time goes, p50 (p90) | " + ', '.join(
+        lines.append("| where a push's time goes, p50 (p90) | " + ', '.join(
             f"{BREAKDOWN_LABELS[part]} {parts[part]['p50']:.0f} ({parts[part]['p90']:.0f}) ms" for part in BREAKDOWN_PARTS)
             + ' | - |')
     if 'recorder_kills' in summary:
