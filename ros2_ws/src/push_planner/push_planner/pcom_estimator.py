@@ -12,7 +12,7 @@ import torch
 
 from push_perception.crops import polygon_mask
 
-from push_planner.dataset.transitions import crop_fn_for_camera
+from push_planner.model_crops import crop_fn_for_camera
 from push_planner.models.inputs import as_tensor, crops_tensor, ppe_lowdim
 
 

@@ -26,7 +26,7 @@ from push_perception.contacts import ContactFeatures, contact_features
 from push_perception.crops import polygon_mask, transform_mask
 from push_perception.features import compute_features
 from push_perception.geometry import closest_points_on_segments, points_in_polygon, polygon_edges, wrap_angle
-from push_planner.dataset.transitions import crop_fn_for_camera
+from push_planner.model_crops import crop_fn_for_camera
 from push_planner.models.inputs import as_tensor, crops_tensor, fde_inputs
 from push_planner.proposals import contour_pushes
 

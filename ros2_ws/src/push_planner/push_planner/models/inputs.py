@@ -5,15 +5,18 @@ normalisation statistics, so training, evaluation and online use cannot drift ap
 """
 from __future__ import annotations
 
-from typing import Mapping
+from typing import TYPE_CHECKING, Mapping
 
 import numpy as np
 import torch
 
-from push_planner.dataset.transitions import CROP_SCALE, TransitionSet
+from push_planner.model_crops import CROP_SCALE
 from push_planner.models.fde import FDE_INPUT_FIELDS
 from push_planner.models.normalization import Normalizer
 from push_planner.models.ppe import PPE_LOWDIM_FIELDS, PhysicalPropertyEstimator
+
+if TYPE_CHECKING:      # the training side's type; the runtime never loads the dataset code
+    from push_planner.dataset.transitions import TransitionSet
 
 # Normaliser names -> TransitionSet field used to fit them. "pcom_rel" is fitted on the
 # PCOM at t (its distribution at t + 1 is the same), and shared by CAP, FDE and PPE.
