@@ -21,7 +21,7 @@ from sensor_msgs.msg import Image
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
 
-from graph_client import GraphClient, pose_goal  # noqa: E402
+from graph_client import CommanderError, GraphClient, pose_goal  # noqa: E402
 from push_bringup.graph import graph_nodes  # noqa: E402
 from push_bringup.launcher import Launcher  # noqa: E402
 from push_msgs.action import PushToPose  # noqa: E402
@@ -67,7 +67,7 @@ def restart(launcher, client, node_name, kill=False):
     assert old, f'{node_name} is not in the graph'
     launcher.restart(node_name, kill=kill)
     assert client.spin_until(lambda: publisher_gids(client, node_name) and not publisher_gids(client, node_name) & old,
-                      60), f'{node_name} did not come back'
+                             60), f'{node_name} did not come back'
 
 
 def a_short_goal(client, log_path, dx=0.03):
@@ -76,7 +76,10 @@ def a_short_goal(client, log_path, dx=0.03):
     assert client.spin_until(lambda: client.observations and client.observations[-1].status == 0, 30)
     vcom = client.observations[-1].vcom
     goal = pose_goal((vcom.x + dx, vcom.y), mode=TRANSLATE, max_steps=3, position_tolerance=0.01)
-    result = client.run(goal, timeout=120)
+    try:
+        result = client.run(goal, timeout=120)
+    except CommanderError as error:     # with what the nodes said
+        pytest.fail(f'{error}\n{log_path.read_text()[-4000:]}')
     assert not result.message.startswith('goal rejected'), result.message
     assert not re.search(r'within \d+ s', result.message), result.message    # no wait ran out
     assert result.stage2_steps >= 1 or result.success, (result.message, log_path.read_text()[-3000:])

@@ -12,6 +12,7 @@ our own signal handlers, not rclpy's:
   entities before the context is shut down: `ros2 launch`, the project's launcher and
   the tests stop nodes with SIGINT and expect exit code 0.
 """
+import gc
 import signal
 import sys
 import threading
@@ -42,6 +43,12 @@ def run_node(make_node, args=None, make_executor=None):
             print(f'[ERROR] bad parameter: {error}', file=sys.stderr, flush=True)
             raise SystemExit(2)
         executor.add_node(node)
+        # Everything made while starting (models, modules) moves out of the cyclic
+        # garbage collector's reach: its full collections then walk only what the node
+        # makes while it runs (measured in the graph's per-push latency: stalls over
+        # 300 ms fell from 5-16 to 3-7 per 674 pushes, with the planner on two threads).
+        gc.collect()
+        gc.freeze()
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=POLL_PERIOD)
     except ExternalShutdownException:

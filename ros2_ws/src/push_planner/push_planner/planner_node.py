@@ -202,7 +202,11 @@ class PlannerNode(Node):
 
 
 def main(args=None):
-    run_node(PlannerNode, args, make_executor=lambda: MultiThreadedExecutor(num_threads=4))
+    # Two threads: the running goal's, and one for everything else (its observations,
+    # /pcom, a second goal to reject, a cancel). Each thread more is one more to wake
+    # and schedule per message; on two cores the graph's per-push p50 was 81-85 ms with
+    # four, 76-87 with two (and fewer long stalls, with gc.freeze: push_common.node_main).
+    run_node(PlannerNode, args, make_executor=lambda: MultiThreadedExecutor(num_threads=2))
 
 
 if __name__ == '__main__':
