@@ -1,0 +1,17 @@
+/camera/image_raw: {reliability: best_effort}
+/camera/camera_info: {reliability: best_effort}
+/camera/pose: {reliability: best_effort}
+/push/episode: {reliability: best_effort}
+/push/executed: {reliability: best_effort}
+/sim/object_pose: {reliability: best_effort}
+/sim/pcom: {reliability: best_effort}
+/perception/observation: {reliability: best_effort}
+/perception/contact: {reliability: best_effort}
+/pcom: {reliability: best_effort}
+/planner/markers: {reliability: best_effort}
+/push_to_pose/_action/status: {reliability: best_effort}
+/push_to_pose/_action/feedback: {reliability: best_effort}
+/execute_push/_action/status: {reliability: best_effort}
+/execute_push/_action/feedback: {reliability: best_effort}
+/rosout: {reliability: best_effort}
+/parameter_events: {reliability: best_effort}
