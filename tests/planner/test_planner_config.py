@@ -6,7 +6,7 @@ import math
 import pytest
 
 from push_bringup.graph import default_config_path, graph_nodes, load_graph_config
-from push_common import workspace
+from push_common import protocol, workspace
 from push_common.dataclass_parameters import config_from_values, field_comments, load_parameter_file, parameter_defaults
 from push_planner.planner import PlannerConfig, Proposal, planner_config_from_file
 from push_sim.world import WorldConfig
@@ -89,10 +89,16 @@ def test_a_bad_planner_value_in_a_file_names_the_file_the_node_and_the_field(tmp
         load_parameter_file(tmp_path / 'missing.yaml')
 
 
-def test_the_physical_constants_are_the_workspace_s_in_the_sim_and_the_planner():
+def test_the_physical_and_protocol_constants_are_push_common_s_in_the_sim_the_planner_and_the_client():
+    from push_bringup.commander import pose_goal
+    from push_planner.episode import Goal
+    goal, paper = pose_goal((0.0, 0.0)), Goal()
+    assert (goal.position_tolerance, goal.orientation_tolerance, goal.max_steps, goal.num_samples) == (
+        paper.position_tolerance, paper.orientation_tolerance, paper.max_steps, paper.num_samples) == (
+        protocol.POSITION_TOLERANCE, protocol.ORIENTATION_TOLERANCE, protocol.MAX_STEPS, protocol.NUM_SAMPLES)
     world, planner = WorldConfig(), PlannerConfig()
     assert world.table_size == 2 * workspace.TABLE_HALF_SIZE == 2 * planner.table_half_size
     assert world.pusher_radius == workspace.PUSHER_RADIUS == planner.pusher_radius
     assert world.max_push_length == workspace.MAX_PUSH_LENGTH == planner.max_push_length
     assert world.pusher_reach_beyond_table == workspace.PUSHER_REACH_BEYOND_TABLE == planner.pusher_reach_beyond_table
-    assert planner.push_length == workspace.PUSH_LENGTH
+    assert planner.push_length == protocol.PUSH_LENGTH

@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>push_common</exec_depend>
   <exec_depend>push_msgs</exec_depend>
   <exec_depend>push_sim</exec_depend>
   <exec_depend>push_perception</exec_depend>

@@ -19,6 +19,7 @@ defaults, plus `lost_after`), instead of waiting for a result that cannot come.
 import math
 import time
 
+from push_common import protocol
 from push_msgs.action import PushToPose
 from push_msgs.srv import ResetScene
 
@@ -35,10 +36,12 @@ class ServerLost(RuntimeError):
     """The push_to_pose action server left the graph while a goal ran."""
 
 
-def pose_goal(target_xy, rotation=math.pi, mode=PushToPose.Goal.MODE_FULL, position_tolerance=0.05,
-              orientation_tolerance=math.radians(10), max_steps=20, num_samples=50,
+def pose_goal(target_xy, rotation=math.pi, mode=PushToPose.Goal.MODE_FULL,
+              position_tolerance=protocol.POSITION_TOLERANCE, orientation_tolerance=protocol.ORIENTATION_TOLERANCE,
+              max_steps=protocol.MAX_STEPS, num_samples=protocol.NUM_SAMPLES,
               configuration=PushToPose.Goal.CONFIG_PROPOSED, seed=0):
-    """A GOAL_POSE goal: move the VCOM to target_xy [m, table] and rotate by `rotation` [rad]."""
+    """A GOAL_POSE goal: move the VCOM to target_xy [m, table] and rotate by `rotation` [rad];
+    tolerances, pushes and samples default to the paper's (push_common.protocol)."""
     goal = PushToPose.Goal(goal_type=PushToPose.Goal.GOAL_POSE, mode=mode, target_rotation=float(rotation),
                            position_tolerance=position_tolerance, orientation_tolerance=orientation_tolerance,
                            max_steps=max_steps, num_samples=num_samples, configuration=configuration, seed=seed)

@@ -19,9 +19,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 from geometry_msgs.msg import PoseStamped
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image
 
+from push_common import protocol
+from push_common.qos import LATCHED
 from push_bringup.bag_metadata import format_info
 from push_bringup.bag_reader import BagReader
 from push_bringup.commander import PushCommander, pose_goal
@@ -35,8 +36,6 @@ from push_planner.episode import Mode
 from push_planner.evaluation.trials import TEST_SEEDS, make_trial
 from push_sim import scenes, shapes
 
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 GRAPH_TOPICS = ['/camera/image_raw', '/camera/camera_info', '/camera/pose', '/push/episode', '/sim/object_pose',
                 '/push/executed', '/perception/observation', '/perception/contact', '/pcom', '/planner/markers']
 RECORDER_NODE = 'main_job_recorder'
@@ -152,7 +151,8 @@ def run_job(args):
         gt = client.poses[-1]
         position_error = math.hypot(gt.pose.position.x - trial.target_xy[0], gt.pose.position.y - trial.target_xy[1])
         orientation_error = abs(math.remainder(yaw_of(gt) - start_yaw - math.pi, 2 * math.pi))
-        success = position_error <= 0.05 and orientation_error <= math.radians(10)
+        success = (position_error <= protocol.POSITION_TOLERANCE
+                   and orientation_error <= protocol.ORIENTATION_TOLERANCE)
         # One image per scene: the reset, then one after each push (re-sent frames share a stamp).
         stamps = sorted(key for key in client.images if key >= first_stamp)
         frames = [(label, client.images[key]) for label, key in zip(labels, stamps)]

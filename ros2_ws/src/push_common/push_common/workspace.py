@@ -19,6 +19,3 @@ MAX_PUSH_LENGTH = 0.1
 #: m: a push may start and end this far past the table edge, so that an object that
 #: overhangs the edge can still be turned back.
 PUSHER_REACH_BEYOND_TABLE = 0.03
-
-#: m: the paper's push length, of every push in the dataset and of stage 2's pushes.
-PUSH_LENGTH = 0.025

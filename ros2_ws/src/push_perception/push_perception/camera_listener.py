@@ -5,13 +5,11 @@ The wheel install has no tf2, so the camera's pose in `table` comes on /camera/p
 model; this is the one subscriber pair that builds it.
 """
 from geometry_msgs.msg import PoseStamped
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo
 
+from push_common.qos import LATCHED
 from push_perception.messages import camera_from_messages
 
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class CameraListener:

@@ -21,9 +21,9 @@ import numpy as np
 from geometry_msgs.msg import Point32
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 
+from push_common.qos import EVENTS, LATCHED, STATE, STREAM
 from push_common.node_main import run_node
 from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectObservation
 from push_perception.camera import DEFAULT_PLANE_Z
@@ -34,11 +34,6 @@ from push_perception.observation import Perceiver
 from push_perception.segmentation import ObservationStatus
 
 TABLE_FRAME = 'table'
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
-OBSERVATION_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
 CHANNELS = {'rgb8': 3, 'bgr8': 3, 'rgba8': 4, 'bgra8': 4}
 
 
@@ -80,15 +75,15 @@ class PerceptionNode(Node):
 
         # Transient local: a node that starts (or restarts) mid-episode gets the latest
         # observations instead of waiting for the next push.
-        self.observation_pub = self.create_publisher(ObjectObservation, '/perception/observation', OBSERVATION_QOS)
-        self.contact_pub = self.create_publisher(ContactFeatures, '/perception/contact', RELIABLE)
+        self.observation_pub = self.create_publisher(ObjectObservation, '/perception/observation', STATE)
+        self.contact_pub = self.create_publisher(ContactFeatures, '/perception/contact', EVENTS)
         # Created before the image subscription: when both are ready at once the
         # executor serves them in creation order, so a reset is seen before its image.
         self.create_subscription(Episode, '/push/episode', self.on_episode, LATCHED)
         self.camera_listener = CameraListener(self, self.on_camera)
         self.create_subscription(Image, '/camera/image_raw', self.on_image,
-                                 QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE))
-        self.create_subscription(ExecutedPush, '/push/executed', self.on_executed_push, RELIABLE)
+                                 STREAM)
+        self.create_subscription(ExecutedPush, '/push/executed', self.on_executed_push, EVENTS)
         self.get_logger().info('perception node up')
 
     # ------------------------------------------------------------ camera

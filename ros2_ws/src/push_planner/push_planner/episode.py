@@ -15,6 +15,7 @@ from typing import Callable, Optional
 import numpy as np
 import torch
 
+from push_common import protocol
 from push_common.workspace import TABLE_HALF_SIZE
 from push_perception.geometry import wrap_angle
 from push_planner.planner import PUSH_LENGTH_ROUNDING, Configuration, Decision, Stage2, TwoStagePlanner
@@ -42,10 +43,10 @@ class Goal:
     target_xy: tuple = (0.0, 0.0)
     target_rotation: float = math.pi
     mode: Mode = Mode.FULL
-    position_tolerance: float = 0.05
-    orientation_tolerance: float = math.radians(10)
-    max_steps: int = 20
-    num_samples: int = 50
+    position_tolerance: float = protocol.POSITION_TOLERANCE
+    orientation_tolerance: float = protocol.ORIENTATION_TOLERANCE
+    max_steps: int = protocol.MAX_STEPS
+    num_samples: int = protocol.NUM_SAMPLES
     configuration: Configuration = Configuration.PROPOSED
 
     def validate(self, table_half_size=TABLE_HALF_SIZE):

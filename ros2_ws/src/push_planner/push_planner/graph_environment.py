@@ -15,19 +15,14 @@ import rclpy
 from rclpy.action import ActionClient
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from geometry_msgs.msg import PointStamped
 
+from push_common.qos import LATCHED, STATE
 from push_msgs.action import ExecutePush
 from push_msgs.msg import Episode, ObjectObservation, Push
 from push_perception.messages import observation_from_message, stamp_key
 from push_planner.episode import EpisodeAborted, Environment, PushRejected
 
-RELIABLE = QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
-CATCH_UP = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 
@@ -99,12 +94,11 @@ class GraphEnvironment(Environment):
         self.pcoms = StampedLatest()
         self.true_pcoms = StampedLatest()
         node.create_subscription(ObjectObservation, '/perception/observation', self.observations.add,
-                                 QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                                            durability=DurabilityPolicy.TRANSIENT_LOCAL), callback_group=group)
+                                 STATE, callback_group=group)
         # Transient local, as their publishers: a planner (re)started mid-episode gets the
         # current estimate and ground truth at once.
-        node.create_subscription(PointStamped, '/pcom', self.pcoms.add, CATCH_UP, callback_group=group)
-        node.create_subscription(PointStamped, '/sim/pcom', self.true_pcoms.add, CATCH_UP, callback_group=group)
+        node.create_subscription(PointStamped, '/pcom', self.pcoms.add, STATE, callback_group=group)
+        node.create_subscription(PointStamped, '/sim/pcom', self.true_pcoms.add, STATE, callback_group=group)
         self.episode = None
         node.create_subscription(Episode, '/push/episode', self.on_episode, LATCHED, callback_group=group)
         # The action client lives on a node of its own, spun only by the thread that

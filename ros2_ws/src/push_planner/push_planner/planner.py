@@ -20,7 +20,7 @@ import typing
 import numpy as np
 import torch
 
-from push_common import workspace
+from push_common import protocol, workspace
 from push_common.dataclass_parameters import config_from_file
 from push_perception.contacts import ContactFeatures, contact_features
 from push_perception.crops import polygon_mask, transform_mask
@@ -56,7 +56,7 @@ class Configuration(enum.IntEnum):
 
 @dataclasses.dataclass(frozen=True)
 class PlannerConfig:
-    push_length: float = workspace.PUSH_LENGTH      # m (paper: 2.5 cm)
+    push_length: float = protocol.PUSH_LENGTH       # m (paper: 2.5 cm)
     subgoal_translation: float = 0.025              # m per stage-2 step (paper)
     subgoal_rotation: float = math.radians(17)      # rad per stage-2 step (paper)
     stage1_switch_distance: float = 0.03            # m: stage 1 hands over within this

@@ -24,8 +24,8 @@ from collections import OrderedDict
 from geometry_msgs.msg import PointStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from push_common.qos import EVENTS, LATCHED, STATE
 from push_common.node_main import run_node
 from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectObservation
 from push_perception.camera_listener import CameraListener
@@ -33,11 +33,6 @@ from push_perception.messages import mask_from_image, stamp_key
 from push_planner.models.bundle import load_bundle
 from push_planner.pcom_estimator import PcomEstimator
 
-RELIABLE = QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
-CATCH_UP_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
 HISTORY = 50
 
 
@@ -64,14 +59,14 @@ class PpeNode(Node):
 
         # Transient local: a late subscriber (ros2 topic echo, a restarted planner) gets
         # the current estimate at once.
-        self.pcom_pub = self.create_publisher(PointStamped, '/pcom', CATCH_UP_QOS)
+        self.pcom_pub = self.create_publisher(PointStamped, '/pcom', STATE)
         self.create_subscription(Episode, '/push/episode', self.on_episode, LATCHED)
         self.camera_listener = CameraListener(self, self.on_camera)
         # Transient local: a PPE started after a reset still gets the episode's observation.
         self.create_subscription(ObjectObservation, '/perception/observation', self.on_observation,
-                                 CATCH_UP_QOS)
-        self.create_subscription(ContactFeatures, '/perception/contact', self.on_contact, RELIABLE)
-        self.create_subscription(ExecutedPush, '/push/executed', self.on_executed, RELIABLE)
+                                 STATE)
+        self.create_subscription(ContactFeatures, '/perception/contact', self.on_contact, EVENTS)
+        self.create_subscription(ExecutedPush, '/push/executed', self.on_executed, EVENTS)
         self.get_logger().info(f'PPE node up ({bundle.ppe.info["path"]})')
 
     def on_camera(self, camera):

@@ -10,7 +10,8 @@ import math
 
 import numpy as np
 
-from push_common.workspace import PUSH_LENGTH, PUSHER_RADIUS
+from push_common.protocol import PUSH_LENGTH
+from push_common.workspace import PUSHER_RADIUS
 
 APPROACH_ANGLE = math.radians(60)    # push direction within this of the inward normal
 GAP_RANGE = (0.001, 0.012)           # m between pusher disc and contour at the start

@@ -20,7 +20,7 @@ from tqdm import tqdm
 from .shapes import TRAINING_SHAPES
 from .world import PushWorld, WorldConfig
 
-from push_common.workspace import PUSH_LENGTH
+from push_common.protocol import PUSH_LENGTH
 APPROACH = 0.01       # m of free travel before the pusher meets the object
 
 

@@ -32,10 +32,10 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.action import ActionServer, GoalResponse
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image
 
+from push_common.qos import EVENTS, LATCHED, STATE, STREAM
 from push_common.node_main import run_node
 from push_msgs.action import ExecutePush
 from push_msgs.msg import Episode, ExecutedPush
@@ -46,14 +46,6 @@ from push_sim.world import PushWorld, WorldConfig
 TABLE_FRAME = 'table'
 CAMERA_FRAME = 'overhead_camera_optical'
 
-# Images: reliable, so the post-push frame every consumer waits for is never dropped; a
-# reliable publisher also serves best-effort (sensor-data) subscribers.
-IMAGE_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
-EVENT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-GROUND_TRUTH_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def stamp_of(seconds):
@@ -105,16 +97,16 @@ class SimNode(Node):
         # A subscriber that joins after the last frame would wait for the next push (there
         # is no re-send at publish_rate 0): each new one is sent the current frame.
         self.image_pub = self.create_publisher(
-            Image, '/camera/image_raw', IMAGE_QOS,
+            Image, '/camera/image_raw', STREAM,
             event_callbacks=PublisherEventCallbacks(matched=self.on_image_subscriber_change))
-        self.info_pub = self.create_publisher(CameraInfo, '/camera/camera_info', LATCHED_QOS)
-        self.camera_pose_pub = self.create_publisher(PoseStamped, '/camera/pose', LATCHED_QOS)
+        self.info_pub = self.create_publisher(CameraInfo, '/camera/camera_info', LATCHED)
+        self.camera_pose_pub = self.create_publisher(PoseStamped, '/camera/pose', LATCHED)
         # Ground truth is state: the last few latched for late joiners (an evaluator, a
         # restarted planner testing with the known PCOM).
-        self.pose_pub = self.create_publisher(PoseStamped, '/sim/object_pose', GROUND_TRUTH_QOS)
-        self.pcom_pub = self.create_publisher(PointStamped, '/sim/pcom', GROUND_TRUTH_QOS)
-        self.episode_pub = self.create_publisher(Episode, '/push/episode', LATCHED_QOS)
-        self.executed_pub = self.create_publisher(ExecutedPush, '/push/executed', EVENT_QOS)
+        self.pose_pub = self.create_publisher(PoseStamped, '/sim/object_pose', STATE)
+        self.pcom_pub = self.create_publisher(PointStamped, '/sim/pcom', STATE)
+        self.episode_pub = self.create_publisher(Episode, '/push/episode', LATCHED)
+        self.executed_pub = self.create_publisher(ExecutedPush, '/push/executed', EVENTS)
         self.clock_pub = (self.create_publisher(Clock, '/clock', 10)
                           if self.get_parameter('publish_clock').value else None)
         self.reset_srv = self.create_service(ResetScene, '/sim/reset', self.on_reset)
