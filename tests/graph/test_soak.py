@@ -23,6 +23,11 @@ def test_soak_reports_memory_latency_and_what_a_killed_recorder_kept(tmp_path):
     # (the >= 99 % figure is the soak's to report: a loaded machine delays the flushes).
     for episode in result['episodes']:
         assert 0.0 <= episode['recoverable_bag_reader'] == episode['recoverable_mcap_stream'] <= 1.0, episode
+    # Each push's stage is kept, for the first stage-2 push against the later ones.
+    assert all(len(e['push_stages']) == len(e['push_latencies_s']) and set(e['push_stages']) <= {1, 2}
+               for e in result['episodes']), result
+    if any(2 in e['push_stages'] for e in result['episodes']):
+        assert summary['first_stage2_latency_s_median'] > 0, summary
     # Each stage comes after the one before it: the medians are positive.
     assert summary['latency_breakdown_pushes'] >= 2, summary
     assert all(part['p50'] > 0 for part in summary['latency_breakdown_ms'].values()), summary

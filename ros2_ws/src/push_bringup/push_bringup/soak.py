@@ -50,12 +50,14 @@ from push_bringup.bag_reader import BagReader
 from push_bringup.commander import PushCommander, pose_goal
 from push_bringup.graph import graph_nodes
 from push_bringup.launcher import Launcher
+from push_msgs.action import PushToPose
 from push_sim import shapes
 
 SOAK_SEED = 500          # trials of the soak: development seeds, never the test split's
 RECORDED_TOPICS = ['/camera/image_raw', '/perception/observation', '/pcom', '/push/executed']
 BREAKDOWN_TOPICS = ['/push/executed', '/perception/observation', '/pcom']
 BREAKDOWN_PARTS = ('to_executed', 'perception', 'ppe', 'planner')
+STAGE_CAP_FDE = PushToPose.Feedback.STAGE_CAP_FDE
 BREAKDOWN_LABELS = dict(to_executed='decision + execute_push + physics', perception='perception',
                         ppe='PPE', planner='planner to feedback')
 
@@ -159,7 +161,7 @@ def latency_breakdown(records, times):
 
 def in_process_times(trials, samples):
     """Episode wall time [s] of each trial in the in-process loop (no ROS)."""
-    from push_planner.episode import Goal, Mode
+    from push_planner.episode import Goal
     from push_planner.evaluation.closed_loop import run_trial
     from push_planner.models.bundle import load_bundle
     from push_planner.planner import TwoStagePlanner
@@ -219,12 +221,13 @@ def run(args, argv):
                                        pcom_x=trial.pcom_offset[0], pcom_y=trial.pcom_offset[1])
             if not response.success:
                 raise RuntimeError(response.message)
-            stamps, walls = [], []
+            stamps, walls, stages = [], [], []
 
-            def on_feedback(_feedback):
+            def on_feedback(feedback):
                 nonlocal killed_at
                 stamps.append(time.perf_counter())
                 walls.append(time.time_ns())
+                stages.append(int(feedback.stage))
                 if killed is not None and len(stamps) == 2 and killed_at is None:
                     killed.send_signal(signal.SIGKILL)
                     killed_at = time.time_ns()
@@ -239,7 +242,7 @@ def run(args, argv):
             record = dict(episode=k, shape=trial.shape, seed=seed, success=bool(result.success),
                           aborted=result.message.startswith(('aborted', 'goal rejected')), message=result.message,
                           pushes=int(result.stage1_steps + result.stage2_steps), seconds=ended - started,
-                          push_latencies_s=latencies)
+                          push_latencies_s=latencies, push_stages=stages[:len(latencies)])
             if args.breakdown:
                 record['feedback_wall_ns'] = [accepted_wall] + walls
             if killed is not None:
@@ -300,6 +303,13 @@ def summarise(records, memory):
                    first_push_latency_s_median=percentile(firsts, 50),
                    other_push_latency_s_median=percentile(rest, 50),
                    episode_s_median=statistics.median(r['seconds'] for r in records) if records else float('nan'))
+    # The first stage-2 push of each episode (CAP and FDE's first call of the goal) against
+    # the episode's later stage-2 pushes.
+    stage2 = [[x for x, stage in zip(r['push_latencies_s'], r.get('push_stages', [])) if stage == STAGE_CAP_FDE]
+              for r in records]
+    if any(stage2):
+        summary['first_stage2_latency_s_median'] = percentile([s[0] for s in stage2 if s], 50)
+        summary['other_stage2_latency_s_median'] = percentile([x for s in stage2 for x in s[1:]], 50)
     if len(memory) >= 2:
         first = next((m for m in memory if m['episodes'] >= 10), memory[0])
         summary['rss_growth_mib_after_first_10'] = {name: memory[-1]['rss_mib'][name] - first['rss_mib'][name]
@@ -321,6 +331,9 @@ def print_summary(summary):
           f"p90 {latency['p90'] * 1e3:.0f} ms, p99 {latency['p99'] * 1e3:.0f} ms, max {latency['max'] * 1e3:.0f} ms; "
           f"first push {summary['first_push_latency_s_median'] * 1e3:.0f} ms, "
           f"others {summary['other_push_latency_s_median'] * 1e3:.0f} ms (medians)")
+    if 'first_stage2_latency_s_median' in summary:
+        print(f"[soak] first stage-2 push {summary['first_stage2_latency_s_median'] * 1e3:.0f} ms, the later ones "
+              f"{summary['other_stage2_latency_s_median'] * 1e3:.0f} ms (medians)")
     if 'graph_over_in_process_median' in summary:
         print(f"[soak] episode time: graph {summary['episode_s_median']:.2f} s, in-process "
               f"{summary['in_process_episode_s_median']:.2f} s (median ratio {summary['graph_over_in_process_median']:.2f})")
@@ -361,6 +374,10 @@ def readme_lines(document):
              f"| longest push (stall) | {latency['max'] * 1e3:.0f} ms | <= {GOALS['stall_ms']} ms |",
              f"| first push / the others (medians) | {summary['first_push_latency_s_median'] * 1e3:.0f} / "
              f"{summary['other_push_latency_s_median'] * 1e3:.0f} ms | first no slower |"]
+    if 'first_stage2_latency_s_median' in summary:
+        lines.append(f"| first stage-2 push / the later ones (medians) | "
+                     f"{summary['first_stage2_latency_s_median'] * 1e3:.0f} / "
+                     f"{summary['other_stage2_latency_s_median'] * 1e3:.0f} ms | first no slower |")
     if 'graph_over_in_process_median' in summary:
         lines.append(f"| episode time, graph / in-process (median ratio) | {summary['episode_s_median']:.2f} / "
                      f"{summary['in_process_episode_s_median']:.2f} s ({summary['graph_over_in_process_median']:.2f}x) "
