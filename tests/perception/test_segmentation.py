@@ -83,3 +83,18 @@ def test_bgr_and_rgba_encodings():
     assert np.array_equal(segment_object(rgb[..., ::-1].copy(), encoding="bgr8").mask, reference)
     rgba = np.concatenate([rgb, np.full(rgb.shape[:2] + (1,), 255, np.uint8)], axis=2)
     assert np.array_equal(segment_object(rgba, encoding="rgba8").mask, reference)
+
+
+def test_the_perceiver_segments_with_the_thresholds_it_is_given():
+    """The perception node hands its segmentation.* parameters to the Perceiver."""
+    from push_common.dataclass_parameters import field_comments
+    from push_perception.observation import Perceiver
+    from push_perception.segmentation import SegmentationParams
+    cam = synthetic.camera(128)
+    image = synthetic.render(cam, [synthetic.disc((0.0, 0.0), 0.03)])
+    assert Perceiver(cam).observe(image).ok
+    strict = Perceiver(cam, segmentation=SegmentationParams(min_object_pixels=10_000))
+    assert strict.observe(image).status == ObservationStatus.NO_OBJECT
+    comments = field_comments(SegmentationParams)
+    assert all(comments.get(name) for name in ('min_saturation', 'min_value', 'min_object_pixels')), comments
+    assert not comments['min_object_pixels'].startswith(':')

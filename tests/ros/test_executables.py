@@ -85,13 +85,14 @@ def test_a_bare_node_remap_renames_only_the_planner_node(tmp_path):
         assert node.interrupt() == 0, node.log()
 
 
-@pytest.mark.parametrize('argument,message', [
-    ('planner.push_length:=0.5', 'planner.push_length'),
-    ('planner.proposal:=random', "planner.proposal: 'random', expected one of ['cap', 'uniform']"),
-    ('planner.sample_rounds:=1.5', 'planner.sample_rounds'),
+@pytest.mark.parametrize('executable,argument,message', [
+    (('push_planner', 'planner'), 'planner.push_length:=0.5', 'planner.push_length'),
+    (('push_planner', 'planner'), 'planner.proposal:=random', "planner.proposal: 'random', expected one of ['cap', 'uniform']"),
+    (('push_planner', 'planner'), 'planner.sample_rounds:=1.5', 'planner.sample_rounds'),
+    (('push_perception', 'perception'), 'segmentation.min_saturation:=300', 'min_saturation must be in [0, 255]'),
 ])
-def test_the_planner_refuses_a_bad_tuned_constant_at_start_naming_it(tmp_path, argument, message):
-    node = NodeProcess('push_planner', 'planner', args=['--ros-args', '-p', argument], log_dir=tmp_path)
+def test_a_node_refuses_a_bad_tuned_constant_at_start_naming_it(tmp_path, executable, argument, message):
+    node = NodeProcess(*executable, args=['--ros-args', '-p', argument], log_dir=tmp_path)
     try:
         assert node.process.wait(60) == 2, node.log()
     finally:

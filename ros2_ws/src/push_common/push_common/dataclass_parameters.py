@@ -37,11 +37,11 @@ def field_comments(cls) -> dict:
     for line in lines[1:]:
         stripped = line.strip()
         if stripped.startswith('#'):
-            pending.append(stripped.lstrip('#').strip())
+            pending.append(stripped.lstrip('#:').strip())      # '#' and Sphinx's '#:'
             continue
         field = re.match(r'    (\w+)\s*:', line)        # a field at the class body's indent
         if field:
-            trailing = line.split('#', 1)[1].strip() if '#' in line else ''
+            trailing = line.split('#', 1)[1].lstrip(':').strip() if '#' in line else ''
             comments[field.group(1)] = ' '.join(pending + ([trailing] if trailing else []))
         pending = []
     return comments

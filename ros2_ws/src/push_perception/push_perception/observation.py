@@ -13,7 +13,7 @@ import numpy as np
 
 from .camera import DEFAULT_PLANE_Z, CameraModel
 from .features import ObjectFeatures, compute_features
-from .segmentation import ObservationStatus, segment_object
+from .segmentation import ObservationStatus, SegmentationParams, segment_object
 from .tracking import MAX_STEP_ROTATION, PoseTracker
 
 
@@ -40,9 +40,11 @@ class Perceiver:
     """
 
     def __init__(self, camera: CameraModel, plane_z: float = DEFAULT_PLANE_Z,
-                 max_step_rotation: float = MAX_STEP_ROTATION, track: bool = True):
+                 max_step_rotation: float = MAX_STEP_ROTATION, track: bool = True,
+                 segmentation: SegmentationParams = SegmentationParams()):
         self.camera = camera
         self.plane_z = plane_z
+        self.segmentation = segmentation
         self.track = track
         self.tracker = PoseTracker(camera, plane_z, max_step_rotation)
         self._tracking = False
@@ -57,7 +59,7 @@ class Perceiver:
             self.camera.check_image_shape('image', image)
         except ValueError as error:
             return Observation(ObservationStatus.BAD_IMAGE, str(error))
-        segmentation = segment_object(image, encoding)
+        segmentation = segment_object(image, encoding, self.segmentation)
         if not segmentation.ok:
             return Observation(segmentation.status, segmentation.message)
         features = compute_features(segmentation.mask, self.camera, self.plane_z)

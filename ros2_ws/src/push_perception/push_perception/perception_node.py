@@ -24,6 +24,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Image
 
 from push_common.qos import EVENTS, LATCHED, STATE, STREAM
+from push_common.dataclass_parameters import declare_config
 from push_common.node_main import run_node
 from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectObservation
 from push_perception.camera import DEFAULT_PLANE_Z
@@ -31,7 +32,7 @@ from push_perception.camera_listener import CameraListener
 from push_perception.messages import mask_to_image_fields, stamp_key
 from push_perception.contacts import PUSHER_RADIUS, contact_features
 from push_perception.observation import Perceiver
-from push_perception.segmentation import ObservationStatus
+from push_perception.segmentation import ObservationStatus, SegmentationParams
 
 TABLE_FRAME = 'table'
 CHANNELS = {'rgb8': 3, 'bgr8': 3, 'rgba8': 4, 'bgra8': 4}
@@ -66,6 +67,8 @@ class PerceptionNode(Node):
             description='number of recent observations kept to match executed pushes'))
         self.plane_z = float(self.get_parameter('plane_height').value)
         self.pusher_radius = float(self.get_parameter('pusher_radius').value)
+        # The segmentation thresholds, as read-only parameters segmentation.<field>.
+        self.segmentation = declare_config(self, SegmentationParams, 'segmentation')
         self.perceiver = None
         self.episode = 0
         self.episode_start = (0, 0)      # stamp of the episode's first image (its reset stamp)
@@ -89,7 +92,8 @@ class PerceptionNode(Node):
     # ------------------------------------------------------------ camera
     def on_camera(self, camera):
         self.perceiver = Perceiver(camera, self.plane_z,
-                                   np.deg2rad(self.get_parameter('max_step_rotation_deg').value))
+                                   np.deg2rad(self.get_parameter('max_step_rotation_deg').value),
+                                   segmentation=self.segmentation)
         self.recent.clear()
         # An image that overtook the latched camera info was refused; observe it now, or
         # the episode's first frame is lost (the sim sends no other until the next push).

@@ -58,8 +58,8 @@ class SegmentationParams:
     needs. Very dark pixels have meaningless hue and saturation, hence `min_value`.
     """
 
-    min_saturation: int = 100
-    min_value: int = 40
+    min_saturation: int = 100      # HSV S (0..255) a pixel needs to count as object (see above)
+    min_value: int = 40            # HSV V (0..255) below which hue and saturation mean nothing
     #: Components smaller than this are noise (a 14 cm^2 object seen at 4.7 mm/pixel
     #: still covers ~60 pixels).
     min_object_pixels: int = 12
