@@ -61,3 +61,26 @@ def test_benchmark_runs_and_prints_its_table(weights_dir, capsys, tmp_path):
     from push_planner.evaluation.model_card import decision_benchmark_section
     section = "\n".join(decision_benchmark_section(tmp_path))
     assert "Stage-2 decision time" in section and f"| 120 | {results[120]['median_ms']:.2f} |" in section
+
+
+def test_closed_loop_runs_and_records_the_planner_configuration_of_a_graph_file(weights_dir, tmp_path):
+    config = tmp_path / "graph.yaml"
+    config.write_text("planner:\n  ros__parameters:\n    planner.stage1_travel: 0.03\n    planner.candidate_gap: -1.0\n")
+    out = tmp_path / "results.json"
+    assert closed_loop.main(["--trials", "1", "--shapes", "dev_wedge", "--weights", str(weights_dir),
+                             "--processes", "1", "--config", str(config), "--out", str(out)]) == 0
+    planner = json.loads(out.read_text())["planner"]["full/proposed-n50"]
+    assert planner["stage1_travel"] == 0.03 and planner["candidate_gap"] is None
+
+
+@pytest.mark.parametrize("module", ["closed_loop", "reproduce", "diagnose"])
+def test_the_evaluation_commands_refuse_a_bad_configuration_file_naming_it(tmp_path, capsys, module):
+    import importlib
+    main = importlib.import_module(f"push_planner.evaluation.{module}").main
+    config = tmp_path / "graph.yaml"
+    config.write_text("planner:\n  ros__parameters:\n    planner.push_length: 3.0\n")
+    required = {"reproduce": ["--out", str(tmp_path / "r"), "--split", "dev"]}.get(module, [])
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--config", str(config), *required])
+    assert exit_info.value.code == 2
+    assert f"{config}: planner: push_length: 3.0, expected a number in [0.005, 0.1]" in capsys.readouterr().err

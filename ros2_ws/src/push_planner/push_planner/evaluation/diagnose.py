@@ -38,7 +38,7 @@ from push_planner.evaluation.trials import SPLITS, check_seed
 from push_planner.evaluation.variants import Variant
 from push_planner.models.inputs import fde_inputs
 from push_planner.parallel import imap_in_workers
-from push_planner.planner import Configuration, PlannerConfig
+from push_planner.planner import Configuration, PlannerConfig, planner_config_from_file
 from push_sim.world import WorldConfig
 
 MODULE = 'push_planner.evaluation.diagnose'
@@ -206,14 +206,17 @@ def main(argv=None):
     parser.add_argument('--trials', type=int, default=20, help='trials per shape')
     parser.add_argument('--shapes', nargs='+', default=None)
     parser.add_argument('--seed', type=int, default=None)
-    parser.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE', help='PlannerConfig overrides')
+    parser.add_argument('--config', default=None, metavar='FILE',
+                        help="a graph parameter file: its planner.* parameters replace the PlannerConfig defaults")
+    parser.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE', help='PlannerConfig overrides (after --config)')
     parser.add_argument('--processes', type=int, default=None)
     parser.add_argument('--weights', default=None)
     parser.add_argument('--out', default=None, help='write every episode and push as JSON here')
     args = parser.parse_args(argv)
     try:
         overrides = parse_overrides(args.set)
-        config = dataclasses.replace(Variant().planner_config(), **overrides)
+        base = planner_config_from_file(args.config) if args.config else PlannerConfig()
+        config = dataclasses.replace(Variant().planner_config(base), **overrides)
         check_seed(args.split, SPLITS[args.split].seed if args.seed is None else args.seed)
     except (ValueError, TypeError) as error:
         parser.error(str(error))

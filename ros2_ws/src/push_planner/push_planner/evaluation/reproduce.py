@@ -39,6 +39,7 @@ from push_planner.evaluation import closed_loop, fde_accuracy, report
 from push_planner.evaluation.provenance import now, run_record
 from push_planner.evaluation.trials import SPLITS, TEST_SEEDS, check_seed
 from push_planner.evaluation.plan import CELLS, PAPER_TRIALS
+from push_planner.planner import PlannerConfig, planner_config_from_file
 from push_sim.world import WorldConfig
 
 MODULE = 'push_planner.evaluation.reproduce'
@@ -152,9 +153,11 @@ def _plain(mapping):
 
 
 # ------------------------------------------------------------------ running
-def run_cells(out, cells, split, trials, shapes, processes, weights, argv, progress=True, run=None):
+def run_cells(out, cells, split, trials, shapes, processes, weights, argv, progress=True, run=None,
+              base_config=None):
     """Run every missing trial of `cells`; returns (cell keys completed, trials run, the run record).
-    `run`: the run record, when taken before this call (see main's --restart)."""
+    `run`: the run record, when taken before this call (see main's --restart); `base_config`:
+    the PlannerConfig the cells' variants change (default: the shipped one)."""
     world_config = WorldConfig()
     run = run or run_record(MODULE, argv, processes, weights)
     context = {'split': split, 'seed': SPLITS[split].seed, 'trials': trials, 'shapes': list(shapes),
@@ -163,7 +166,7 @@ def run_cells(out, cells, split, trials, shapes, processes, weights, argv, progr
     for cell in cells:
         store = stores[cell.key] = CellStore(out, cell, context).open(run)
         goal = cell.variant.goal(closed_loop.EXPERIMENTS[cell.experiment])
-        config = cell.variant.planner_config()
+        config = cell.variant.planner_config(base_config or PlannerConfig())
         cell_trials = closed_loop.trials_for(cell.experiment, split, trials, shapes)
         wanted[cell.key] = ([(t.shape, t.index) for t in cell_trials], config)
         jobs += [(cell.key, t, goal, config) for t in cell_trials if (t.shape, t.index) not in store.results]
@@ -185,11 +188,12 @@ def run_cells(out, cells, split, trials, shapes, processes, weights, argv, progr
     return done, len(jobs), run
 
 
-def verify(out, cells, split, trials, shapes, processes, weights, argv):
+def verify(out, cells, split, trials, shapes, processes, weights, argv, base_config=None):
     """Rerun `cells` in a scratch folder; compare each trial with OUT's, field by field."""
     failures, outcomes = 0, []
     with tempfile.TemporaryDirectory() as scratch:
-        _, _, run = run_cells(scratch, cells, split, trials, shapes, processes, weights, argv)
+        _, _, run = run_cells(scratch, cells, split, trials, shapes, processes, weights, argv,
+                              base_config=base_config)
         for cell in cells:
             stored = json.loads((pathlib.Path(out) / 'cells' / f'{cell.key}.json').read_text())
             rerun = json.loads((pathlib.Path(scratch) / 'cells' / f'{cell.key}.json').read_text())
@@ -231,10 +235,17 @@ def main(argv=None):
     parser.add_argument('--processes', type=int, default=None, help='default: all cores')
     parser.add_argument('--weights', default=None, help='directory with cap.pt, fde.pt, ppe.pt, fde_vcom.pt '
                                                         '(default: shipped)')
+    parser.add_argument('--config', default=None, metavar='FILE',
+                        help="a graph parameter file (push_bringup's config/graph.yaml form): its planner.* "
+                             'parameters replace the PlannerConfig defaults of every cell')
     parser.add_argument('--restart', action='store_true', help='discard the results stored in --out first')
     parser.add_argument('--verify', action='store_true',
                         help='rerun --cells and compare with the stored results, trial by trial')
     args = parser.parse_args(argv)
+    try:
+        base_config = planner_config_from_file(args.config) if args.config else PlannerConfig()
+    except ValueError as error:
+        parser.error(f'--config: {error}')
     split = SPLITS[args.split]
     check_seed(split.name, split.seed)
     shapes = args.shapes or list(split.shapes)
@@ -253,7 +264,7 @@ def main(argv=None):
     if args.verify:
         if not args.cells:
             parser.error('--verify needs --cells (rerunning everything is the same as a new run)')
-        return 1 if verify(out, cells, split.name, trials, shapes, processes, args.weights, argv) else 0
+        return 1 if verify(out, cells, split.name, trials, shapes, processes, args.weights, argv, base_config) else 0
     # The provenance (code commit, clean tree) is taken before --restart deletes the
     # stored results: deleting committed result files would mark the tree dirty.
     run = run_record(MODULE, argv, processes, args.weights)
@@ -273,7 +284,8 @@ def main(argv=None):
     (out / '.gitignore').write_text('trials/\nheldout_data/\n')
     print(f'[reproduce] {len(cells)} cells x {len(shapes)} shapes x {trials} trials on the {split.name} split '
           f'({split.description}), {processes} processes -> {out}')
-    _, ran, run = run_cells(out, cells, split.name, trials, shapes, processes, args.weights, argv, run=run)
+    _, ran, run = run_cells(out, cells, split.name, trials, shapes, processes, args.weights, argv, run=run,
+                            base_config=base_config)
     if not args.no_fig10 and not args.cells:
         fde_accuracy.run(out, heldout, processes, args.weights, argv, record=run)
     runs_file = out / 'runs.json'
