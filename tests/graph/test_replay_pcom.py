@@ -65,11 +65,11 @@ def recorded_run(tmp_path_factory):
     # before that would be lost).
     needed = ['/camera/camera_info', '/camera/pose', '/push/episode', '/perception/observation',
               '/perception/contact', '/push/executed', '/pcom']
-    assert client.spin_until(subscribed(client.node, needed, 'replay_recorder'), 30), recorder_log.read_text()
+    assert spin_until(client.node, subscribed(client.node, needed, 'replay_recorder'), 30), recorder_log.read_text()
     # ... and the PPE subscribed to what it steps on (a /push/executed published before it
     # matched is lost to it: that push would never get its /pcom).
     ppe_inputs = ['/push/episode', '/perception/observation', '/perception/contact', '/push/executed']
-    assert client.spin_until(subscribed(client.node, ppe_inputs, 'ppe'), 30), nodes[2].log()
+    assert spin_until(client.node, subscribed(client.node, ppe_inputs, 'ppe'), 30), nodes[2].log()
     reset = client.reset(shape='object6', x=0.0, y=0.0, yaw=0.3, pcom_x=0.008, pcom_y=-0.004)
     assert reset.success
     # The events: the /pcom of the reset's image (stamped as its /push/episode), then of
@@ -77,9 +77,9 @@ def recorded_run(tmp_path_factory):
     # let a late start /pcom stand in for the first push's, and the last push's /pcom
     # could then miss the recording.
     def wait_for_pcom_at(stamp):
-        assert client.spin_until(lambda: stamp in {stamp_of(m) for m in pcoms}, 20), \
+        assert spin_until(client.node, lambda: stamp in {stamp_of(m) for m in pcoms}, 20), \
             f'no /pcom at {stamp}; {nodes[2].log()}'
-    assert client.spin_until(lambda: any(e.id == reset.episode for e in episodes), 20)
+    assert spin_until(client.node, lambda: any(e.id == reset.episode for e in episodes), 20)
     wait_for_pcom_at(stamp_of(next(e for e in episodes if e.id == reset.episode)))
     for start, end in PUSHES:
         result = client.push(start, end)
@@ -88,7 +88,7 @@ def recorded_run(tmp_path_factory):
 
     # Stop the recorder once its flushed file holds every /pcom the client saw.
     seen = {stamp_of(m) for m in pcoms}
-    assert client.spin_until(lambda: seen <= {stamp_of(m) for m in flushed(bag, '/pcom', PointStamped)}, 30), recorder_log.read_text()
+    assert spin_until(client.node, lambda: seen <= {stamp_of(m) for m in flushed(bag, '/pcom', PointStamped)}, 30), recorder_log.read_text()
     client.close()
     recorder.send_signal(signal.SIGINT)
     assert recorder.wait(30) == 0
