@@ -8,6 +8,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from push_msgs.action import ExecutePush
 from push_msgs.msg import ExecutedPush, Push
 from push_msgs.srv import ResetScene
+from push_bringup.commander import REPLY_LOST_AFTER
 from ros_helpers import spin_until
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -37,8 +38,14 @@ class SimClient:
         return future.result()
 
     def reset(self, **fields):
-        request = ResetScene.Request(**fields)
-        return self.call(self.reset_client.call_async(request))
+        """/sim/reset; a reply lost at start-up (see push_bringup.commander) is asked for
+        again by a second reset, as PushCommander does."""
+        for _ in range(10):
+            future = self.reset_client.call_async(ResetScene.Request(**fields))
+            if spin_until(self.node, future.done, REPLY_LOST_AFTER):
+                return future.result()
+            self.reset_client.remove_pending_request(future)
+        raise AssertionError(f'/sim/reset: no reply to 10 requests of {REPLY_LOST_AFTER} s each')
 
     def push(self, start, end, speed=0.0):
         goal = ExecutePush.Goal(push=Push())

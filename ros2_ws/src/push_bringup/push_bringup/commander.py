@@ -15,13 +15,25 @@ service or goal does not answer in time, GoalRejected when the planner refuses a
 ServerLost when the push_to_pose server leaves the graph while a goal runs (a killed
 planner: its DDS participant is dropped when its lease runs out, 20 s with Fast DDS's
 defaults, plus `lost_after`), instead of waiting for a result that cannot come.
+
+A reply lost at start-up is recovered: rmw_fastrtps serves a request that arrives
+before the server has matched this client's reply reader, waits 100 ms for that match
+and then drops the reply ("client will not receive response"); right after discovery
+on a busy machine that happens (the test suite saw it about once in 2,800 tests). The
+request itself was served, so after REPLY_LOST_AFTER seconds without a reply a reset is
+sent again (the scene is made twice; the second episode is the current one), and a
+goal is taken as accepted once the server's status lists its id.
 """
 import math
 import time
+import uuid
 
 from push_common import protocol
 from push_msgs.action import PushToPose
 from push_msgs.srv import ResetScene
+
+
+REPLY_LOST_AFTER = 2.0   # [s] a reply this late is taken as lost (see the module docstring)
 
 
 class CommanderError(TimeoutError):
@@ -66,6 +78,14 @@ class PushCommander:
         self.reset_client = self.node.create_client(ResetScene, '/sim/reset')
         self.goal_client = ActionClient(self.node, PushToPose, '/push_to_pose')
         self._goal_handle = None
+        # The server's goal statuses, to see a goal accepted when its reply was lost.
+        from action_msgs.msg import GoalStatusArray
+        from rclpy.qos import qos_profile_action_status_default
+        self._listed_goals = set()
+        self.node.create_subscription(
+            GoalStatusArray, '/push_to_pose/_action/status',
+            lambda msg: self._listed_goals.update(bytes(s.goal_info.goal_id.uuid) for s in msg.status_list),
+            qos_profile_action_status_default)
 
     # ------------------------------------------------------------- spinning
     def spin_until(self, predicate, timeout):
@@ -104,18 +124,45 @@ class PushCommander:
 
     # ---------------------------------------------------------------- calls
     def reset(self, timeout=30.0, **fields):
-        """Call /sim/reset with ResetScene fields; returns the response (check .success)."""
+        """Call /sim/reset with ResetScene fields; returns the response (check .success).
+        A reply lost at start-up (module docstring) is asked for again by a second reset."""
+        deadline = time.monotonic() + timeout
         if not self.spin_until(self.reset_client.service_is_ready, timeout):
             raise CommanderError(f'/sim/reset: no service within {timeout:g} s (is the sim running?)')
-        return self._result_of(self.reset_client.call_async(ResetScene.Request(**fields)), timeout, '/sim/reset')
+        while True:
+            future = self.reset_client.call_async(ResetScene.Request(**fields))
+            remaining = deadline - time.monotonic()
+            if self.spin_until(future.done, min(REPLY_LOST_AFTER, max(remaining, 0.0))):
+                return future.result()
+            self.reset_client.remove_pending_request(future)
+            if time.monotonic() >= deadline:
+                raise CommanderError(f'/sim/reset: no answer within {timeout:g} s')
+            self.node.get_logger().warning(f'/sim/reset: no reply in {REPLY_LOST_AFTER:g} s, taken as lost; '
+                                           'resetting again')
 
     def send_goal(self, goal, feedback=None, timeout=30.0):
         """Send a goal and return its handle once accepted (GoalRejected otherwise)."""
         if not self.spin_until(self.goal_client.server_is_ready, timeout):
             raise CommanderError(f'/push_to_pose: no action server within {timeout:g} s (is the planner running?)')
+        from rclpy.action.client import ClientGoalHandle
+        from unique_identifier_msgs.msg import UUID
         callback = (lambda message: feedback(message.feedback)) if feedback else None
-        handle = self._result_of(self.goal_client.send_goal_async(goal, feedback_callback=callback), timeout,
-                                 '/push_to_pose goal')
+        goal_id = UUID(uuid=list(uuid.uuid4().bytes))
+        future = self.goal_client.send_goal_async(goal, feedback_callback=callback, goal_uuid=goal_id)
+        sent = time.monotonic()
+
+        def answered_or_listed():
+            return future.done() or (time.monotonic() - sent >= REPLY_LOST_AFTER
+                                     and bytes(goal_id.uuid) in self._listed_goals)
+        if not self.spin_until(answered_or_listed, timeout):
+            raise CommanderError(f'/push_to_pose goal: no answer within {timeout:g} s')
+        if future.done():
+            handle = future.result()
+        else:       # accepted (the server lists it), its reply lost: a handle of our own
+            self.node.get_logger().warning('/push_to_pose: the goal reply was lost; the server lists the goal, '
+                                           'so it was accepted')
+            handle = ClientGoalHandle(self.goal_client, goal_id,
+                                      PushToPose.Impl.SendGoalService.Response(accepted=True))
         if not handle.accepted:
             raise GoalRejected('the planner rejected the goal (one goal at a time: cancel the running one first)')
         self._goal_handle = handle
