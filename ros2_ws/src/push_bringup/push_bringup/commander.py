@@ -29,11 +29,9 @@ import time
 import uuid
 
 from push_common import protocol
+from push_common.qos import REPLY_LOST_AFTER
 from push_msgs.action import PushToPose
 from push_msgs.srv import ResetScene
-
-
-REPLY_LOST_AFTER = 2.0   # [s] a reply this late is taken as lost (see the module docstring)
 
 
 class CommanderError(TimeoutError):

@@ -14,3 +14,10 @@ STREAM = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)
 
 #: Events, each once and in order: executed pushes, contact features, markers.
 EVENTS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+#: [s] A service or action reply this late is taken as lost. rmw_fastrtps serves a request
+#: that arrives before the server has matched the client's reply reader, waits 100 ms for
+#: that match and then drops the reply ("client will not receive response"): right after
+#: discovery on a busy machine. The request was served; the clients recover
+#: (push_bringup.commander, push_planner.graph_environment).
+REPLY_LOST_AFTER = 2.0

@@ -8,18 +8,24 @@ run_episode blocks in the action's execute callback.
 """
 from __future__ import annotations
 
+import collections
 import threading
 import time
+import uuid
 
 import rclpy
+from action_msgs.msg import GoalStatusArray
 from rclpy.action import ActionClient
+from rclpy.action.client import ClientGoalHandle
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import qos_profile_action_status_default
 from geometry_msgs.msg import PointStamped
 
-from push_common.qos import LATCHED, STATE
+from push_common.qos import LATCHED, REPLY_LOST_AFTER, STATE
 from push_msgs.action import ExecutePush
 from push_msgs.msg import Episode, ObjectObservation, Push
+from unique_identifier_msgs.msg import UUID
 from push_perception.messages import observation_from_message, stamp_key
 from push_planner.episode import EpisodeAborted, Environment, PushRejected
 
@@ -111,6 +117,13 @@ class GraphEnvironment(Environment):
         self.client_executor = SingleThreadedExecutor(context=node.context)
         self.client_executor.add_node(self.client_node)
         self.push_client = ActionClient(self.client_node, ExecutePush, '/execute_push')
+        # The executor's goal statuses: a push whose accept reply was lost (push_common.qos
+        # REPLY_LOST_AFTER) is known to run once its id is listed. A push is never resent.
+        self.listed_pushes = collections.deque(maxlen=200)
+        self.client_node.create_subscription(
+            GoalStatusArray, '/execute_push/_action/status',
+            lambda msg: self.listed_pushes.extend(bytes(s.goal_info.goal_id.uuid) for s in msg.status_list),
+            qos_profile_action_status_default)
         self.current = None          # (ObjectObservation msg, library Observation)
         self.state_key = None        # stamp of the /pcom and /sim/pcom that go with it
 
@@ -196,7 +209,21 @@ class GraphEnvironment(Environment):
         goal = ExecutePush.Goal(push=Push())
         goal.push.start.x, goal.push.start.y = float(start[0]), float(start[1])
         goal.push.end.x, goal.push.end.y = float(end[0]), float(end[1])
-        handle = self._wait_future(self.push_client.send_goal_async(goal), self.push_timeout, 'execute_push')
+        goal_id = UUID(uuid=list(uuid.uuid4().bytes))
+        future = self.push_client.send_goal_async(goal, goal_uuid=goal_id)
+        sent = time.monotonic()
+        deadline = sent + self.push_timeout
+        while not future.done() and time.monotonic() < deadline:
+            if time.monotonic() - sent >= REPLY_LOST_AFTER and bytes(goal_id.uuid) in self.listed_pushes:
+                break
+            self.client_executor.spin_once(timeout_sec=0.05)
+        if future.done():
+            handle = future.result()
+        elif bytes(goal_id.uuid) in self.listed_pushes:     # accepted, its reply lost
+            self.node.get_logger().warning('execute_push: the accept reply was lost; the executor lists the push')
+            handle = ClientGoalHandle(self.push_client, goal_id, ExecutePush.Impl.SendGoalService.Response(accepted=True))
+        else:
+            raise EpisodeAborted(f'no answer from execute_push within {self.push_timeout:.0f} s')
         if not handle.accepted:
             raise EpisodeAborted('execute_push rejected the push')
         result = self._wait_future(handle.get_result_async(), self.push_timeout, 'execute_push').result

@@ -110,11 +110,13 @@ class SimNode(Node):
         self.clock_pub = (self.create_publisher(Clock, '/clock', 10)
                           if self.get_parameter('publish_clock').value else None)
         self.reset_srv = self.create_service(ResetScene, '/sim/reset', self.on_reset)
-        # Results are kept 30 s (rclpy's default is 900 s): the client takes a push's
-        # result at once, and every kept goal is in each status message the server sends.
+        # Results are kept 3 s (rclpy's default is 900 s): the client asks for a push's
+        # result as soon as the push is accepted, and every kept goal is in each of the
+        # three status messages a push makes the server send and each client decode (with
+        # 30 s, ~300 goals at 10 pushes/s).
         self.push_server = ActionServer(
             self, ExecutePush, '/execute_push', execute_callback=self.on_execute_push,
-            goal_callback=lambda goal: GoalResponse.ACCEPT, result_timeout=30)
+            goal_callback=lambda goal: GoalResponse.ACCEPT, result_timeout=3)
         rate = float(self.get_parameter('publish_rate').value)
         if rate > 0:
             self.create_timer(1.0 / rate, self.republish_image)
