@@ -1,17 +1,16 @@
 """`ros2 bag record` and `ros2 bag play` take rosbag2's (jazzy) flags, with rosbag2's types
 and defaults, and write what rosbag2's MCAP plugin writes by default: uncompressed chunks."""
 import subprocess
-import time
 
 import pytest
 from geometry_msgs.msg import PointStamped
 from mcap.reader import make_reader
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from ros_helpers import spin_until
+from ros_helpers import flushed_messages, spin_until
 from conftest import ros2 as ros2_process
 from push_bringup import ros2cli, storage_options
-from push_bringup.bag_reader import BagError, BagReader
+from push_bringup.bag_reader import BagReader
 from push_bringup.executables import find_executable
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -125,27 +124,15 @@ def _chunk_compressions(path):
     return {index.compression for index in summary.chunk_indexes}
 
 
-def _message_count(path):
-    """Messages in the file so far (it may not even have its header yet)."""
-    try:
-        with BagReader(path) as reader:
-            return reader.summary().message_count
-    except (BagError, OSError):
-        return 0
-
-
 def _record_until_written(ros_node, topic, path, *flags, log_dir):
     """Record `topic` (one latched message) with `flags`, stop it once the message is in the file."""
     ros_node.create_publisher(PointStamped, topic, LATCHED).publish(PointStamped())
     recorder = ros2_process('bag', 'record', '--topics', topic, '-p', '50', *flags, '-o', path, log_dir=log_dir)
     try:
-        deadline = time.monotonic() + 30
-        while True:
-            assert recorder.process.poll() is None, recorder.log()
-            if _message_count(path):
-                break
-            assert time.monotonic() < deadline, recorder.log()
-            time.sleep(0.1)     # polling the file for the message, which the recorder flushes every 0.1 s
+        # The event: the message in the recorder's flushed file (or the recorder gone).
+        assert spin_until(ros_node, lambda: recorder.process.poll() is not None or flushed_messages(path, topic),
+                          30), recorder.log()
+        assert recorder.process.poll() is None, recorder.log()
         assert recorder.interrupt() == 0, recorder.log()
     finally:
         recorder.close()
