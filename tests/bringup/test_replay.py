@@ -25,8 +25,9 @@ def recorded(recordings):
     return recordings.finalised, logs
 
 
-def play(bag, node, bringup_logs, *options, late_latched=False):
-    """Play `bag` (the images and camera info, remapped) and collect what arrives."""
+def play(bag, node, bringup_logs, images, *options, late_latched=False):
+    """Play `bag` (the images and camera info, remapped) and collect what arrives, until
+    `images` images have (or the player has exited and 5 s more passed)."""
     arrived, poses, late = [], [], []
     node.create_subscription(Image, '/replay/image',
                              lambda m, info: arrived.append(info['received_timestamp']), RELIABLE)
@@ -42,7 +43,9 @@ def play(bag, node, bringup_logs, *options, late_latched=False):
             node.create_subscription(CameraInfo, '/replay/camera_info', late.append, LATCHED)
         assert spin_until(node, lambda: process.process.poll() is not None, 40), process.log()
         assert process.process.returncode == 0, process.log()
-        spin_until(node, lambda: False, 0.3)
+        # The player exits once its messages are acknowledged; the last callbacks here
+        # may still be queued.
+        spin_until(node, lambda: len(arrived) >= images, 5)
     finally:
         process.close()
     return arrived, poses, late
@@ -52,7 +55,7 @@ def test_replay_keeps_the_timing_filters_remaps_and_latches(recorded, ros_node, 
     bag, logs = recorded
     images, info = logs['/camera/image_raw'], logs['/camera/camera_info']
     assert info[0] < images[len(images) // 2]
-    arrived, poses, late = play(bag, ros_node, bringup_logs, late_latched=True)
+    arrived, poses, late = play(bag, ros_node, bringup_logs, len(images), late_latched=True)
     assert len(arrived) == len(images)
     recorded_gaps = [(b - a) / 1e9 for a, b in zip(images, images[1:])]
     played_gaps = [(b - a) / 1e9 for a, b in zip(arrived, arrived[1:])]
@@ -68,7 +71,7 @@ def test_replay_keeps_the_timing_filters_remaps_and_latches(recorded, ros_node, 
 def test_rate_two_plays_twice_as_fast(recorded, ros_node, bringup_logs):
     bag, logs = recorded
     images = logs['/camera/image_raw']
-    arrived, _, _ = play(bag, ros_node, bringup_logs, '--rate', '2')
+    arrived, _, _ = play(bag, ros_node, bringup_logs, len(images), '--rate', '2')
     assert len(arrived) == len(images)
     span, recorded_span = (arrived[-1] - arrived[0]) / 1e9, (images[-1] - images[0]) / 1e9
     assert span == pytest.approx(recorded_span / 2, abs=0.1)

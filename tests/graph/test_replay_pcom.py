@@ -15,6 +15,7 @@ from geometry_msgs.msg import PointStamped
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
+from push_common.qos import STATE
 from push_msgs.msg import Episode
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
@@ -101,15 +102,22 @@ def test_replay_through_a_fresh_ppe_reproduces_pcom(recorded_run):
     bag, logs = recorded_run
     expected = recorded_pcom(bag)
     assert len(expected) >= len(PUSHES) + 1, 'the run must have recorded /pcom for the start and every push'
+    assert len(expected) <= STATE.depth, 'more /pcom than the PPE keeps for a late-joining listener'
     ppe = NodeProcess('push_planner', 'ppe', log_dir=logs)
     ppe.wait_until_up()
     context = rclpy.Context()
     rclpy.init(context=context)
     node = rclpy.create_node('replay_listener', context=context)
     replayed = {}
+    # The whole replay's /pcom comes out within about half a second, a few seconds after
+    # the PPE is up: a volatile listener that discovered the PPE later than that (a fresh
+    # participant on a loaded machine) got none of it. So listen transient-local (the
+    # PPE keeps the last STATE.depth estimates for late joiners) and start the player
+    # only once this listener's graph shows the PPE's /pcom publisher.
     node.create_subscription(PointStamped, '/pcom',
                              lambda m: replayed.update({(m.header.stamp.sec, m.header.stamp.nanosec):
-                                                        (m.point.x, m.point.y)}), 20)
+                                                        (m.point.x, m.point.y)}), STATE)
+    assert spin_until(node, lambda: node.count_publishers('/pcom') > 0, 30), ppe.log()
     # The player publishes once every played topic has a subscriber (the PPE); volatile
     # topics published before the PPE matched would be lost.
     topics = ['/camera/camera_info', '/camera/pose', '/push/episode', '/perception/observation',
