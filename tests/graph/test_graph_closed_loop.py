@@ -19,10 +19,10 @@ from graph_client import GraphClient, pose_goal  # noqa: E402
 from push_bringup.graph import graph_nodes  # noqa: E402
 from push_bringup.launcher import Launcher  # noqa: E402
 from push_planner.episode import Goal, Mode  # noqa: E402
-from push_planner.evaluation.closed_loop import make_trial, run_trial  # noqa: E402
+from push_learning.evaluation.closed_loop import make_trial, run_trial  # noqa: E402
 from push_planner.models.bundle import load_bundle  # noqa: E402
 from push_planner.planner import TwoStagePlanner  # noqa: E402
-from push_planner.world_environment import WorldEnvironment  # noqa: E402
+from push_learning.world_environment import WorldEnvironment  # noqa: E402
 from push_sim.world import PushWorld  # noqa: E402
 
 SEED = 11

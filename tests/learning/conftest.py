@@ -1,6 +1,6 @@
 """Fixtures for the learning tests: a small dataset made by the REAL collector.
 
-`push_planner.dataset.collect.collect` runs PyBullet and perception exactly as the paper
+`push_learning.dataset.collect.collect` runs PyBullet and perception exactly as the paper
 dataset does, only for `NUM_SLOTS` sequence slots (~1 s per 40 on one core), so every
 learning test sees the masks, camera metadata and push statistics the trainers will.
 """
@@ -9,9 +9,9 @@ from __future__ import annotations
 import pytest
 import torch
 
-from push_planner.dataset.collect import collect
-from push_planner.dataset.format import DatasetReader
-from push_planner.dataset.transitions import build_transitions, make_crop_fn
+from push_learning.dataset.collect import collect
+from push_learning.dataset.format import DatasetReader
+from push_learning.dataset.transitions import build_transitions, make_crop_fn
 
 from learning_support import COLLECT_SEED, COLLECT_SHARD_SIZE, NUM_SLOTS, WRITER_KEYS
 

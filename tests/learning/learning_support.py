@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from push_planner.dataset.format import DatasetWriter
+from push_learning.dataset.format import DatasetWriter
 
 NUM_SLOTS = 80          # sequence slots collected; a failed slot stores nothing
 COLLECT_SEED = 1

@@ -12,10 +12,10 @@ import numpy as np
 from learning_support import COLLECT_SEED
 
 from push_perception.crops import polygon_mask
-from push_planner.dataset.card import CARD_FILE, write_dataset_card
-from push_planner.dataset.collect import CollectionConfig, collect, pose_changed
-from push_planner.dataset.format import INDEX_FILE, DatasetReader
-from push_planner.dataset.transitions import camera_from_metadata, rotate
+from push_learning.dataset.card import CARD_FILE, write_dataset_card
+from push_learning.dataset.collect import CollectionConfig, collect, pose_changed
+from push_learning.dataset.format import INDEX_FILE, DatasetReader
+from push_learning.dataset.transitions import camera_from_metadata, rotate
 from push_sim import shapes
 
 # Pose changes below 1.5 cm and 8 deg count as "no change" and every slot gets one try,

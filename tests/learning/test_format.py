@@ -9,7 +9,7 @@ import pytest
 
 from learning_support import write_sequences
 
-from push_planner.dataset.format import (INDEX_FILE, METADATA_FILE, DatasetError, DatasetReader, DatasetWriter,
+from push_learning.dataset.format import (INDEX_FILE, METADATA_FILE, DatasetError, DatasetReader, DatasetWriter,
                                          PUSH_FIELDS, SEQUENCE_FIELDS, STATE_FIELDS)
 
 

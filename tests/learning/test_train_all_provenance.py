@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 
-from push_planner.training import train_all
+from push_learning.training import train_all
 
 
 def test_train_all_refuses_a_dirty_tree(monkeypatch, tmp_path, capsys):

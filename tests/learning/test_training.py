@@ -9,12 +9,12 @@ import torch
 
 from learning_support import SMALL_ENCODER
 
-from push_planner.dataset.transitions import camera_from_metadata, crop_fn_for_camera, make_crop_fn
-from push_planner.metrics import fde_pcom_vs_vcom
+from push_learning.dataset.transitions import camera_from_metadata, crop_fn_for_camera, make_crop_fn
+from push_learning.metrics import fde_pcom_vs_vcom
 from push_planner.models.checkpoint import load_model
-from push_planner.training.data import load_split_transitions
-from push_planner.training import train_cap, train_fde, train_ppe
-from push_planner.training.loop import TrainConfig
+from push_learning.training.data import load_split_transitions
+from push_learning.training import train_cap, train_fde, train_ppe
+from push_learning.training.loop import TrainConfig
 
 COMMON = ["--epochs", "2", "--max-steps", "6", "--threads", "1", "--val-fraction", "0.25", "--no-progress"]
 

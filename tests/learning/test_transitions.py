@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from push_perception.camera import CameraModel
-from push_planner.dataset.transitions import (CROP_SIZE, CROP_WIDTH_M, MaskPairCrop, camera_from_metadata,
+from push_learning.dataset.transitions import (CROP_SIZE, CROP_WIDTH_M, MaskPairCrop, camera_from_metadata,
                                               crop_fn_for_camera, make_crop_fn, rotate, sequence_transitions)
 
 

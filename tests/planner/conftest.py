@@ -1,6 +1,6 @@
 """Fixtures for the planner tests: tiny CAP, FDE and PPE trained on a small REAL dataset.
 
-The dataset is collected by `push_planner.dataset.collect.collect` (PyBullet + perception,
+The dataset is collected by `push_learning.dataset.collect.collect` (PyBullet + perception,
 as for the paper data) and the checkpoints come from the real trainers, so the planner
 sees the normalisers, crop config and model interfaces it will see with shipped weights.
 The models are barely trained: tests check the planner's logic, never its skill.
@@ -10,14 +10,14 @@ from __future__ import annotations
 import pytest
 import torch
 
-from push_planner.dataset.collect import collect
+from push_learning.dataset.collect import collect
 from push_planner.models.bundle import load_bundle
 from push_planner.planner import TwoStagePlanner
-from push_planner.training.loop import TrainConfig
-from push_planner.training.train_cap import train_cap
-from push_planner.training.train_fde import train_fde
-from push_planner.training.train_ppe import train_ppe
-from push_planner.world_environment import WorldEnvironment
+from push_learning.training.loop import TrainConfig
+from push_learning.training.train_cap import train_cap
+from push_learning.training.train_fde import train_fde
+from push_learning.training.train_ppe import train_ppe
+from push_learning.world_environment import WorldEnvironment
 from push_sim.world import PushWorld
 
 from planner_support import CAP_COMPONENTS, COLLECT_SEED, NUM_SLOTS, SMALL_ENCODER, VAL_FRACTION, reset_scene

@@ -7,7 +7,7 @@ import json
 import pytest
 
 from push_planner.planner import PlannerConfig
-from push_planner.evaluation import diagnose
+from push_learning.evaluation import diagnose
 
 
 def test_diagnose_records_every_push_by_ground_truth(weights_dir, tmp_path, capsys):

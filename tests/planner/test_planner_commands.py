@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from push_planner.evaluation import benchmark_decision, closed_loop
+from push_learning.evaluation import benchmark_decision, closed_loop
 
 
 def test_closed_loop_cli_prints_the_table(weights_dir, tmp_path, capsys):
@@ -19,7 +19,7 @@ def test_closed_loop_cli_prints_the_table(weights_dir, tmp_path, capsys):
     assert row[:2] == ["dev_wedge", "1"] and len(lines) == 3 and row[2] in ("0.00", "1.00")
     document = json.loads(out.read_text())
     (result,) = document["experiments"]["full/proposed-n50"]["results"]
-    assert document["provenance"]["command"].startswith("python -m push_planner.evaluation.closed_loop --trials 1")
+    assert document["provenance"]["command"].startswith("python -m push_learning.evaluation.closed_loop --trials 1")
     assert document["split"] == "dev" and document["planner"]["full/proposed-n50"]["proposal"] == "cap"
     assert result["shape"] == "dev_wedge" and result["stage2_steps"] <= 20
     assert result["stage1_steps"] == float(row[-1])
@@ -58,7 +58,7 @@ def test_benchmark_runs_and_prints_its_table(weights_dir, capsys, tmp_path):
     # The JSON carries the same figures and its provenance; the model card's section renders it.
     document = json.loads(out.read_text())
     assert document["results"]["50"] == results[50] and document["provenance"]["weights_sha256"]
-    from push_planner.evaluation.model_card import decision_benchmark_section
+    from push_learning.evaluation.model_card import decision_benchmark_section
     section = "\n".join(decision_benchmark_section(tmp_path))
     assert "Stage-2 decision time" in section and f"| 120 | {results[120]['median_ms']:.2f} |" in section
 
@@ -76,7 +76,7 @@ def test_closed_loop_runs_and_records_the_planner_configuration_of_a_graph_file(
 @pytest.mark.parametrize("module", ["closed_loop", "reproduce", "diagnose"])
 def test_the_evaluation_commands_refuse_a_bad_configuration_file_naming_it(tmp_path, capsys, module):
     import importlib
-    main = importlib.import_module(f"push_planner.evaluation.{module}").main
+    main = importlib.import_module(f"push_learning.evaluation.{module}").main
     config = tmp_path / "graph.yaml"
     config.write_text("planner:\n  ros__parameters:\n    planner.push_length: 3.0\n")
     required = {"reproduce": ["--out", str(tmp_path / "r"), "--split", "dev"]}.get(module, [])

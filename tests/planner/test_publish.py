@@ -5,7 +5,7 @@ import pathlib
 
 import pytest
 
-from push_planner.evaluation import publish
+from push_learning.evaluation import publish
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 
@@ -15,7 +15,7 @@ def test_published_results_match_the_committed_result_files():
     assert set(targets) == {REPO / 'README.md', REPO / 'ros2_ws/src/push_planner/weights/MODEL_CARD.md'}
     for path, text in targets.items():
         assert path.read_text() == text, (f'{path.relative_to(REPO)} is not what docs/results generates: '
-                                          'run python -m push_planner.evaluation.publish')
+                                          'run python -m push_learning.evaluation.publish')
 
 
 def test_the_readme_block_needs_its_markers():

@@ -9,10 +9,10 @@ import os
 
 import pytest
 
-from push_planner.evaluation import reproduce
-from push_planner.evaluation.plan import CELLS
-from push_planner.evaluation.trials import SPLITS
-from push_planner.evaluation.report import wilson_interval
+from push_learning.evaluation import reproduce
+from push_learning.evaluation.plan import CELLS
+from push_learning.evaluation.trials import SPLITS
+from push_learning.evaluation.report import wilson_interval
 
 PNG = b'\x89PNG\r\n\x1a\n'
 
@@ -36,7 +36,7 @@ def test_every_cell_is_written_with_its_provenance(quick, weights_dir):
                                        'weights_sha256': hashes}
         assert [(t['shape'], t['trial']) for t in document['trials']] == [(s, 0) for s in shapes]
         (run,) = document['provenance']['runs']
-        assert run['command'].startswith('python -m push_planner.evaluation.reproduce --quick --split dev')
+        assert run['command'].startswith('python -m push_learning.evaluation.reproduce --quick --split dev')
         assert len(run['code']['commit']) == 40 and isinstance(run['code']['clean'], bool)
         assert run['weights_sha256'] == hashes
         assert run['machine']['cores'] == os.cpu_count() and run['machine']['cpu_model']

@@ -5,7 +5,7 @@ import sys
 
 RUNTIME = ['push_planner.planner_node', 'push_planner.ppe_node', 'push_planner.graph_environment',
            'push_perception.perception_node']
-NOT_RUNTIME = ('push_planner.dataset', 'push_planner.training', 'push_planner.evaluation', 'push_sim', 'pybullet')
+NOT_RUNTIME = ('push_learning', 'push_sim', 'pybullet')
 
 
 def test_the_nodes_import_no_learning_pipeline_and_no_simulator():

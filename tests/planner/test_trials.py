@@ -6,8 +6,8 @@ import math
 import pytest
 
 from push_planner.episode import Mode
-from push_planner.evaluation import trials
-from push_planner.evaluation.plan import CELLS, TABLE1_SAMPLES
+from push_learning.evaluation import trials
+from push_learning.evaluation.plan import CELLS, TABLE1_SAMPLES
 from push_sim import scenes, shapes
 
 

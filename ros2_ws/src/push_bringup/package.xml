@@ -13,6 +13,7 @@
   <exec_depend>push_sim</exec_depend>
   <exec_depend>push_perception</exec_depend>
   <exec_depend>push_planner</exec_depend>
+  <exec_depend>push_learning</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-mcap-ros2-support-pip</exec_depend>

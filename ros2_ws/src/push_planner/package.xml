@@ -3,23 +3,22 @@
 <package format="3">
   <name>push_planner</name>
   <version>0.1.0</version>
-  <description>CAP, FDE and PPE models, their training and evaluation, the 2-stage planner library, and the PPE and planner nodes.</description>
+  <description>The runtime: CAP, FDE and PPE models at inference, the 2-stage planner library, and the PPE and planner nodes (dataset, training and evaluation are in push_learning).</description>
   <maintainer email="maintainers@push-unknown-objects.invalid">push maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>push_common</exec_depend>
   <exec_depend>push_msgs</exec_depend>
-  <exec_depend>push_sim</exec_depend>
   <exec_depend>push_perception</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>action_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>unique_identifier_msgs</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-torch-pip</exec_depend>
-  <exec_depend>python3-tqdm</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

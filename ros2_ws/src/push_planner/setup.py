@@ -18,7 +18,8 @@ setup(
     zip_safe=True,
     maintainer='push maintainers',
     maintainer_email='maintainers@push-unknown-objects.invalid',
-    description='CAP, FDE and PPE models, their training and evaluation, the 2-stage planner library, and the PPE and planner nodes.',
+    description='The runtime: CAP, FDE and PPE models at inference, the 2-stage planner library, and the PPE and '
+                'planner nodes (dataset, training and evaluation are in push_learning).',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -33,7 +33,7 @@ from push_msgs.msg import ExecutedPush
 from push_perception.camera import DEFAULT_PLANE_Z
 from push_perception.messages import camera_from_messages, stamp_key
 from push_planner.episode import Mode
-from push_planner.evaluation.trials import TEST_SEEDS, make_trial
+from push_learning.evaluation.trials import TEST_SEEDS, make_trial
 from push_sim import scenes, shapes
 
 GRAPH_TOPICS = ['/camera/image_raw', '/camera/camera_info', '/camera/pose', '/push/episode', '/sim/object_pose',

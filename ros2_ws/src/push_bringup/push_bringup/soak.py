@@ -14,7 +14,7 @@ Latency per push is the time between consecutive feedback messages of a goal (th
 planner sends one per executed push: execute_push sent, the object settled, the
 post-push observation and /pcom in, the next decision made), and for the first push
 the time from the goal's acceptance to its first feedback. The same trials run
-in-process (push_planner.world_environment, no ROS) give the reference: the episode
+in-process (push_learning.world_environment, no ROS) give the reference: the episode
 time of each loop, and the graph's time over the in-process one.
 
 With --kill-recorder a recorder (flush period `--flush-period`) records every topic
@@ -162,10 +162,10 @@ def latency_breakdown(records, times):
 def in_process_times(trials, samples):
     """Episode wall time [s] of each trial in the in-process loop (no ROS)."""
     from push_planner.episode import Goal
-    from push_planner.evaluation.closed_loop import run_trial
+    from push_learning.evaluation.closed_loop import run_trial
     from push_planner.models.bundle import load_bundle
     from push_planner.planner import TwoStagePlanner
-    from push_planner.world_environment import WorldEnvironment
+    from push_learning.world_environment import WorldEnvironment
     from push_sim.world import PushWorld
     world = PushWorld()
     bundle = load_bundle()
@@ -182,8 +182,8 @@ def in_process_times(trials, samples):
 
 def run(args, argv):
     from push_planner.episode import Mode
-    from push_planner.evaluation.provenance import run_record
-    from push_planner.evaluation.trials import make_trial
+    from push_learning.evaluation.provenance import run_record
+    from push_learning.evaluation.trials import make_trial
     provenance = run_record('push_bringup.soak', argv, 1)   # code version, weights hashes, machine
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -513,7 +513,7 @@ class PushWorld:
         # of its [0, n) raster and flips rows, so the optical axis falls at column n/2
         # and row n/2 - 1. The symmetric (n - 1)/2 put every perceived VCOM half a
         # pixel (1.9 mm at 160 px) off in +x and +y; measured with
-        # push_planner.evaluation.perception_accuracy.
+        # push_learning.evaluation.perception_accuracy.
         self._K = np.array([[f, 0.0, n / 2.0], [0.0, f, n / 2.0 - 1.0], [0.0, 0.0, 1.0]])
         # Pixels whose centre sees the table top (the rest see the renderer's white
         # background): where render() paints the table in.

@@ -5,7 +5,7 @@ normalisation statistics, so training, evaluation and online use cannot drift ap
 """
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Mapping
+from typing import Mapping
 
 import numpy as np
 import torch
@@ -15,8 +15,9 @@ from push_planner.models.fde import FDE_INPUT_FIELDS
 from push_planner.models.normalization import Normalizer
 from push_planner.models.ppe import PPE_LOWDIM_FIELDS, PhysicalPropertyEstimator
 
-if TYPE_CHECKING:      # the training side's type; the runtime never loads the dataset code
-    from push_planner.dataset.transitions import TransitionSet
+# `transitions` below: a push_learning.dataset.transitions.TransitionSet (anything with
+# its named arrays). Not imported, not even for type checking: the runtime package names
+# nothing of the learning side.
 
 # Normaliser names -> TransitionSet field used to fit them. "pcom_rel" is fitted on the
 # PCOM at t (its distribution at t + 1 is the same), and shared by CAP, FDE and PPE.
@@ -28,7 +29,7 @@ PPE_FIELDS = tuple(name for name, _ in PPE_LOWDIM_FIELDS) + ("pcom_rel",)
 PCOM_SOURCES = ("pcom", "vcom")
 
 
-def fit_normalizer(transitions: TransitionSet, names) -> Normalizer:
+def fit_normalizer(transitions, names) -> Normalizer:
     """Statistics of the named features over (training) transitions."""
     unknown = sorted(set(names) - set(FIT_SOURCES))
     if unknown:
@@ -63,7 +64,7 @@ def assemble(normalizer: Normalizer, fields, values: Mapping[str, np.ndarray]) -
 # ---------------------------------------------------------------- CAP
 
 
-def cap_batch(transitions: TransitionSet, normalizer: Normalizer, rows=slice(None)):
+def cap_batch(transitions, normalizer: Normalizer, rows=slice(None)):
     """(crops (N,2,S,S) uint8, pcom (N,2), action (N,4)), normalised, for the CAP NLL.
 
     Crops stay uint8 (pass a batch through `crops_tensor` before the model).
@@ -85,7 +86,7 @@ def fde_inputs(normalizer: Normalizer, **values) -> torch.Tensor:
     return assemble(normalizer, FDE_INPUT_FIELDS, values)
 
 
-def fde_batch(transitions: TransitionSet, normalizer: Normalizer, rows=slice(None), pcom_source: str = "pcom"):
+def fde_batch(transitions, normalizer: Normalizer, rows=slice(None), pcom_source: str = "pcom"):
     """(x (N,13), target (N,3)), normalised.
 
     pcom_source "vcom" sets PCOM relative to VCOM to zero, i.e. PCOM assumed at VCOM
@@ -109,7 +110,7 @@ def ppe_lowdim(normalizer: Normalizer, **values) -> torch.Tensor:
 
 
 @torch.no_grad()
-def ppe_sequences(transitions: TransitionSet, normalizer: Normalizer, model: PhysicalPropertyEstimator,
+def ppe_sequences(transitions, normalizer: Normalizer, model: PhysicalPropertyEstimator,
                   max_len: int | None = None, chunk: int = 512):
     """Padded sequence tensors for PPE: (step_inputs (B,L,D), targets (B,L,2), lengths (B,)).
 

@@ -2,17 +2,18 @@
 
 Dataset, seeds, the commands that produced the weights (training_log.json written by
 train_all), training times, the held-out metrics stored in each checkpoint, and the
-evaluation's test-split results (the cell files of push_planner.evaluation.reproduce),
+evaluation's test-split results (the cell files of push_learning.evaluation.reproduce),
 if given. Nothing in it is typed by hand.
 
-    python -m push_planner.evaluation.model_card --weights DIR [--results docs/results]
+    python -m push_learning.evaluation.model_card --weights DIR [--results docs/results]
 """
 import argparse
 import json
 import pathlib
 import sys
 
-from push_planner.evaluation import report
+from push_learning.evaluation import report
+from push_learning.evaluation.provenance import runnable_today
 from push_planner.models.checkpoint import load_checkpoint
 
 
@@ -44,8 +45,8 @@ def model_card(weights, results=None):
         'the 7 novel shapes are never collected',
         f'- crops: {data["crop"]["width_m"]} m of table around VCOM at {data["crop"]["size"]} px', '',
         '## Commands', '', '```',
-        f'python -m push_planner.dataset.collect --out data/paper --sequences {counts.get("sequences", 57000)}',
-        *[entry['command'] for entry in log.values()],
+        f'python -m push_learning.dataset.collect --out data/paper --sequences {counts.get("sequences", 57000)}',
+        *[runnable_today(entry['command']) for entry in log.values()],
         '# then copied to ros2_ws/src/push_planner/weights/',
         *evaluation_commands(results), '```', '',
         '## Training', '', '| model | epochs | best epoch | steps | time | code version |', '| --- | --- | --- | --- | --- | --- |',
@@ -83,7 +84,7 @@ def evaluation_commands(results):
     if results is None or not (pathlib.Path(results) / 'runs.json').is_file():
         return []
     runs = json.loads((pathlib.Path(results) / 'runs.json').read_text())
-    return ['# the evaluation (docs/results), as recorded:', *dict.fromkeys(run['command'] for run in runs)]
+    return ['# the evaluation (docs/results), as recorded:', *dict.fromkeys(runnable_today(run['command']) for run in runs)]
 
 
 def results_summary(results, heading='###'):
@@ -122,7 +123,7 @@ def decision_benchmark_section(results, heading='###'):
     document = json.loads(path.read_text())
     stages, machine = document['stages'], document['provenance']['machine']
     lines = [f'{heading} Stage-2 decision time', '',
-             f'`{document["provenance"]["command"]}`: one `choose_push` call, one core (torch threads '
+             f'`{runnable_today(document["provenance"]["command"])}`: one `choose_push` call, one core (torch threads '
              f'{machine["torch_threads_per_process"]}), a rendered and perceived {document["shape"]}, median of '
              f'{document["repeats"]} calls after {document["warmup"]} warm-up, on {machine["cpu_model"]} (load '
              f'{document["load_average"]:.1f}); code `{document["provenance"]["code"]["version"]}`. Target '

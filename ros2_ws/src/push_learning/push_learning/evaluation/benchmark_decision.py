@@ -9,7 +9,7 @@ stage by stage and checks that it picks the same push as choose_push. Target (is
 (docs/results/benchmark_decision.json is what the README's decision-time table is
 generated from).
 
-    python -m push_planner.evaluation.benchmark_decision [--weights DIR] [--samples 50 500] [--repeats 50] [--out FILE]
+    python -m push_learning.evaluation.benchmark_decision [--weights DIR] [--samples 50 500] [--repeats 50] [--out FILE]
 
 Without --weights it uses the shipped weights; where there are none yet it trains
 throwaway models of the default architectures for a few steps on a small collected
@@ -29,10 +29,10 @@ import time
 import numpy as np
 import torch
 
-from push_planner.evaluation.provenance import run_record
+from push_learning.evaluation.provenance import run_record
 from push_planner.models.bundle import load_bundle
 from push_planner.planner import TwoStagePlanner
-from push_planner.world_environment import WorldEnvironment
+from push_learning.world_environment import WorldEnvironment
 from push_sim.world import PushWorld
 
 TARGET_MS = 2.0
@@ -47,11 +47,11 @@ TARGET_XY, TARGET_ROTATION = (0.15, 0.10), math.pi
 def throwaway_weights(directory, slots=40, seed=0):
     """Default-architecture CAP, PPE and FDE, trained for two steps on `slots` collected
     sequences: right for timing, useless for pushing."""
-    from push_planner.dataset.collect import collect
-    from push_planner.training.loop import TrainConfig
-    from push_planner.training.train_cap import train_cap
-    from push_planner.training.train_fde import train_fde
-    from push_planner.training.train_ppe import train_ppe
+    from push_learning.dataset.collect import collect
+    from push_learning.training.loop import TrainConfig
+    from push_learning.training.train_cap import train_cap
+    from push_learning.training.train_fde import train_fde
+    from push_learning.training.train_ppe import train_ppe
     directory = pathlib.Path(directory)
     collect(directory / 'data', sequences=slots, seed=seed, processes=1, progress=False)
     config = TrainConfig(epochs=1, max_steps=2, batch_size=32, progress=False)
@@ -157,7 +157,7 @@ def main(argv=None):
               f'{encoder.get("channels")} -> {encoder.get("feature_dim")}; load {os.getloadavg()[0]:.1f}')
     print(format_table(results, header))
     if args.out:
-        document = {'provenance': run_record('push_planner.evaluation.benchmark_decision', argv, 1,
+        document = {'provenance': run_record('push_learning.evaluation.benchmark_decision', argv, 1,
                                              args.weights if source != 'throwaway default-architecture models'
                                              else None),
                     'header': header, 'weights': source, 'shape': args.shape, 'scene': SCENE,

@@ -1,6 +1,6 @@
 """Train FDE: MSE of the normalised pose change (dx, dy, dyaw). Paper defaults: Adam, batch 200, lr 1e-4.
 
-    python -m push_planner.training.train_fde --data DIR --out fde.pt [--pcom-source vcom]
+    python -m push_learning.training.train_fde --data DIR --out fde.pt [--pcom-source vcom]
 
 `--pcom-source vcom` trains the "PCOM assumed at VCOM" baseline (pcom_rel = 0), for the
 paper's Fig. 10 comparison with a model that was trained the way it is evaluated.
@@ -10,11 +10,11 @@ from __future__ import annotations
 from torch.nn import functional as F
 from torch.utils.data import TensorDataset
 
-from push_planner.metrics import fde_pcom_vs_vcom
+from push_learning.metrics import fde_pcom_vs_vcom
 from push_planner.models.fde import ForwardDynamicsEstimator
 from push_planner.models.inputs import FDE_FIELDS, PCOM_SOURCES, fde_batch, fit_normalizer
-from push_planner.training.data import load_split_transitions
-from push_planner.training.loop import TrainConfig, TrainResult, common_parser, config_from_args, train_and_save
+from push_learning.training.data import load_split_transitions
+from push_learning.training.loop import TrainConfig, TrainResult, common_parser, config_from_args, train_and_save
 
 
 def fde_loss(model: ForwardDynamicsEstimator, batch):

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import pathlib
 
-from push_planner.dataset.format import DatasetReader
-from push_planner.dataset.transitions import MaskPairCrop, TransitionSet, build_transitions, make_crop_fn
+from push_learning.dataset.format import DatasetReader
+from push_learning.dataset.transitions import MaskPairCrop, TransitionSet, build_transitions, make_crop_fn
 
 
 def load_split_transitions(data_dir, val_fraction: float, seed: int,

@@ -2,7 +2,7 @@
 encoder, then FDE, plus the FDE with VCOM in place of PCOM for the paper's Fig. 10
 comparison. Paper hyper-parameters unless overridden.
 
-    python -m push_planner.training.train_all --data data/paper --out ros2_ws/src/push_planner/weights
+    python -m push_learning.training.train_all --data data/paper --out ros2_ws/src/push_planner/weights
 """
 import argparse
 import json
@@ -11,14 +11,14 @@ import sys
 import time
 
 from push_planner.models.checkpoint import load_checkpoint
-from push_planner.training import train_cap, train_fde, train_ppe
+from push_learning.training import train_cap, train_fde, train_ppe
 from push_planner.version import git_state
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument('--data', required=True, help='dataset directory (push_planner.dataset.collect)')
+    parser.add_argument('--data', required=True, help='dataset directory (push_learning.dataset.collect)')
     parser.add_argument('--out', required=True, help='directory for cap.pt, ppe.pt, fde.pt, fde_vcom.pt')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--threads', type=int, default=2)
@@ -56,7 +56,7 @@ def main(argv=None):
     log_path = out / 'training_log.json'
     log = json.loads(log_path.read_text()) if log_path.is_file() and not args.force else {}
     for name, train, extra in runs:
-        command = f'python -m push_planner.training.train_{name.split("_")[0]} ' + ' '.join(common + extra)
+        command = f'python -m push_learning.training.train_{name.split("_")[0]} ' + ' '.join(common + extra)
         # A checkpoint is complete once its final held-out metrics are in; a run stopped
         # mid-training leaves only the best epoch so far, which is trained again.
         path = out / f'{name}.pt'

@@ -11,7 +11,7 @@ import pathlib
 
 import numpy as np
 
-from push_planner.dataset.format import DatasetReader
+from push_learning.dataset.format import DatasetReader
 
 CARD_FILE = 'CARD.md'
 

@@ -11,7 +11,7 @@ Parallel over processes, resumable (sequence slot i is drawn from the seed (seed
 a restarted run continues exactly after the last sequence stored; see `next_slot`), with
 a progress bar and a dataset card.
 
-    python -m push_planner.dataset.collect --out data/paper --sequences 57000
+    python -m push_learning.dataset.collect --out data/paper --sequences 57000
 """
 import argparse
 import dataclasses
@@ -26,10 +26,10 @@ from tqdm import tqdm
 from push_perception.camera import CameraModel
 from push_perception.contacts import contact_features
 from push_perception.observation import Perceiver
-from push_planner.dataset.card import write_dataset_card
-from push_planner.parallel import imap_in_workers
+from push_learning.dataset.card import write_dataset_card
+from push_learning.parallel import imap_in_workers
 from push_planner.proposals import APPROACH_ANGLE, GAP_RANGE, PUSH_LENGTH, contour_pushes
-from push_planner.dataset.format import MAX_PUSHES, MIN_PUSHES, DatasetReader, DatasetWriter, Sequence
+from push_learning.dataset.format import MAX_PUSHES, MIN_PUSHES, DatasetReader, DatasetWriter, Sequence
 from push_planner.version import code_version
 from push_sim import scenes, shapes
 from push_sim.world import PushWorld, WorldConfig

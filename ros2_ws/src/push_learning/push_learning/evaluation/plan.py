@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from push_planner.evaluation.variants import Variant
+from push_learning.evaluation.variants import Variant
 from push_planner.planner import Configuration, Proposal, Stage2
 
 TABLE1_SAMPLES = (3, 10, 50, 100, 200, 300, 400, 500)     # paper Table I's columns

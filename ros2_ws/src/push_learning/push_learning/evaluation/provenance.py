@@ -58,6 +58,23 @@ def code() -> dict:
             'clean': state.get('clean')}
 
 
+# Modules that moved after some result files recorded their commands (collection,
+# training and evaluation left push_planner for push_learning). A result file keeps the
+# command as it ran; what a card or report shows a user to copy is today's form.
+MOVED_MODULES = {f'push_planner.{name}': f'push_learning.{name}'
+                 for name in ('dataset', 'training', 'evaluation', 'world_environment', 'parallel', 'metrics')}
+
+
+def runnable_today(command: str) -> str:
+    """A recorded `python -m MODULE ...` command with MODULE renamed as MOVED_MODULES says."""
+    words = shlex.split(command)
+    if len(words) > 2 and words[:2] == ['python', '-m']:
+        for old, new in MOVED_MODULES.items():
+            if words[2] == old or words[2].startswith(old + '.'):
+                return shlex.join(['python', '-m', new + words[2][len(old):], *words[3:]])
+    return command
+
+
 def command_line(module: str, argv) -> str:
     """The command as a user types it: `python -m MODULE ARGS`."""
     return shlex.join(['python', '-m', module, *argv])

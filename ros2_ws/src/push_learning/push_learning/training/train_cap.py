@@ -3,18 +3,18 @@
 The encoder is trained jointly here (no ImageNet weights are available) and reused,
 frozen, by PPE through this checkpoint. Paper defaults: Adam, batch 64, lr 1e-3.
 
-    python -m push_planner.training.train_cap --data DIR --out cap.pt [--components 8]
+    python -m push_learning.training.train_cap --data DIR --out cap.pt [--components 8]
 """
 from __future__ import annotations
 
 from torch.utils.data import TensorDataset
 
-from push_planner.metrics import cap_nll
+from push_learning.metrics import cap_nll
 from push_planner.models.cap import CoarseActionPredictor
 from push_planner.models.inputs import CAP_FIELDS, cap_batch, crops_tensor, fit_normalizer
 from push_planner.models.mdn import kmeans_centres
-from push_planner.training.data import load_split_transitions
-from push_planner.training.loop import TrainConfig, TrainResult, common_parser, config_from_args, train_and_save
+from push_learning.training.data import load_split_transitions
+from push_learning.training.loop import TrainConfig, TrainResult, common_parser, config_from_args, train_and_save
 
 KMEANS_MAX_POINTS = 20000  # k-means of a random subset is enough to spread the initial means
 

@@ -12,7 +12,7 @@ import numpy as np
 import torch
 
 from push_perception.geometry import wrap_angle
-from push_planner.dataset.transitions import TransitionSet
+from push_learning.dataset.transitions import TransitionSet
 from push_planner.models.cap import CoarseActionPredictor
 from push_planner.models.fde import ForwardDynamicsEstimator
 from push_planner.models.inputs import cap_batch, crops_tensor, fde_batch, ppe_sequences

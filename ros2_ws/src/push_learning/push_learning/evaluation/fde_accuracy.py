@@ -7,7 +7,7 @@ sequences was trained on. Three series: FDE trained and evaluated with the true 
 comparison), and `fde.pt` fed VCOM in place of PCOM. Each is stored as its mean and
 its percentiles 0..100, in OUT/cells/fig10-fde.json with its provenance.
 
-    python -m push_planner.evaluation.fde_accuracy --out docs/results [--sequences 2000]
+    python -m push_learning.evaluation.fde_accuracy --out docs/results [--sequences 2000]
 """
 from __future__ import annotations
 
@@ -20,15 +20,15 @@ import time
 
 import numpy as np
 
-from push_planner.dataset.collect import collect
-from push_planner.dataset.format import DatasetReader
-from push_planner.dataset.transitions import build_transitions
-from push_planner.metrics import fde_error_arrays
+from push_learning.dataset.collect import collect
+from push_learning.dataset.format import DatasetReader
+from push_learning.dataset.transitions import build_transitions
+from push_learning.metrics import fde_error_arrays
 from push_planner.models.bundle import default_weights_dir
 from push_planner.models.checkpoint import load_model
-from push_planner.evaluation.provenance import now, run_record
+from push_learning.evaluation.provenance import now, run_record
 
-MODULE = 'push_planner.evaluation.fde_accuracy'
+MODULE = 'push_learning.evaluation.fde_accuracy'
 HELDOUT_SEED = 57_001          # the training data used seed 0: another stream of scenes
 HELDOUT_SEQUENCES = 2000
 CELL_KEY = 'fig10-fde'
@@ -67,7 +67,7 @@ def run(out, sequences=HELDOUT_SEQUENCES, processes=None, weights=None, argv=(),
         'cell': {'key': CELL_KEY, 'table': 'fig10', 'label': 'FDE pose-change error on a held-out set'},
         'context': {'heldout_seed': HELDOUT_SEED, 'sequences': sequences,
                     'stored_sequences': len(reader), 'pushes': int(len(transitions))},
-        'provenance': {'runs': [record or run_record(MODULE if not argv else 'push_planner.evaluation.reproduce',
+        'provenance': {'runs': [record or run_record(MODULE if not argv else 'push_learning.evaluation.reproduce',
                                                      list(argv), processes, weights)],
                        'finished': now(), 'seconds': round(time.monotonic() - started, 1),
                        'reproduce_command': f'python -m {MODULE} --sequences {sequences} --out DIR',

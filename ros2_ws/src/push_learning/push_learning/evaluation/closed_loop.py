@@ -8,8 +8,8 @@ random position to the centre keeping its orientation. Success is judged by grou
 truth: within 5 cm and 10 degrees. Trials come from a split (trials.py): the same trial
 index gives the same scene for every configuration and sample count, as in the paper.
 
-    python -m push_planner.evaluation.closed_loop --experiment full --samples 50 --trials 20
-    (the dev split; `python -m push_planner.evaluation.reproduce` runs the whole evaluation)
+    python -m push_learning.evaluation.closed_loop --experiment full --samples 50 --trials 20
+    (the dev split; `python -m push_learning.evaluation.reproduce` runs the whole evaluation)
 """
 import argparse
 import dataclasses
@@ -24,12 +24,12 @@ from tqdm import tqdm
 
 from push_planner.episode import Mode, Stage, run_episode
 from push_planner.models.bundle import load_bundle
-from push_planner.parallel import imap_in_workers
+from push_learning.parallel import imap_in_workers
 from push_planner.planner import Configuration, PlannerConfig, TwoStagePlanner, planner_config_from_file
-from push_planner.world_environment import WorldEnvironment
-from push_planner.evaluation.trials import SPLITS, Trial, check_seed, make_trial  # noqa: F401 (re-exported)
-from push_planner.evaluation.provenance import run_record
-from push_planner.evaluation.variants import Variant
+from push_learning.world_environment import WorldEnvironment
+from push_learning.evaluation.trials import SPLITS, Trial, check_seed, make_trial  # noqa: F401 (re-exported)
+from push_learning.evaluation.provenance import run_record
+from push_learning.evaluation.variants import Variant
 from push_sim.world import PushWorld, WorldConfig
 
 EXPERIMENTS = {'full': Mode.FULL, 'rotate': Mode.ROTATE, 'translate': Mode.TRANSLATE}
@@ -199,7 +199,7 @@ def main(argv=None):
             report[key] = {'table': table, 'results': results, 'seconds': time.monotonic() - started}
             print(format_table(table, f'{key} ({time.monotonic() - started:.0f} s)'))
     if args.out:
-        provenance = run_record('push_planner.evaluation.closed_loop', argv, args.processes or os.cpu_count() or 1,
+        provenance = run_record('push_learning.evaluation.closed_loop', argv, args.processes or os.cpu_count() or 1,
                                 args.weights)
         document = {'provenance': provenance, 'split': split.name, 'seed': split.seed if args.seed is None else args.seed,
                     'trials_per_shape': args.trials, 'world': dataclasses.asdict(WorldConfig()),

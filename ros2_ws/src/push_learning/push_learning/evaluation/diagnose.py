@@ -14,7 +14,7 @@ and prints a summary by stage, by start distance (translation) and by step (PPE)
 development split is the default; it is where the planner's constants are chosen
 (docs/evaluation.md).
 
-    python -m push_planner.evaluation.diagnose --experiment translate --trials 20 \\
+    python -m push_learning.evaluation.diagnose --experiment translate --trials 20 \\
         [--set candidate_gap=0.004 stage1_max_travel=0.08] [--out diagnosis.json]
 """
 from __future__ import annotations
@@ -32,16 +32,16 @@ from tqdm import tqdm
 
 from push_perception.contacts import contact_features
 from push_planner.episode import Stage, run_episode
-from push_planner.evaluation import closed_loop
-from push_planner.evaluation.provenance import run_record
-from push_planner.evaluation.trials import SPLITS, check_seed
-from push_planner.evaluation.variants import Variant
+from push_learning.evaluation import closed_loop
+from push_learning.evaluation.provenance import run_record
+from push_learning.evaluation.trials import SPLITS, check_seed
+from push_learning.evaluation.variants import Variant
 from push_planner.models.inputs import fde_inputs
-from push_planner.parallel import imap_in_workers
+from push_learning.parallel import imap_in_workers
 from push_planner.planner import Configuration, PlannerConfig, planner_config_from_file
 from push_sim.world import WorldConfig
 
-MODULE = 'push_planner.evaluation.diagnose'
+MODULE = 'push_learning.evaluation.diagnose'
 
 
 class RecordedPushes:

@@ -40,7 +40,7 @@ import numpy as np
 
 from push_perception.camera import CameraModel
 from push_perception.geometry import wrap_angle
-from push_planner.dataset.format import CAMERA_KEYS, DatasetArrays, Sequence
+from push_learning.dataset.format import CAMERA_KEYS, DatasetArrays, Sequence
 # The crop is the runtime's (push_planner.model_crops); training cuts the same one.
 from push_planner.model_crops import (CROP_CONFIG_KEYS, CROP_SCALE, CROP_SIZE, CROP_WIDTH_M,  # noqa: F401
                                       MaskPairCrop, crop_fn_for_camera)

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from push_perception.contacts import contact_features
-from push_planner.dataset.collect import perceiver_of
+from push_learning.dataset.collect import perceiver_of
 from push_planner.episode import EpisodeAborted, Environment, PushRejected
 from push_planner.pcom_estimator import PcomEstimator
 

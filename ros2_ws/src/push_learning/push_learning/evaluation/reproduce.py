@@ -1,8 +1,8 @@
 """The paper's whole evaluation in one command: Tables I-III, Figs. 7-10, the baselines.
 
-    python -m push_planner.evaluation.reproduce --split test --out docs/results
-    python -m push_planner.evaluation.reproduce --quick --split dev --out /tmp/quick
-    python -m push_planner.evaluation.reproduce --split test --out docs/results --verify --cells full-proposed-n50
+    python -m push_learning.evaluation.reproduce --split test --out docs/results
+    python -m push_learning.evaluation.reproduce --quick --split dev --out /tmp/quick
+    python -m push_learning.evaluation.reproduce --split test --out docs/results --verify --cells full-proposed-n50
 
 Cells (one experiment x one planning variant, on the same trials):
 
@@ -35,14 +35,14 @@ import time
 
 from tqdm import tqdm
 
-from push_planner.evaluation import closed_loop, fde_accuracy, report
-from push_planner.evaluation.provenance import now, run_record
-from push_planner.evaluation.trials import SPLITS, TEST_SEEDS, check_seed
-from push_planner.evaluation.plan import CELLS, PAPER_TRIALS
+from push_learning.evaluation import closed_loop, fde_accuracy, report
+from push_learning.evaluation.provenance import now, run_record
+from push_learning.evaluation.trials import SPLITS, TEST_SEEDS, check_seed
+from push_learning.evaluation.plan import CELLS, PAPER_TRIALS
 from push_planner.planner import PlannerConfig, planner_config_from_file
 from push_sim.world import WorldConfig
 
-MODULE = 'push_planner.evaluation.reproduce'
+MODULE = 'push_learning.evaluation.reproduce'
 QUICK = {'trials': 1, 'shapes': 2, 'heldout_sequences': 12}
 
 

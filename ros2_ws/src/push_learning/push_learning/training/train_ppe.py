@@ -3,7 +3,7 @@
 The mask encoder comes from a trained CAP checkpoint (`--cap`) and stays frozen, as the
 paper fixes its feature extractor; its features are computed once before training.
 
-    python -m push_planner.training.train_ppe --data DIR --cap cap.pt --out ppe.pt
+    python -m push_learning.training.train_ppe --data DIR --cap cap.pt --out ppe.pt
 """
 from __future__ import annotations
 
@@ -11,12 +11,12 @@ import pathlib
 
 from torch.utils.data import TensorDataset
 
-from push_planner.metrics import ppe_error_by_step
+from push_learning.metrics import ppe_error_by_step
 from push_planner.models.checkpoint import load_checkpoint
 from push_planner.models.inputs import PPE_FIELDS, fit_normalizer, ppe_sequences
 from push_planner.models.ppe import PhysicalPropertyEstimator, ppe_weighted_mse
-from push_planner.training.data import load_split_transitions
-from push_planner.training.loop import TrainConfig, TrainResult, common_parser, config_from_args, train_and_save
+from push_learning.training.data import load_split_transitions
+from push_learning.training.loop import TrainConfig, TrainResult, common_parser, config_from_args, train_and_save
 
 
 def ppe_loss(model: PhysicalPropertyEstimator, batch):

@@ -7,7 +7,7 @@ random scale and aspect) it measures
   * contact point and normal of each push computed on the perceived contour, against
     the same computation on the exact (analytic) polygon of the shape.
 
-    python -m push_planner.evaluation.perception_accuracy --scenes 200
+    python -m push_learning.evaluation.perception_accuracy --scenes 200
 """
 import argparse
 import math
@@ -18,7 +18,7 @@ import numpy as np
 from tqdm import tqdm
 
 from push_perception.contacts import contact_features
-from push_planner.dataset.collect import CollectionConfig, perceiver_of, sample_push
+from push_learning.dataset.collect import CollectionConfig, perceiver_of, sample_push
 from push_sim import scenes, shapes
 from push_sim.world import PushWorld, WorldConfig
 
