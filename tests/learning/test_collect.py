@@ -113,6 +113,23 @@ def test_only_training_shapes_are_collected(sequences):
     assert len(names) >= 6  # 80 draws from 9 shapes: a mix, not one shape
 
 
+def test_a_user_shape_set_is_collected_and_recorded(tmp_path):
+    """`--shape-set FILE`: the sequences push the file's shapes, and the metadata names the
+    set with its hash (the default dataset records the shipped `train` set)."""
+    shape_file = tmp_path / 'workshop.json'
+    shape_file.write_text(json.dumps({'name': 'workshop', 'units': 'cm',
+                                      'shapes': {'block': [[0, 0], [6, 0], [6, 3], [0, 3]],
+                                                 'ell': [[0, 0], [5, 0], [5, 2], [2, 2], [2, 5], [0, 5]]}}))
+    out = tmp_path / 'user'
+    collect(out, sequences=6, processes=1, config=CollectionConfig(shape_set=str(shape_file)), progress=False)
+    reader = DatasetReader(out)
+    assert len(reader) >= 4
+    names = {reader[i].shape_name for i in range(len(reader))}
+    assert names == {'block', 'ell'}
+    recorded = reader.metadata['shape_set']
+    assert recorded['name'] == 'workshop' and recorded['shapes'] == ['block', 'ell'] and len(recorded['sha256']) == 64
+
+
 def test_dataset_card_counts(dataset_dir, reader, tmp_path):
     root = tmp_path / "copy"
     shutil.copytree(dataset_dir, root)  # the session dataset stays as collected

@@ -84,3 +84,21 @@ def test_the_evaluation_commands_refuse_a_bad_configuration_file_naming_it(tmp_p
         main(["--config", str(config), *required])
     assert exit_info.value.code == 2
     assert f"{config}: planner: push_length: 3.0, expected a number in [0.005, 0.1]" in capsys.readouterr().err
+
+
+def test_closed_loop_pushes_the_objects_of_a_user_shape_set(weights_dir, tmp_path, capsys):
+    """A user's JSON set runs through the in-process loop (the world spawns the polygon)
+    and the result file records the set with its hash."""
+    shape_file = tmp_path / 'workshop.json'
+    shape_file.write_text(json.dumps({'name': 'workshop', 'units': 'cm',
+                                      'shapes': {'block': [[0, 0], [6, 0], [6, 3], [0, 3]]}}))
+    out = tmp_path / 'user.json'
+    assert closed_loop.main(['--shape-set', str(shape_file), '--experiment', 'rotate', '--trials', '1',
+                             '--processes', '1', '--samples', '10', '--weights', str(weights_dir), '--out', str(out)]) == 0
+    document = json.loads(out.read_text())
+    (result,) = document['experiments']['rotate/proposed-n10']['results']
+    assert result['shape'] == 'block' and result['stage2_steps'] >= 1
+    assert document['task']['shape_set']['name'] == 'workshop' and len(document['task']['shape_set']['sha256']) == 64
+    with pytest.raises(SystemExit):
+        closed_loop.main(['--shape-set', str(shape_file), '--shapes', 'object1', '--trials', '1'])
+    assert "unknown ['object1'] in the dev split's shape set 'workshop'" in capsys.readouterr().err

@@ -62,3 +62,43 @@ def test_the_plan_has_the_papers_cells():
     assert {'full-uniform-fde-n50', 'full-uniform-fde-n200', 'full-uniform-fde-n1000', 'full-stage1-only',
             'full-proposed-n50-means'} <= set(CELLS)
     assert not any(c.variant.component_means for c in CELLS.values() if c.table.startswith('table'))
+
+
+USER_SET = {'name': 'workshop', 'units': 'cm',
+            'shapes': {'block': [[0, 0], [6, 0], [6, 3], [0, 3]],
+                       'ell': [[0, 0], [5, 0], [5, 2], [2, 2], [2, 5], [0, 5]]}}
+
+
+def user_set_file(tmp_path, shapes_cm, name='set.json'):
+    path = tmp_path / name
+    path.write_text(__import__('json').dumps({**USER_SET, 'shapes': shapes_cm}))
+    return str(path)
+
+
+def test_a_shipped_task_draws_the_same_trials_as_before():
+    """The committed results' trials: a Task on the split's set is make_trial by name."""
+    task = trials.task_for(trials.SPLITS['dev'], Mode.ROTATE)
+    drawn = task.trials(3)
+    assert drawn == [trials.make_trial(name, i, Mode.ROTATE, seed=trials.DEV_SEED)
+                     for name in sorted(shapes.DEV_SHAPES) for i in range(3)]
+    assert all(t.reset_shape == t.shape for t in drawn)
+    assert task.record()['shape_set'] == {'name': 'dev', 'source': 'shipped', 'sha256': None,
+                                          'shapes': sorted(shapes.DEV_SHAPES)}
+
+
+def test_adding_a_shape_to_a_user_set_changes_no_existing_trial(tmp_path):
+    small = trials.split_with_shape_set('dev', user_set_file(tmp_path, {'block': USER_SET['shapes']['block']}, 'a.json'))
+    large = trials.split_with_shape_set('dev', user_set_file(tmp_path, USER_SET['shapes'], 'b.json'))
+    before = trials.task_for(small, Mode.FULL).trials(5)
+    after = trials.task_for(large, Mode.FULL).trials(5)
+    assert [t for t in after if t.shape == 'block'] == before
+    assert {t.shape for t in after} == {'block', 'ell'}
+    polygon = large.shape_set.polygon('ell')
+    assert all(scenes.fits_on_table(polygon, t.pose) for t in after if t.shape == 'ell')
+    assert isinstance(after[0].reset_shape, tuple) and len(after[0].reset_shape) == 4   # the sim gets the polygon
+
+
+def test_the_test_split_takes_no_other_shape_set(tmp_path):
+    with pytest.raises(ValueError, match='the test split is the novel shapes only'):
+        trials.split_with_shape_set('test', user_set_file(tmp_path, USER_SET['shapes']))
+    assert trials.split_with_shape_set('test', 'novel').shapes == trials.SPLITS['test'].shapes

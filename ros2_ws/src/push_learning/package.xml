@@ -7,6 +7,7 @@
   <maintainer email="maintainers@push-unknown-objects.invalid">push maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>push_common</exec_depend>
   <exec_depend>push_planner</exec_depend>
   <exec_depend>push_perception</exec_depend>
   <exec_depend>push_sim</exec_depend>

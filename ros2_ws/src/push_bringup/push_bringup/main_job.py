@@ -7,6 +7,7 @@ step, writes a picture of the episode, and exits 0 if the object reached the goa
 (within 5 cm and 10 degrees by ground truth).
 
     python -m push_bringup.main_job [--shape object3] [--seed 1] [--out runs/NAME]
+    python -m push_bringup.main_job --shape-set my_shapes.json [--shape mug]   # objects of your own
 """
 import argparse
 import math
@@ -18,7 +19,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import Point32, Polygon, PoseStamped
 from sensor_msgs.msg import CameraInfo, Image
 
 from push_common import protocol
@@ -34,7 +35,8 @@ from push_perception.camera import DEFAULT_PLANE_Z
 from push_perception.messages import camera_from_messages, stamp_key
 from push_planner.episode import Mode
 from push_learning.evaluation.trials import TEST_SEEDS, make_trial
-from push_sim import scenes, shapes
+from push_sim import scenes
+from push_sim.shape_sets import load_shape_set, shipped_set
 
 GRAPH_TOPICS = ['/camera/image_raw', '/camera/camera_info', '/camera/pose', '/push/episode', '/sim/object_pose',
                 '/push/executed', '/perception/observation', '/perception/contact', '/pcom', '/planner/markers']
@@ -114,9 +116,13 @@ def run_job(args):
         if not client.spin_until(lambda: client.subscribed(RECORDER_NODE, GRAPH_TOPICS),
                                  args.timeout):
             raise RuntimeError(f'the recorder did not find every topic of the graph; see {recorder_log}')
-        trial = make_trial(args.shape, args.seed, Mode.FULL, seed=args.seed)
+        shape_set = load_shape_set(args.shape_set)
+        trial = make_trial(args.shape, args.seed, Mode.FULL, seed=args.seed, shape_set=shape_set)
         seen_before = set(client.images)
-        response = client.reset(shape=trial.shape, x=trial.pose[0], y=trial.pose[1], yaw=trial.pose[2],
+        # A shipped shape by name (the sim knows it), a user shape as its polygon.
+        shape = ({'shape': trial.shape} if shape_set.shipped else
+                 {'polygon': Polygon(points=[Point32(x=float(x), y=float(y)) for x, y in trial.reset_shape])})
+        response = client.reset(**shape, x=trial.pose[0], y=trial.pose[1], yaw=trial.pose[2],
                                 pcom_x=trial.pcom_offset[0], pcom_y=trial.pcom_offset[1])
         if not response.success:
             raise RuntimeError(response.message)
@@ -156,7 +162,7 @@ def run_job(args):
         # One image per scene: the reset, then one after each push (re-sent frames share a stamp).
         stamps = sorted(key for key in client.images if key >= first_stamp)
         frames = [(label, client.images[key]) for label, key in zip(labels, stamps)]
-        target_polygon = scenes.polygon_in_table(shapes.get_shape(trial.shape),
+        target_polygon = scenes.polygon_in_table(shape_set.polygon(trial.shape),
                                                  (*trial.target_xy, start_yaw + math.pi))
         picture = out / 'episode.png'
         camera = camera_from_messages(client.camera_messages['info'], client.camera_messages['pose'])
@@ -181,18 +187,24 @@ def run_job(args):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument('--shape', default=None, help=f'novel shape (default: drawn from the seed among '
-                        f'{", ".join(sorted(shapes.NOVEL_SHAPES))})')
+    parser.add_argument('--shape-set', default='novel', metavar='SET',
+                        help='the objects: a shipped set (novel, dev, train) or a JSON file of polygons '
+                             '(push_sim.shape_sets)')
+    parser.add_argument('--shape', default=None, help='a shape of the set (default: drawn from the seed among '
+                        f'its shapes; novel: {", ".join(shipped_set("novel").names)})')
     parser.add_argument('--seed', type=int, default=1, help='seed of the scene and of CAP sampling')
     parser.add_argument('--samples', type=int, default=50, help='CAP samples per stage-2 step (1..5000)')
     parser.add_argument('--out', default=None, help='output folder (default runs/<date-time>)')
     parser.add_argument('--weights', default=None, help='directory with cap.pt, fde.pt, ppe.pt (default: shipped)')
     parser.add_argument('--timeout', type=float, default=120.0, help='[s] for the graph to come up')
     args = parser.parse_args(argv)
-    names = sorted(shapes.NOVEL_SHAPES)
+    try:
+        names = load_shape_set(args.shape_set).names
+    except ValueError as error:
+        parser.error(f'--shape-set: {error}')
     args.shape = args.shape or names[args.seed % len(names)]
-    if args.shape not in shapes.NOVEL_SHAPES:
-        parser.error(f'--shape: {args.shape!r} is not a novel shape; choose from {names}')
+    if args.shape not in names:
+        parser.error(f'--shape: {args.shape!r} is not in shape set {args.shape_set}; choose from {list(names)}')
     if not 1 <= args.samples <= 5000:
         parser.error('--samples must be in 1..5000')
     if args.seed in TEST_SEEDS or args.seed < 0:

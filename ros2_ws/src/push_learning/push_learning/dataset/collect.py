@@ -15,6 +15,7 @@ a progress bar and a dataset card.
 """
 import argparse
 import dataclasses
+import functools
 import math
 import os
 import sys
@@ -32,6 +33,7 @@ from push_planner.proposals import APPROACH_ANGLE, GAP_RANGE, PUSH_LENGTH, conto
 from push_learning.dataset.format import MAX_PUSHES, MIN_PUSHES, DatasetReader, DatasetWriter, Sequence
 from push_planner.version import code_version
 from push_sim import scenes, shapes
+from push_sim.shape_sets import load_shape_set
 from push_sim.world import PushWorld, WorldConfig
 
 PAPER_SEQUENCES = 57_000
@@ -42,6 +44,7 @@ class CollectionConfig:
     """How scenes and pushes are drawn. Defaults follow paper §IV where it says."""
 
     push_length: float = PUSH_LENGTH    # m (paper: 2.5 cm)
+    shape_set: str = 'train'            # the objects: a shipped set or a JSON file (push_sim.shape_sets)
     scale_range: tuple = (0.8, 1.25)    # random object size
     aspect_range: tuple = (0.75, 1.33)  # random ratio of its dimensions (log-uniform)
     position_range: float = 0.25        # m: initial VCOM in [-r, r]^2 (sequences end at the edge)
@@ -93,6 +96,12 @@ def pose_changed(before, after, thresholds):
     return moved >= thresholds[0] or turned >= thresholds[1]
 
 
+@functools.lru_cache(maxsize=None)
+def _shape_set(spec):
+    """The collection's shape set, read once per process (a user file is parsed once)."""
+    return load_shape_set(spec)
+
+
 def collect_sequence(world, perceiver, rng, config=CollectionConfig(), seed=0):
     """One sequence, or None if the scene could not be perceived or pushed enough.
 
@@ -101,13 +110,14 @@ def collect_sequence(world, perceiver, rng, config=CollectionConfig(), seed=0):
     """
     cfg = world.config
     table_half = cfg.table_size / 2
-    name = str(rng.choice(sorted(shapes.TRAINING_SHAPES)))
+    shape_set = _shape_set(config.shape_set)
+    name = str(rng.choice(shape_set.names))
     scale = float(rng.uniform(*config.scale_range))
     aspect = float(math.exp(rng.uniform(*np.log(config.aspect_range))))
-    polygon = shapes.scaled(shapes.get_shape(name), scale, aspect)
+    polygon = shapes.scaled(shape_set.polygon(name), scale, aspect)
     pose = scenes.random_pose(polygon, rng, position_range=config.position_range)
     pcom = scenes.random_pcom_offset(polygon, rng)
-    world.reset(name, scale=scale, aspect=aspect, pose=pose, pcom_offset=pcom)
+    world.reset(shape_set.reset_shape(name), scale=scale, aspect=aspect, pose=pose, pcom_offset=pcom)
     if world.object_tilt() > config.max_tilt:
         return None                 # tipped over while settling: redraw the scene
     seen = perceive(perceiver, world.render())
@@ -211,6 +221,7 @@ def collect(out, sequences, seed=0, processes=None, world_config=None, config=Co
         'simulator': {k: (list(v) if isinstance(v, tuple) else v)
                       for k, v in dataclasses.asdict(world_config).items()},
         'collection': {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(config).items()},
+        'shape_set': _shape_set(config.shape_set).record(),
         'seed': int(seed),
         'code_version': code_version(),
     }
@@ -248,14 +259,22 @@ def main(argv=None):
     parser.add_argument('--sequences', type=int, default=PAPER_SEQUENCES,
                         help='total number of sequence slots (paper: 57000)')
     parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--shape-set', default=CollectionConfig.shape_set, metavar='SET',
+                        help='the objects: a shipped set (train, novel, dev) or a JSON file of polygons '
+                             '(push_sim.shape_sets); the paper collects on train')
     parser.add_argument('--processes', type=int, default=None, help='default: all cores')
     parser.add_argument('--image-size', type=int, default=WorldConfig().image_size)
     parser.add_argument('--shard-size', type=int, default=1000)
     args = parser.parse_args(argv)
     if args.sequences < 1:
         parser.error('--sequences must be >= 1')
+    try:
+        _shape_set(args.shape_set)
+    except ValueError as error:
+        parser.error(f'--shape-set: {error}')
     writer = collect(args.out, args.sequences, seed=args.seed, processes=args.processes,
-                     world_config=WorldConfig(image_size=args.image_size), shard_size=args.shard_size)
+                     world_config=WorldConfig(image_size=args.image_size), shard_size=args.shard_size,
+                     config=CollectionConfig(shape_set=args.shape_set))
     card = write_dataset_card(args.out)
     print(f'dataset card: {card}')
     return 0

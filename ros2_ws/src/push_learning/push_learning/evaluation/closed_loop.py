@@ -27,7 +27,8 @@ from push_planner.models.bundle import load_bundle
 from push_learning.parallel import imap_in_workers
 from push_planner.planner import Configuration, PlannerConfig, TwoStagePlanner, planner_config_from_file
 from push_learning.world_environment import WorldEnvironment
-from push_learning.evaluation.trials import SPLITS, Trial, check_seed, make_trial  # noqa: F401 (re-exported)
+from push_learning.evaluation.trials import (SPLITS, Trial, check_seed, make_trial,  # noqa: F401 (re-exported)
+                                            split_with_shape_set, task_for)
 from push_learning.evaluation.provenance import run_record
 from push_learning.evaluation.variants import Variant
 from push_sim.world import PushWorld, WorldConfig
@@ -46,7 +47,7 @@ def run_trial(world, environment, planner, trial, goal, seed=None):
     """One episode; returns a plain dict: success by ground truth, pushes, errors, and
     under 'timing' the only fields that differ between two runs of the same trial."""
     started = time.perf_counter()
-    world.reset(trial.shape, pose=trial.pose, pcom_offset=trial.pcom_offset)
+    world.reset(trial.reset_shape, pose=trial.pose, pcom_offset=trial.pcom_offset)
     start_yaw = world.object_pose()[2]
     environment.start()
     goal = dataclasses.replace(goal, target_xy=trial.target_xy)
@@ -102,22 +103,22 @@ def run_jobs(jobs, processes, weights=None, world_config=None):
     yield from imap_in_workers(_run, jobs, processes, _init, (weights, world_config or WorldConfig()))
 
 
-def trials_for(experiment, split='dev', trials=20, shapes_to_run=None, seed=None):
-    """The split's trials of an experiment, shape by shape."""
-    seed = SPLITS[split].seed if seed is None else seed
-    check_seed(split, seed)
-    names = shapes_to_run or SPLITS[split].shapes
-    return [make_trial(name, i, EXPERIMENTS[experiment], seed) for name in names for i in range(trials)]
+def trials_for(experiment, split='dev', trials=20, shapes_to_run=None, seed=None, shape_set=None):
+    """The split's trials of an experiment (on `shape_set` instead of the split's own
+    if given: a shipped set's name or a JSON file, dev split only), shape by shape."""
+    task = task_for(split_with_shape_set(split, shape_set), EXPERIMENTS[experiment], seed)
+    return task.trials(trials, shapes_to_run)
 
 
 def evaluate(experiment='full', variant=Variant(), trials=20, split='dev', shapes_to_run=None, seed=None,
-             processes=None, weights=None, world_config=None, progress=True, base_config=None):
+             processes=None, weights=None, world_config=None, progress=True, base_config=None, shape_set=None):
     """Run one experiment with one variant (on `base_config`, a PlannerConfig; default
     the shipped one); returns the list of per-trial dicts."""
     goal = variant.goal(EXPERIMENTS[experiment])
     goal.validate()
     config = variant.planner_config(base_config or PlannerConfig())
-    jobs = [(None, trial, goal, config) for trial in trials_for(experiment, split, trials, shapes_to_run, seed)]
+    jobs = [(None, trial, goal, config)
+            for trial in trials_for(experiment, split, trials, shapes_to_run, seed, shape_set)]
     processes = processes or os.cpu_count() or 1
     return [result for _, result in tqdm(run_jobs(jobs, processes, weights, world_config), total=len(jobs),
                                          desc=f'{experiment} {variant.key}', disable=not progress,
@@ -162,7 +163,10 @@ def main(argv=None):
     parser.add_argument('--split', choices=sorted(SPLITS), default='dev',
                         help='dev: tune here; test: the novel shapes, report only (docs/evaluation.md)')
     parser.add_argument('--trials', type=int, default=20, help='trials per shape (paper: 100)')
-    parser.add_argument('--shapes', nargs='+', default=None, help="a subset of the split's shapes (default: all)")
+    parser.add_argument('--shape-set', default=None, metavar='SET',
+                        help="the objects: a shipped set (train, novel, dev) or a JSON file of polygons "
+                             "(push_sim.shape_sets; dev split only; default: the split's)")
+    parser.add_argument('--shapes', nargs='+', default=None, help="a subset of the shape set (default: all)")
     parser.add_argument('--seed', type=int, default=None, help="default: the split's seed")
     parser.add_argument('--processes', type=int, default=None)
     parser.add_argument('--weights', default=None, help='directory with cap.pt, fde.pt, ppe.pt (default: shipped)')
@@ -171,11 +175,14 @@ def main(argv=None):
                              'parameters replace the PlannerConfig defaults')
     parser.add_argument('--out', default=None, help='write all results as JSON here')
     args = parser.parse_args(argv)
-    split = SPLITS[args.split]
+    try:
+        split = split_with_shape_set(args.split, args.shape_set)
+    except ValueError as error:
+        parser.error(f'--shape-set: {error}')
     unknown = set(args.shapes or []) - set(split.shapes)
     if unknown:
-        parser.error(f'--shapes: unknown {sorted(unknown)} in the {split.name} split; its shapes are '
-                     f'{list(split.shapes)}')
+        parser.error(f'--shapes: unknown {sorted(unknown)} in the {split.name} split\'s shape set '
+                     f'{split.shape_set.name!r}; its shapes are {list(split.shapes)}')
     if args.trials < 1:
         parser.error('--trials must be >= 1')
     try:
@@ -192,7 +199,7 @@ def main(argv=None):
             variant = Variant(Configuration[configuration.upper()], samples, component_means=args.component_means)
             started = time.monotonic()
             results = evaluate(args.experiment, variant, args.trials, split.name, args.shapes, args.seed,
-                               args.processes, args.weights, base_config=base_config)
+                               args.processes, args.weights, base_config=base_config, shape_set=split.shape_set)
             table = summarise(results)
             key = f'{args.experiment}/{variant.key}'
             planner_configs[key] = variant.planner_config(base_config)
@@ -202,6 +209,7 @@ def main(argv=None):
         provenance = run_record('push_learning.evaluation.closed_loop', argv, args.processes or os.cpu_count() or 1,
                                 args.weights)
         document = {'provenance': provenance, 'split': split.name, 'seed': split.seed if args.seed is None else args.seed,
+                    'task': task_for(split, EXPERIMENTS[args.experiment], args.seed).record(),
                     'trials_per_shape': args.trials, 'world': dataclasses.asdict(WorldConfig()),
                     'planner': {key: dataclasses.asdict(config) for key, config in planner_configs.items()},
                     'experiments': report}

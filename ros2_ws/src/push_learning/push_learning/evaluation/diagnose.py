@@ -34,7 +34,7 @@ from push_perception.contacts import contact_features
 from push_planner.episode import Stage, run_episode
 from push_learning.evaluation import closed_loop
 from push_learning.evaluation.provenance import run_record
-from push_learning.evaluation.trials import SPLITS, check_seed
+from push_learning.evaluation.trials import SPLITS, check_seed, split_with_shape_set, task_for
 from push_learning.evaluation.variants import Variant
 from push_planner.models.inputs import fde_inputs
 from push_learning.parallel import imap_in_workers
@@ -94,7 +94,7 @@ def fde_prediction(bundle, features_row, pcom, config):
 def diagnose_trial(world, environment, planner, trial, goal):
     """One episode; returns the trial's outcome and one row per executed push."""
     recorded = RecordedPushes(environment)
-    world.reset(trial.shape, pose=trial.pose, pcom_offset=trial.pcom_offset)
+    world.reset(trial.reset_shape, pose=trial.pose, pcom_offset=trial.pcom_offset)
     start_yaw = world.object_pose()[2]
     environment.start()
     goal = dataclasses.replace(goal, target_xy=trial.target_xy)
@@ -204,6 +204,8 @@ def main(argv=None):
     parser.add_argument('--configuration', choices=[c.name.lower() for c in Configuration], default='proposed')
     parser.add_argument('--split', choices=sorted(SPLITS), default='dev')
     parser.add_argument('--trials', type=int, default=20, help='trials per shape')
+    parser.add_argument('--shape-set', default=None, metavar='SET',
+                        help='a shipped set (train, novel, dev) or a JSON file of polygons (dev split only)')
     parser.add_argument('--shapes', nargs='+', default=None)
     parser.add_argument('--seed', type=int, default=None)
     parser.add_argument('--config', default=None, metavar='FILE',
@@ -218,11 +220,13 @@ def main(argv=None):
         base = planner_config_from_file(args.config) if args.config else PlannerConfig()
         config = dataclasses.replace(Variant().planner_config(base), **overrides)
         check_seed(args.split, SPLITS[args.split].seed if args.seed is None else args.seed)
+        split = split_with_shape_set(args.split, args.shape_set)
+        trials = closed_loop.trials_for(args.experiment, args.split, args.trials, args.shapes, args.seed,
+                                        split.shape_set)
     except (ValueError, TypeError) as error:
         parser.error(str(error))
     variant = Variant(Configuration[args.configuration.upper()], args.samples)
     goal = variant.goal(closed_loop.EXPERIMENTS[args.experiment])
-    trials = closed_loop.trials_for(args.experiment, args.split, args.trials, args.shapes, args.seed)
     processes = args.processes or os.cpu_count() or 1
     episodes = list(tqdm(imap_in_workers(_run, [(t, goal, config) for t in trials], processes, closed_loop._init,
                                          (args.weights, WorldConfig())),
@@ -232,6 +236,7 @@ def main(argv=None):
     if args.out:
         document = {'provenance': run_record(MODULE, argv, processes, args.weights), 'experiment': args.experiment,
                     'variant': variant.as_dict(), 'planner': dataclasses.asdict(config), 'split': args.split,
+                    'task': task_for(split, closed_loop.EXPERIMENTS[args.experiment], args.seed).record(),
                     'episodes': episodes}
         with open(args.out, 'w') as handle:
             json.dump(document, handle, default=str)
