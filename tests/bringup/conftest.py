@@ -18,7 +18,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
 from ros_helpers import NodeProcess, flushed_messages, python_process, spin_until, subscribed  # noqa: E402
 from push_bringup import recorder as recorder_module  # noqa: E402
 
-SIM_PARAMS = {'image_size': 64, 'publish_rate': 10.0}
+SIM_PARAMS = {'world.image_size': 64, 'publish_rate': 10.0}
 # What the sim publishes (the recordings' tests read each back).
 SIM_TOPICS = ['/camera/image_raw', '/camera/camera_info', '/camera/pose', '/sim/object_pose', '/sim/pcom',
               '/push/episode', '/push/executed']

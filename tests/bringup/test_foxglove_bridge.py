@@ -111,7 +111,7 @@ def test_the_bridge_serves_images_and_pcom_to_a_websocket_client(sim_here, pcom_
                 decoded[topic] = deserialize_message(data, types[topic]) if topic in types else data
                 assert log_time > 0
         assert CAMERA_FRAME in decoded['/tf'] and b'table' in decoded['/tf']
-        size = SIM_PARAMS['image_size']
+        size = SIM_PARAMS['world.image_size']
         for topic in ('/camera/image_raw', '/live_view/annotated_image'):
             image = decoded[topic]
             assert (image.width, image.height, image.encoding, len(image.data)) == (size, size, 'rgb8', size * size * 3)

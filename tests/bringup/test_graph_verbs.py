@@ -124,6 +124,7 @@ def test_param_list_get_set_dump(graph):
 
 def test_the_planners_tuned_constants_are_described_read_only_parameters_set_from_the_file(graph):
     from rclpy.parameter_client import AsyncParameterClient
+    from push_common.dataclass_parameters import field_comments
     from push_planner.planner import PlannerConfig
     names = [line[2:] for line in ros2('param', 'list', '/planner').stdout.splitlines()]
     assert {f'planner.{field.name}' for field in dataclasses.fields(PlannerConfig)} <= set(names)
@@ -140,6 +141,16 @@ def test_the_planners_tuned_constants_are_described_read_only_parameters_set_fro
     assert push_length.read_only and push_length.description.startswith('m (paper: 2.5 cm)')
     assert (push_length.floating_point_range[0].from_value, push_length.floating_point_range[0].to_value) == (0.005, 0.1)
     assert 'a negative value: none' in gap.description
+    # ros2cli's describe form, from the node's own descriptors.
+    described = ros2('param', 'describe', '/planner', 'planner.push_length', 'planner.sample_rounds', 'seed')
+    assert described.stdout == (
+        f'Parameter name: planner.push_length\n  Type: double\n  Description: {push_length.description}\n'
+        '  Constraints:\n    Read only: true\n    Min value: 0.005\n    Max value: 0.1\n'
+        'Parameter name: planner.sample_rounds\n  Type: integer\n'
+        f'  Description: {field_comments(PlannerConfig)["sample_rounds"]}\n'
+        '  Constraints:\n    Read only: true\n    Min value: 1\n    Max value: 100\n    Step: 1\n'
+        'Parameter name: seed\n  Type: integer\n'
+        '  Description: seed of CAP sampling; goal k of this node uses seed + k\n  Constraints:\n'), described
 
 
 def test_service_and_action_lists_and_info(graph):

@@ -113,7 +113,7 @@ def test_bag_info_summarises_the_bag_in_ros2_bag_infos_form(recordings):
 
 def test_run_starts_a_node_that_stops_on_ctrl_c(bringup_logs):
     node = ros2_process('run', 'push_sim', 'sim', '--ros-args', '-r', '__node:=sim_via_ros2_run',
-                        '-p', 'image_size:=64', '-p', 'publish_rate:=0.0',
+                        '-p', 'world.image_size:=64', '-p', 'publish_rate:=0.0',
                         log_dir=bringup_logs)
     node.wait_until_up(endpoints=Endpoints('sim_via_ros2_run', services=['/sim/reset'],
                                            action_servers=['/execute_push']))

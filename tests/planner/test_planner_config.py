@@ -9,7 +9,8 @@ from push_bringup.graph import default_config_path, graph_nodes, load_graph_conf
 from push_common import protocol, workspace
 from push_common.dataclass_parameters import config_from_values, field_comments, load_parameter_file, parameter_defaults
 from push_planner.planner import PlannerConfig, Proposal, planner_config_from_file
-from push_sim.world import WorldConfig
+from push_common.dataclass_parameters import parameter_fields
+from push_sim.world import WorldConfig, world_config_from_file
 
 FIELDS = [f.name for f in dataclasses.fields(PlannerConfig)]
 
@@ -58,10 +59,10 @@ def test_the_shipped_graph_file_keeps_the_planner_defaults_and_every_node_reads_
 def test_a_users_file_sets_the_planner_and_the_nodes_and_overrides_win(tmp_path):
     path = tmp_path / 'graph.yaml'
     path.write_text('planner:\n  ros__parameters:\n    planner.stage1_travel: 0.03\n    push_timeout: 20.0\n'
-                    'sim:\n  ros__parameters:\n    image_size: 160\n    publish_rate: 5.0\n')
+                    'sim:\n  ros__parameters:\n    world.image_size: 160\n    publish_rate: 5.0\n')
     assert planner_config_from_file(path) == dataclasses.replace(PlannerConfig(), stage1_travel=0.03)
     nodes = {spec.name: spec for spec in graph_nodes(sim_parameters={'publish_rate': 0.0}, config=path)}
-    assert nodes['sim'].parameters == {'image_size': 160, 'publish_rate': 0.0}
+    assert nodes['sim'].parameters == {'world.image_size': 160, 'publish_rate': 0.0}
     assert nodes['planner'].parameters == {'planner.stage1_travel': 0.03, 'push_timeout': 20.0}
 
 
@@ -102,3 +103,30 @@ def test_the_physical_and_protocol_constants_are_push_common_s_in_the_sim_the_pl
     assert world.max_push_length == workspace.MAX_PUSH_LENGTH == planner.max_push_length
     assert world.pusher_reach_beyond_table == workspace.PUSHER_REACH_BEYOND_TABLE == planner.pusher_reach_beyond_table
     assert planner.push_length == protocol.PUSH_LENGTH
+
+
+def test_the_world_config_is_the_sims_parameters_described_and_ranged_but_its_colours():
+    comments = field_comments(WorldConfig)
+    fields = [f.name for f in parameter_fields(WorldConfig)]
+    assert set(WorldConfig.NOT_PARAMETERS) == {'park_position', 'table_rgba', 'object_rgba', 'pusher_rgba'}
+    assert not set(fields) & set(WorldConfig.NOT_PARAMETERS)
+    assert not [name for name in fields if not comments.get(name)], 'fields without a comment (a description)'
+    numbers = [name for name in fields if isinstance(getattr(WorldConfig(), name), (int, float))
+               and not isinstance(getattr(WorldConfig(), name), bool)]
+    assert set(numbers) == set(WorldConfig.RANGES)
+    WorldConfig().validate()
+    assert set(parameter_defaults(WorldConfig, 'world')) == {f'world.{name}' for name in fields}
+
+
+def test_the_evaluation_reads_the_sims_world_section_of_a_graph_file(tmp_path):
+    path = tmp_path / 'world.yaml'
+    path.write_text('sim:\n  ros__parameters:\n    publish_rate: 0.0\n    world.table_friction: 0.25\n'
+                    'planner:\n  ros__parameters:\n    planner.push_length: 0.02\n')
+    world = world_config_from_file(path)
+    assert world.table_friction == 0.25 and world.object_friction == WorldConfig().object_friction
+    path.write_text('sim:\n  ros__parameters:\n    world.object_rgba: [1.0, 0.0, 0.0, 1.0]\n')
+    with pytest.raises(ValueError, match='world.object_rgba: not a parameter of WorldConfig'):
+        world_config_from_file(path)
+    path.write_text('sim:\n  ros__parameters:\n    world.push_speed: 0.0\n')
+    with pytest.raises(ValueError, match=r'sim: push_speed: 0.0, expected a number in \[0.001, 1\]'):
+        world_config_from_file(path)

@@ -10,7 +10,7 @@ from sim_client import SimClient
 
 @pytest.fixture(scope='module')
 def sim(tmp_path_factory):
-    node = NodeProcess('push_sim', 'sim', params={'image_size': 160, 'publish_rate': 5.0},
+    node = NodeProcess('push_sim', 'sim', params={'world.image_size': 160, 'publish_rate': 5.0},
                        log_dir=tmp_path_factory.mktemp('sim'))
     node.wait_until_up()
     client = SimClient()

@@ -9,9 +9,14 @@
 # The planner's tuned constants are parameters planner.<field> of push_planner's
 # PlannerConfig (the dataclass holds each default, with its reason, once); an optional
 # length (candidate_gap, stage1_max_travel) is switched off with a negative value.
+# The simulated world's are parameters world.<field> of the sim (push_sim's WorldConfig:
+# friction, mass, push speed, camera, settling), and the evaluation commands read them
+# from here too (--config FILE).
 sim:
   ros__parameters:
     publish_rate: 2.0             # [Hz] camera frames between pushes (0: only after resets and pushes)
+    # For example, a table twice as slippery as the training world's:
+    #   world.table_friction: 0.25
 perception:
   ros__parameters: {}
 ppe:

@@ -114,13 +114,13 @@ class Launcher:
 
 
 def parse_overrides(items):
-    """['sim.image_size:=160', ...] -> {'sim': {'image_size': '160'}}."""
+    """['sim.world.image_size:=160', ...] -> {'sim': {'world.image_size': '160'}}."""
     overrides = {}
     for item in items:
         name, sep, value = item.partition(':=')
         node, dot, parameter = name.partition('.')
         if not sep or not dot or not parameter:
-            raise ValueError(f"--param {item!r}: expected NODE.PARAMETER:=VALUE, e.g. sim.image_size:=160")
+            raise ValueError(f"--param {item!r}: expected NODE.PARAMETER:=VALUE, e.g. sim.world.image_size:=160")
         overrides.setdefault(node, {})[parameter] = value
     return overrides
 

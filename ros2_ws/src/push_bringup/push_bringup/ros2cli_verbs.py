@@ -215,6 +215,32 @@ def cmd_param_set(args):
     return 0
 
 
+def cmd_param_describe(args):
+    """ros2cli's form: name, type, description and constraints of each declared parameter
+    (an undeclared name: nothing, as rclpy's describe service answers it)."""
+    with CliGraph() as graph:
+        client = _parameter_client(graph, args.node_name, args.include_hidden_nodes, args.timeout)
+        response = _call(graph, client.describe_parameters(args.parameter_names), 'describe_parameters',
+                         args.node_name)
+    for descriptor in response.descriptors:
+        print('Parameter name:', descriptor.name)
+        print('  Type:', _PARAMETER_LABELS.get(descriptor.type, ('', 'unknown'))[1])
+        if descriptor.description:
+            print('  Description:', descriptor.description)
+        print('  Constraints:')
+        if descriptor.read_only:
+            print('    Read only: true')
+        ranges = list(descriptor.floating_point_range) + list(descriptor.integer_range)
+        if ranges:
+            print('    Min value:', ranges[0].from_value)
+            print('    Max value:', ranges[0].to_value)
+            if ranges[0].step:
+                print('    Step:', ranges[0].step)
+        if descriptor.additional_constraints:
+            print('    Additional constraints:', descriptor.additional_constraints)
+    return 0
+
+
 def _nest(tree, dotted_name, value):
     head, dot, rest = dotted_name.partition('.')
     if dot:
@@ -518,7 +544,7 @@ def add_node_parsers(verbs):
 
 def add_param_parsers(verbs):
     param = verbs.add_parser('param', help='parameters of nodes').add_subparsers(
-        dest='verb', metavar='{list,get,set,dump}', required=True)
+        dest='verb', metavar='{list,get,set,describe,dump}', required=True)
     listing = param.add_parser('list', help='output a list of available parameters')
     listing.add_argument('node_name', nargs='?')
     listing.add_argument('--filter', help='only parameters matching this regular expression')
@@ -528,11 +554,15 @@ def add_param_parsers(verbs):
     _spin_time(listing)
     listing.set_defaults(handler=cmd_param_list)
     for verb, handler, help_text in (('get', cmd_param_get, 'get a parameter'), ('set', cmd_param_set, 'set a parameter'),
+                                     ('describe', cmd_param_describe, 'show descriptive information about declared '
+                                      'parameters'),
                                      ('dump', cmd_param_dump, 'the parameters of a node as YAML')):
         parser = param.add_parser(verb, help=help_text)
         parser.add_argument('node_name')
         parser.add_argument('--include-hidden-nodes', action='store_true')
-        if verb != 'dump':
+        if verb == 'describe':
+            parser.add_argument('parameter_names', nargs='+', help='names of the parameters')
+        elif verb != 'dump':
             parser.add_argument('parameter_name')
         if verb == 'set':
             parser.add_argument('value', help='the value, as YAML (its type is guessed from it)')

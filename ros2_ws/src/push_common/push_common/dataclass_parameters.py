@@ -7,6 +7,10 @@ written there once), and its range is the class's `RANGES` entry, if any. The sa
 mapping reads a parameter file's values for code that runs without a node (the
 evaluation's `--config FILE`).
 
+A class may keep fields out (`NOT_PARAMETERS`, with its reason beside it): values that
+are conventions between packages rather than settings, such as the sim's colours, which
+perception segments by.
+
 ROS parameters have no null: an optional number (`float | None`) is given as a negative
 value, meaning None (the description says so). Enum fields take their values (strings).
 """
@@ -45,6 +49,25 @@ def field_comments(cls) -> dict:
             comments[field.group(1)] = ' '.join(pending + ([trailing] if trailing else []))
         pending = []
     return comments
+
+
+def check_ranges(config):
+    """Return `config` if every field named in its class's RANGES is a number within
+    its (low, high), or None (an optional one switched off); else raise ValueError
+    naming the first that is not."""
+    for name, (low, high) in type(config).RANGES.items():
+        value = getattr(config, name)
+        if value is None:
+            continue
+        if isinstance(value, bool) or not (isinstance(value, (int, float)) and low <= value <= high):
+            raise ValueError(f'{name}: {value!r}, expected a number in [{low:g}, {high:g}]')
+    return config
+
+
+def parameter_fields(cls):
+    """The dataclass fields that are parameters (all but cls.NOT_PARAMETERS)."""
+    excluded = set(getattr(cls, 'NOT_PARAMETERS', ()))
+    return [field for field in dataclasses.fields(cls) if field.name not in excluded]
 
 
 def _field_kind(cls, field):
@@ -96,7 +119,7 @@ def config_from_values(cls, values: dict, prefix: str = ''):
     """An instance of `cls` from {field or PREFIX.FIELD: value} (missing fields keep
     their defaults); ValueError naming an unknown or bad field, or the class's own
     validation error."""
-    names = {f.name: f for f in dataclasses.fields(cls)}
+    names = {f.name: f for f in parameter_fields(cls)}
     kwargs = {}
     for key, value in values.items():
         name = key[len(prefix) + 1:] if prefix and key.startswith(prefix + '.') else key
@@ -114,7 +137,7 @@ def parameter_defaults(cls, prefix: str) -> dict:
     """{PREFIX.FIELD: default value as a parameter} of every field."""
     defaults = cls()
     out = {}
-    for field in dataclasses.fields(cls):
+    for field in parameter_fields(cls):
         hint, optional = _field_kind(cls, field)
         out[f'{prefix}.{field.name}'] = to_parameter_value(getattr(defaults, field.name), hint, optional)
     return out

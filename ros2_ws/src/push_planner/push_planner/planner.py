@@ -21,7 +21,7 @@ import numpy as np
 import torch
 
 from push_common import protocol, workspace
-from push_common.dataclass_parameters import config_from_file
+from push_common.dataclass_parameters import check_ranges, config_from_file
 from push_perception.contacts import ContactFeatures, contact_features
 from push_perception.crops import polygon_mask, transform_mask
 from push_perception.features import compute_features
@@ -145,14 +145,9 @@ class PlannerConfig:
         object.__setattr__(self, 'stage2', Stage2(self.stage2))
 
     def validate(self):
-        """Raise ValueError naming the first field outside its range (RANGES)."""
-        for name, (low, high) in self.RANGES.items():
-            value = getattr(self, name)
-            if value is None:
-                continue
-            if not (isinstance(value, (int, float)) and low <= value <= high):
-                raise ValueError(f'{name}: {value!r}, expected a number in [{low:g}, {high:g}]')
-        return self
+        """Raise ValueError naming the first field outside its range (RANGES; None, an
+        optional length switched off, is in range)."""
+        return check_ranges(self)
 
 
 def planner_config_from_file(path) -> PlannerConfig:

@@ -35,6 +35,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image
 
+from push_common.dataclass_parameters import declare_config
 from push_common.qos import EVENTS, LATCHED, STATE, STREAM
 from push_common.node_main import run_node
 from push_msgs.action import ExecutePush
@@ -63,30 +64,16 @@ class SimNode(Node):
 
     def __init__(self):
         super().__init__('sim')
-        defaults = WorldConfig()
-        self.declare_parameter('image_size', defaults.image_size, ParameterDescriptor(
-            description='[px] width and height of the overhead camera image (64..1024)'))
         self.declare_parameter('publish_rate', 2.0, ParameterDescriptor(
             description='[Hz] rate at which the last image is re-published; 0 = only after resets and pushes'))
         self.declare_parameter('publish_clock', False, ParameterDescriptor(
             description='publish simulated time on /clock'))
-        self.declare_parameter('max_push_length', defaults.max_push_length, ParameterDescriptor(
-            description='[m] longest push the sim accepts'))
-        self.declare_parameter('push_speed', defaults.push_speed, ParameterDescriptor(
-            description='[m/s] default pusher speed (quasi-static)'))
-        self.declare_parameter('object_friction', defaults.object_friction, ParameterDescriptor(
-            description='default lateral friction coefficient of objects'))
         self.declare_parameter('initial_shape', 'object1', ParameterDescriptor(
             description='shape spawned at start-up at the table centre; "" = empty table'))
-
-        image_size = self.get_parameter('image_size').value
-        if not 64 <= image_size <= 1024:
-            raise ValueError(f'image_size: must be in [64, 1024] px, got {image_size}')
-        self.world = PushWorld(WorldConfig(
-            image_size=image_size,
-            max_push_length=float(self.get_parameter('max_push_length').value),
-            push_speed=float(self.get_parameter('push_speed').value),
-            object_friction=float(self.get_parameter('object_friction').value)))
+        # The simulated world: every WorldConfig field is a read-only parameter
+        # world.<field>, described and ranged from the dataclass (a bad one stops the node).
+        self.world_config = declare_config(self, WorldConfig, 'world')
+        self.world = PushWorld(self.world_config)
         started = int(time.time())
         self.clock_offset = float(started)  # start + simulated seconds of the episodes before this one
         self.episode = started % 2**31      # the first reset makes it start + 1
@@ -127,7 +114,7 @@ class SimNode(Node):
             self.start_episode(lambda: self.world.reset(initial))
         else:
             self.publish_image()
-        self.get_logger().info(f'sim node up: {image_size} px camera, initial shape {initial!r}')
+        self.get_logger().info(f'sim node up: {self.world_config.image_size} px camera, initial shape {initial!r}')
 
     # ------------------------------------------------------------------ time
     def now_sim(self):

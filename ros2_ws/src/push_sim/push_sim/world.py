@@ -19,7 +19,7 @@ import math
 import os
 import tempfile
 from dataclasses import dataclass, field
-from typing import Optional, Sequence, Tuple, Union
+from typing import ClassVar, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import pybullet as pb
@@ -27,6 +27,7 @@ from pybullet_utils import bullet_client
 from shapely.geometry import Point, Polygon
 
 from push_common import workspace
+from push_common.dataclass_parameters import check_ranges, config_from_file
 
 from . import shapes as shp
 
@@ -81,6 +82,32 @@ class WorldConfig:
     table_rgba: Tuple[float, float, float, float] = (0.8, 0.8, 0.8, 1.0)
     object_rgba: Tuple[float, float, float, float] = (1.0, 0.45, 0.0, 1.0)
     pusher_rgba: Tuple[float, float, float, float] = (0.2, 0.2, 0.2, 1.0)
+
+    # Every other field is a parameter world.<field> of the sim node (push_common.
+    # dataclass_parameters). Not these: the colours are the camera's contract with
+    # perception, which segments the object by them (docs/contracts.md), and the park
+    # position only keeps the pusher out of view.
+    NOT_PARAMETERS: ClassVar[tuple] = ('park_position', 'table_rgba', 'object_rgba', 'pusher_rgba')
+    # Accepted ranges (SI units), checked by validate() and given to the parameters.
+    RANGES: ClassVar[dict] = dict(
+        image_size=(64, 1024), table_size=(0.2, 5.0), table_thickness=(0.001, 0.5), view_size=(0.1, 10.0),
+        camera_height=(0.5, 100.0), object_thickness=(0.005, 0.2), object_mass=(1e-3, 10.0),
+        object_friction=(0.01, 2.0), table_friction=(0.01, 2.0), pusher_friction=(0.0, 2.0),
+        pusher_radius=(0.001, 0.05), pusher_length=(0.01, 1.0), pusher_height=(0.0, 0.05),
+        pusher_max_force=(1.0, 1e4), push_speed=(1e-3, 1.0), max_push_length=(0.01, 1.0),
+        pusher_reach_beyond_table=(0.0, 0.5), time_step=(1e-4, 0.1), settle_linear_speed=(1e-6, 1.0),
+        settle_angular_speed=(1e-6, 10.0), settle_consecutive_steps=(1, 1000), max_settle_steps=(1, 100000),
+        push_deceleration=(0.01, 100.0), mesh_collision_margin=(0.0, 0.01))
+
+    def validate(self) -> 'WorldConfig':
+        """Raise ValueError naming the first field outside its range (RANGES)."""
+        return check_ranges(self)
+
+
+def world_config_from_file(path) -> WorldConfig:
+    """WorldConfig from the sim node's world.* parameters in a graph parameter file
+    (push_bringup's config/graph.yaml form); ValueError naming a bad one."""
+    return config_from_file(WorldConfig, path, node='sim', prefix='world')
 
 
 @dataclass

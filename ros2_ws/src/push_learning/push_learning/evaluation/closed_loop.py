@@ -31,7 +31,7 @@ from push_learning.evaluation.trials import (SPLITS, Trial, check_seed, make_tri
                                             split_with_shape_set, task_for)
 from push_learning.evaluation.provenance import run_record
 from push_learning.evaluation.variants import Variant
-from push_sim.world import PushWorld, WorldConfig
+from push_sim.world import PushWorld, WorldConfig, world_config_from_file
 
 EXPERIMENTS = {'full': Mode.FULL, 'rotate': Mode.ROTATE, 'translate': Mode.TRANSLATE}
 
@@ -171,8 +171,8 @@ def main(argv=None):
     parser.add_argument('--processes', type=int, default=None)
     parser.add_argument('--weights', default=None, help='directory with cap.pt, fde.pt, ppe.pt (default: shipped)')
     parser.add_argument('--config', default=None, metavar='FILE',
-                        help="a graph parameter file (push_bringup's config/graph.yaml form): its planner.* "
-                             'parameters replace the PlannerConfig defaults')
+                        help="a graph parameter file (push_bringup's config/graph.yaml form): its planner.* and "
+                             "sim's world.* parameters replace the PlannerConfig and WorldConfig defaults")
     parser.add_argument('--out', default=None, help='write all results as JSON here')
     args = parser.parse_args(argv)
     try:
@@ -191,6 +191,7 @@ def main(argv=None):
         parser.error(f'--{error}')
     try:
         base_config = planner_config_from_file(args.config) if args.config else PlannerConfig()
+        world_config = world_config_from_file(args.config) if args.config else WorldConfig()
     except ValueError as error:
         parser.error(f'--config: {error}')
     report, planner_configs = {}, {}
@@ -199,7 +200,8 @@ def main(argv=None):
             variant = Variant(Configuration[configuration.upper()], samples, component_means=args.component_means)
             started = time.monotonic()
             results = evaluate(args.experiment, variant, args.trials, split.name, args.shapes, args.seed,
-                               args.processes, args.weights, base_config=base_config, shape_set=split.shape_set)
+                               args.processes, args.weights, world_config=world_config, base_config=base_config,
+                               shape_set=split.shape_set)
             table = summarise(results)
             key = f'{args.experiment}/{variant.key}'
             planner_configs[key] = variant.planner_config(base_config)
@@ -210,7 +212,7 @@ def main(argv=None):
                                 args.weights)
         document = {'provenance': provenance, 'split': split.name, 'seed': split.seed if args.seed is None else args.seed,
                     'task': task_for(split, EXPERIMENTS[args.experiment], args.seed).record(),
-                    'trials_per_shape': args.trials, 'world': dataclasses.asdict(WorldConfig()),
+                    'trials_per_shape': args.trials, 'world': dataclasses.asdict(world_config),
                     'planner': {key: dataclasses.asdict(config) for key, config in planner_configs.items()},
                     'experiments': report}
         with open(args.out, 'w') as handle:

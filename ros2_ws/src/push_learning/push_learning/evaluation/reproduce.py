@@ -40,7 +40,7 @@ from push_learning.evaluation.provenance import now, run_record
 from push_learning.evaluation.trials import SPLITS, TEST_SEEDS, check_seed
 from push_learning.evaluation.plan import CELLS, PAPER_TRIALS
 from push_planner.planner import PlannerConfig, planner_config_from_file
-from push_sim.world import WorldConfig
+from push_sim.world import WorldConfig, world_config_from_file
 
 MODULE = 'push_learning.evaluation.reproduce'
 QUICK = {'trials': 1, 'shapes': 2, 'heldout_sequences': 12}
@@ -154,11 +154,11 @@ def _plain(mapping):
 
 # ------------------------------------------------------------------ running
 def run_cells(out, cells, split, trials, shapes, processes, weights, argv, progress=True, run=None,
-              base_config=None):
+              base_config=None, world_config=None):
     """Run every missing trial of `cells`; returns (cell keys completed, trials run, the run record).
     `run`: the run record, when taken before this call (see main's --restart); `base_config`:
     the PlannerConfig the cells' variants change (default: the shipped one)."""
-    world_config = WorldConfig()
+    world_config = world_config or WorldConfig()
     run = run or run_record(MODULE, argv, processes, weights)
     context = {'split': split, 'seed': SPLITS[split].seed, 'trials': trials, 'shapes': list(shapes),
                'weights_sha256': run['weights_sha256']}
@@ -188,12 +188,12 @@ def run_cells(out, cells, split, trials, shapes, processes, weights, argv, progr
     return done, len(jobs), run
 
 
-def verify(out, cells, split, trials, shapes, processes, weights, argv, base_config=None):
+def verify(out, cells, split, trials, shapes, processes, weights, argv, base_config=None, world_config=None):
     """Rerun `cells` in a scratch folder; compare each trial with OUT's, field by field."""
     failures, outcomes = 0, []
     with tempfile.TemporaryDirectory() as scratch:
         _, _, run = run_cells(scratch, cells, split, trials, shapes, processes, weights, argv,
-                              base_config=base_config)
+                              base_config=base_config, world_config=world_config)
         for cell in cells:
             stored = json.loads((pathlib.Path(out) / 'cells' / f'{cell.key}.json').read_text())
             rerun = json.loads((pathlib.Path(scratch) / 'cells' / f'{cell.key}.json').read_text())
@@ -236,14 +236,15 @@ def main(argv=None):
     parser.add_argument('--weights', default=None, help='directory with cap.pt, fde.pt, ppe.pt, fde_vcom.pt '
                                                         '(default: shipped)')
     parser.add_argument('--config', default=None, metavar='FILE',
-                        help="a graph parameter file (push_bringup's config/graph.yaml form): its planner.* "
-                             'parameters replace the PlannerConfig defaults of every cell')
+                        help="a graph parameter file (push_bringup's config/graph.yaml form): its planner.* and "
+                             "sim's world.* parameters replace the PlannerConfig and WorldConfig defaults of every cell")
     parser.add_argument('--restart', action='store_true', help='discard the results stored in --out first')
     parser.add_argument('--verify', action='store_true',
                         help='rerun --cells and compare with the stored results, trial by trial')
     args = parser.parse_args(argv)
     try:
         base_config = planner_config_from_file(args.config) if args.config else PlannerConfig()
+        world_config = world_config_from_file(args.config) if args.config else WorldConfig()
     except ValueError as error:
         parser.error(f'--config: {error}')
     split = SPLITS[args.split]
@@ -264,7 +265,8 @@ def main(argv=None):
     if args.verify:
         if not args.cells:
             parser.error('--verify needs --cells (rerunning everything is the same as a new run)')
-        return 1 if verify(out, cells, split.name, trials, shapes, processes, args.weights, argv, base_config) else 0
+        return 1 if verify(out, cells, split.name, trials, shapes, processes, args.weights, argv, base_config,
+                                world_config) else 0
     # The provenance (code commit, clean tree) is taken before --restart deletes the
     # stored results: deleting committed result files would mark the tree dirty.
     run = run_record(MODULE, argv, processes, args.weights)
@@ -285,7 +287,7 @@ def main(argv=None):
     print(f'[reproduce] {len(cells)} cells x {len(shapes)} shapes x {trials} trials on the {split.name} split '
           f'({split.description}), {processes} processes -> {out}')
     _, ran, run = run_cells(out, cells, split.name, trials, shapes, processes, args.weights, argv, run=run,
-                            base_config=base_config)
+                            base_config=base_config, world_config=world_config)
     if not args.no_fig10 and not args.cells:
         fde_accuracy.run(out, heldout, processes, args.weights, argv, record=run)
     runs_file = out / 'runs.json'
