@@ -22,7 +22,7 @@ observation it has, and moves that start to each newer one until it steps a push
 from collections import OrderedDict
 
 from geometry_msgs.msg import PointStamped
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 
 from push_common.qos import EVENTS, LATCHED, STATE
@@ -33,9 +33,6 @@ from push_perception.messages import mask_from_image, stamp_key
 from push_planner.models.bundle import load_bundle
 from push_planner.pcom_estimator import PcomEstimator
 
-HISTORY = 50
-
-
 
 class PpeNode(Node):
 
@@ -45,6 +42,12 @@ class PpeNode(Node):
             description='PPE checkpoint file; empty = the shipped weights'))
         self.declare_parameter('cap_checkpoint', '', ParameterDescriptor(
             description='CAP checkpoint whose crop settings the PPE encoder was trained with; empty = shipped'))
+        # A push is stepped once the observations before and after it are in: those of the
+        # last `history` images are kept (a goal of 20 pushes needs 21; perception keeps 50).
+        self.declare_parameter('history', 50, ParameterDescriptor(
+            description='number of recent observations kept to match executed pushes', read_only=True,
+            integer_range=[IntegerRange(from_value=2, to_value=10000, step=1)]))
+        self.history = self.get_parameter('history').value
         bundle = load_bundle(cap=self.get_parameter('cap_checkpoint').value or None,
                              ppe=self.get_parameter('checkpoint').value or None)
         self.ppe, self.crop_config = bundle.ppe, bundle.crop_config
@@ -98,7 +101,7 @@ class PpeNode(Node):
         # (A frame observed again for a new episode, as perception does with the frame
         # that beat /push/episode, replaces the old observation of that stamp.)
         self.observations[key] = msg
-        while len(self.observations) > HISTORY:
+        while len(self.observations) > self.history:
             self.observations.popitem(last=False)
         self.step_ready_pushes()
 
