@@ -130,3 +130,16 @@ def test_the_evaluation_reads_the_sims_world_section_of_a_graph_file(tmp_path):
     path.write_text('sim:\n  ros__parameters:\n    world.push_speed: 0.0\n')
     with pytest.raises(ValueError, match=r'sim: push_speed: 0.0, expected a number in \[0.001, 1\]'):
         world_config_from_file(path)
+
+
+def test_a_graphs_result_files_record_its_nodes_parameters_and_full_configurations(tmp_path):
+    from push_bringup.graph import graph_configuration
+    path = tmp_path / 'graph.yaml'
+    path.write_text('sim:\n  ros__parameters:\n    world.table_friction: 0.25\n'
+                    'planner:\n  ros__parameters:\n    planner.sample_rounds: 4\n')
+    recorded = graph_configuration(graph_nodes(sim_parameters={'publish_rate': 1.0}, config=path))
+    assert recorded['parameters']['sim'] == {'world.table_friction': 0.25, 'publish_rate': 1.0}
+    assert recorded['world']['table_friction'] == 0.25 and recorded['world']['object_friction'] == 0.5
+    assert recorded['planner']['sample_rounds'] == 4 and recorded['planner']['proposal'] == 'cap'
+    assert recorded['planner']['push_length'] == PlannerConfig().push_length
+    __import__('json').dumps(recorded)        # plain JSON values only

@@ -48,7 +48,7 @@ from pathlib import Path
 
 from push_bringup.bag_reader import BagReader
 from push_bringup.commander import PushCommander, pose_goal
-from push_bringup.graph import graph_nodes
+from push_bringup.graph import graph_configuration, graph_nodes
 from push_bringup.launcher import Launcher
 from push_msgs.action import PushToPose
 from push_sim import shapes
@@ -189,7 +189,9 @@ def run(args, argv):
     out.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     log = open(out / 'graph.log', 'w')
-    launcher = Launcher(graph_nodes(sim_parameters={'publish_rate': 1.0}), output=log, env=env).start()
+    nodes = graph_nodes(sim_parameters={'publish_rate': 1.0})
+    configuration = graph_configuration(nodes)
+    launcher = Launcher(nodes, output=log, env=env).start()
     commander = PushCommander('soak')
     reference = killed = breakdown_recorder = None
     records, memory = [], []
@@ -285,7 +287,8 @@ def run(args, argv):
         summary['in_process_episode_s_median'] = statistics.median(reference_times)
         summary['graph_over_in_process_median'] = statistics.median(
             r['seconds'] / t for r, t in zip(records, reference_times))
-    (out / 'soak.json').write_text(json.dumps(dict(provenance=provenance, arguments=vars(args), summary=summary,
+    (out / 'soak.json').write_text(json.dumps(dict(provenance=provenance, arguments=vars(args),
+                                                   configuration=configuration, summary=summary,
                                                    memory=memory, episodes=records), indent=1) + '\n')
     print_summary(summary)
     print(f'[soak] results: {out / "soak.json"}')

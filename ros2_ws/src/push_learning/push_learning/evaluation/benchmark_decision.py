@@ -29,7 +29,7 @@ import time
 import numpy as np
 import torch
 
-from push_learning.evaluation.provenance import run_record
+from push_learning.evaluation.provenance import plain_config, run_record
 from push_planner.models.bundle import load_bundle
 from push_planner.planner import TwoStagePlanner
 from push_learning.world_environment import WorldEnvironment
@@ -160,6 +160,7 @@ def main(argv=None):
         document = {'provenance': run_record('push_learning.evaluation.benchmark_decision', argv, 1,
                                              args.weights if source != 'throwaway default-architecture models'
                                              else None),
+                    'configuration': {'planner': plain_config(planner.config), 'world': plain_config(world.config)},
                     'header': header, 'weights': source, 'shape': args.shape, 'scene': SCENE,
                     'repeats': args.repeats, 'warmup': args.warmup, 'load_average': os.getloadavg()[0],
                     'target_ms': TARGET_MS, 'target_samples': TARGET_SAMPLES, 'stages': list(STAGES),

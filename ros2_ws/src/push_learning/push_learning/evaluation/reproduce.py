@@ -36,7 +36,7 @@ import time
 from tqdm import tqdm
 
 from push_learning.evaluation import closed_loop, fde_accuracy, report
-from push_learning.evaluation.provenance import now, run_record
+from push_learning.evaluation.provenance import now, plain_config, run_record
 from push_learning.evaluation.trials import SPLITS, TEST_SEEDS, check_seed
 from push_learning.evaluation.plan import CELLS, PAPER_TRIALS
 from push_planner.planner import PlannerConfig, planner_config_from_file
@@ -127,8 +127,8 @@ class CellStore:
             'configuration': {'goal': {k: (v.name.lower() if hasattr(v, 'name') else v)
                                        for k, v in dataclasses.asdict(self.cell.variant.goal(
                                            closed_loop.EXPERIMENTS[self.cell.experiment])).items()},
-                              'planner': _plain(dataclasses.asdict(planner_config)),
-                              'world': _plain(dataclasses.asdict(world_config))},
+                              'planner': plain_config(planner_config),
+                              'world': plain_config(world_config)},
             'summary': closed_loop.summarise(trials),
             'trials': trials,
         }
@@ -146,10 +146,6 @@ def dump_cell(document):
         return text + '\n'
     trials = ',\n'.join('  ' + json.dumps(trial) for trial in document['trials'])
     return text[:-2] + ',\n "trials": [\n' + trials + '\n ]\n}\n'
-
-
-def _plain(mapping):
-    return {k: (v.value if hasattr(v, 'value') else list(v) if isinstance(v, tuple) else v) for k, v in mapping.items()}
 
 
 # ------------------------------------------------------------------ running
