@@ -58,7 +58,8 @@ def test_benchmark_runs_and_prints_its_table(weights_dir, capsys, tmp_path):
     # The JSON carries the same figures and its provenance; the model card's section renders it.
     document = json.loads(out.read_text())
     assert document["results"]["50"] == results[50] and document["provenance"]["weights_sha256"]
-    assert document["configuration"]["planner"]["proposal"] == "cap" and document["configuration"]["world"]["image_size"] > 0
+    configuration = document["configuration"]
+    assert configuration["planner"]["proposal"] == "cap" and configuration["world"]["image_size"] > 0
     from push_learning.evaluation.model_card import decision_benchmark_section
     section = "\n".join(decision_benchmark_section(tmp_path))
     assert "Stage-2 decision time" in section and f"| 120 | {results[120]['median_ms']:.2f} |" in section
