@@ -26,3 +26,18 @@ def test_the_readme_block_needs_its_markers():
 def test_the_readme_reports_the_test_split_only():
     block = publish.readme_block(REPO / 'docs' / 'results')
     assert 'split `dev`' not in block and 'dev_' not in block
+
+
+def test_the_readmes_learning_metrics_are_the_shipped_checkpoints():
+    """The held-out metrics are generated from the checkpoints: a number typed into the
+    block, or a checkpoint replaced without rerunning publish, fails here."""
+    block = publish.learning_block(REPO / 'ros2_ws/src/push_planner/weights')
+    assert block in (REPO / 'README.md').read_text()
+    assert '| FDE with PCOM: position / orientation error (mean) |' in block and '6.29 mm / 3.03°' in block
+
+
+def test_the_readmes_soak_block_is_the_committed_soak_results(capsys):
+    """The graph soak's block is generated from the committed soak result files."""
+    from push_bringup import soak
+    results = [REPO / 'docs/results' / name for name in ('soak.json', 'soak_breakdown.json', 'soak_kill.json')]
+    assert soak.publish(results, REPO / 'README.md', check=True) == 0, capsys.readouterr().out
