@@ -12,10 +12,10 @@ import numpy as np
 from learning_support import COLLECT_SEED
 
 from push_perception.crops import polygon_mask
-from push_planner.dataset.card import CARD_FILE, write_dataset_card
-from push_planner.dataset.collect import CollectionConfig, collect, pose_changed
-from push_planner.dataset.format import INDEX_FILE, DatasetReader
-from push_planner.dataset.transitions import camera_from_metadata, rotate
+from push_learning.dataset.card import CARD_FILE, write_dataset_card
+from push_learning.dataset.collect import CollectionConfig, collect, pose_changed
+from push_learning.dataset.format import INDEX_FILE, DatasetReader
+from push_learning.dataset.transitions import camera_from_metadata, rotate
 from push_sim import shapes
 
 # Pose changes below 1.5 cm and 8 deg count as "no change" and every slot gets one try,
@@ -111,6 +111,23 @@ def test_only_training_shapes_are_collected(sequences):
     names = {sequence.shape_name for sequence in sequences}
     assert names <= set(shapes.TRAINING_SHAPES) and not names & set(shapes.NOVEL_SHAPES)
     assert len(names) >= 6  # 80 draws from 9 shapes: a mix, not one shape
+
+
+def test_a_user_shape_set_is_collected_and_recorded(tmp_path):
+    """`--shape-set FILE`: the sequences push the file's shapes, and the metadata names the
+    set with its hash (the default dataset records the shipped `train` set)."""
+    shape_file = tmp_path / 'workshop.json'
+    shape_file.write_text(json.dumps({'name': 'workshop', 'units': 'cm',
+                                      'shapes': {'block': [[0, 0], [6, 0], [6, 3], [0, 3]],
+                                                 'ell': [[0, 0], [5, 0], [5, 2], [2, 2], [2, 5], [0, 5]]}}))
+    out = tmp_path / 'user'
+    collect(out, sequences=6, processes=1, config=CollectionConfig(shape_set=str(shape_file)), progress=False)
+    reader = DatasetReader(out)
+    assert len(reader) >= 4
+    names = {reader[i].shape_name for i in range(len(reader))}
+    assert names == {'block', 'ell'}
+    recorded = reader.metadata['shape_set']
+    assert recorded['name'] == 'workshop' and recorded['shapes'] == ['block', 'ell'] and len(recorded['sha256']) == 64
 
 
 def test_dataset_card_counts(dataset_dir, reader, tmp_path):
