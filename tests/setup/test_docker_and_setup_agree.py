@@ -32,7 +32,8 @@ def test_docker_skips_exactly_the_ros_wheels():
 
 def test_both_build_every_workspace_package():
     packages = workspace_packages()
-    assert packages == ['push_bringup', 'push_common', 'push_msgs', 'push_perception', 'push_planner', 'push_sim']
+    assert packages == ['push_bringup', 'push_common', 'push_learning', 'push_msgs', 'push_perception', 'push_planner',
+                        'push_sim']
     assert 'COPY ros2_ws/src ros2_ws/src' in DOCKERFILE
     # Neither build narrows the package set.
     for text in (DOCKERFILE, SETUP):
