@@ -188,6 +188,7 @@ def run(args, argv):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    killed_env = dict(item.split('=', 1) for item in args.killed_env)
     log = open(out / 'graph.log', 'w')
     nodes = graph_nodes(sim_parameters={'publish_rate': 1.0})
     configuration = graph_configuration(nodes)
@@ -214,7 +215,8 @@ def run(args, argv):
                 killed_path = out / f'killed_{k:03d}.mcap'
                 # A name of its own: a killed recorder stays in the graph until its lease ends.
                 name = f'soak_killed_recorder_{k}'
-                killed = start_recorder(killed_path, name, args.flush_period, env, qos_overrides=args.killed_qos)
+                killed = start_recorder(killed_path, name, args.flush_period, {**env, **killed_env},
+                                        qos_overrides=args.killed_qos)
                 for recorder_name in ('soak_reference_recorder', name):
                     if not commander.spin_until(lambda: commander.subscribed(recorder_name, RECORDED_TOPICS), 60):
                         raise RuntimeError(f'{recorder_name} did not subscribe within 60 s')
@@ -434,6 +436,9 @@ def main(argv=None):
     parser.add_argument('--samples', type=int, default=50, help='CAP samples per stage-2 step')
     parser.add_argument('--kill-recorder', action='store_true', help='SIGKILL a recorder at the 2nd push of each episode')
     parser.add_argument('--flush-period', type=float, default=0.1, help='[s] flush period of the soak recorders')
+    parser.add_argument('--killed-env', nargs='+', default=[], metavar='NAME=VALUE',
+                        help='with --kill-recorder: environment of the killed recorders only (e.g. '
+                             'FASTDDS_BUILTIN_TRANSPORTS=UDPv4, FASTRTPS_DEFAULT_PROFILES_FILE=...)')
     parser.add_argument('--killed-qos', default=None, metavar='FILE',
                         help='with --kill-recorder: a QoS-override file (--qos-profile-overrides-path) for the '
                              'killed recorders')
@@ -451,6 +456,9 @@ def main(argv=None):
         return publish(args.publish, args.readme, args.check)
     if args.episodes < 1 or args.report_every < 1:
         parser.error('--episodes and --report-every must be >= 1')
+    bad = [item for item in args.killed_env if '=' not in item or not item.split('=', 1)[0]]
+    if bad:
+        parser.error(f'--killed-env: expected NAME=VALUE, got {bad}')
     return run(args, argv)
 
 
