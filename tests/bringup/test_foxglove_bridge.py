@@ -17,8 +17,9 @@ from sensor_msgs.msg import Image
 from conftest import SIM_PARAMS
 from foxglove_ws_client import MESSAGE_DATA, FoxgloveClient, message_data
 from push_bringup import foxglove_layout
+from push_bringup.foxglove_bridge import ANNOTATED_IMAGE_TOPIC
 from push_bringup.message_definitions import message_definition
-from ros_helpers import NodeProcess
+from ros_helpers import Endpoints, NodeProcess
 
 REPO = Path(__file__).resolve().parents[2]
 WANTED = {'/camera/image_raw': 'sensor_msgs/msg/Image', '/pcom': 'geometry_msgs/msg/PointStamped',
@@ -33,15 +34,11 @@ def free_port():
 
 
 def connect(port, bridge, timeout=60):
-    """A client, once the bridge's server accepts connections (or its process died)."""
-    deadline = time.monotonic() + timeout
-    while True:
-        try:
-            return FoxgloveClient('127.0.0.1', port, timeout=timeout)
-        except (ConnectionRefusedError, ConnectionResetError):
-            assert bridge.process.poll() is None, bridge.log()
-            assert time.monotonic() < deadline, bridge.log()
-            time.sleep(0.1)     # polling for the listening socket
+    """A client, once the bridge serves: its process starts the server before it creates
+    its annotated-image publisher, so that publisher in the graph is the event (no retry
+    loop on the socket)."""
+    bridge.wait_until_up(timeout, Endpoints('foxglove_bridge', publishers=[ANNOTATED_IMAGE_TOPIC]))
+    return FoxgloveClient('127.0.0.1', port, timeout=timeout)
 
 
 @pytest.fixture(scope='module')
