@@ -1,7 +1,8 @@
 # The graph's configuration, as a ROS 2 parameter file: the launcher
 # (python -m push_bringup.launcher [--config FILE]) and the launch file
 # (ros2 launch push_bringup push_graph.launch.py [config:=FILE]) both read it, and the
-# evaluation commands read its planner section (--config FILE).
+# evaluation commands read its planner.*, sim's world.* and perception's segmentation.*,
+# plane_height and max_step_rotation_deg (--config FILE; push_learning.run_configuration).
 #
 # A parameter not set here keeps the default its node declares. To see every parameter
 # of a running node with its value, units and reason:

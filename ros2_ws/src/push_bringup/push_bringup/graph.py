@@ -36,18 +36,11 @@ def load_graph_config(path=None) -> dict:
 
 def graph_configuration(nodes) -> dict:
     """What a result file records of the graph it ran on: each node's parameters as
-    started, and the planner's and the world's full configurations they make."""
-    from push_common.dataclass_parameters import config_from_values
-    from push_learning.evaluation.provenance import plain_config
-    from push_planner.planner import PlannerConfig
-    from push_sim.world import WorldConfig
+    started, and the planner's, the world's and perception's full configurations they
+    make (push_learning.run_configuration, the same record as the in-process runs')."""
+    from push_learning.run_configuration import RunConfiguration
     parameters = {spec.name: dict(spec.parameters) for spec in nodes}
-
-    def configured(cls, node, prefix):
-        values = {k: v for k, v in parameters.get(node, {}).items() if k.startswith(prefix + '.')}
-        return plain_config(config_from_values(cls, values, prefix))
-    return {'parameters': parameters, 'planner': configured(PlannerConfig, 'planner', 'planner'),
-            'world': configured(WorldConfig, 'sim', 'world')}
+    return {'parameters': parameters, **RunConfiguration.from_parameters(parameters).record()}
 
 
 def graph_nodes(sim_parameters=None, planner_parameters=None, ppe_parameters=None, perception_parameters=None,

@@ -212,3 +212,10 @@ def config_from_file(cls, path, node: str, prefix: str):
         return config_from_values(cls, {k: v for k, v in parameters.items() if k.startswith(prefix + '.')}, prefix)
     except ValueError as error:
         raise ValueError(f'{path}: {node}: {error}') from None
+
+
+def plain_config(config) -> dict:
+    """A configuration dataclass as JSON-ready values (enums by value, tuples as lists):
+    what a result file records as the configuration it ran with."""
+    return {k: (v.value if hasattr(v, 'value') else list(v) if isinstance(v, tuple) else v)
+            for k, v in dataclasses.asdict(config).items()}

@@ -15,9 +15,11 @@ from push_planner.pcom_estimator import PcomEstimator
 
 class WorldEnvironment(Environment):
 
-    def __init__(self, world, bundle):
+    def __init__(self, world, bundle, perception=None):
+        """`perception`: a push_learning.run_configuration.PerceptionSettings (default:
+        the perception node's defaults)."""
         self.world = world
-        self.perceiver = perceiver_of(world)
+        self.perceiver = perceiver_of(world, settings=perception)
         self.estimator = PcomEstimator(bundle.ppe, self.perceiver.camera, bundle.crop_config)
         self._observation = None
 

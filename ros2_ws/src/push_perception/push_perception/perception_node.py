@@ -33,6 +33,7 @@ from push_perception.messages import mask_to_image_fields, stamp_key
 from push_perception.contacts import PUSHER_RADIUS, contact_features
 from push_perception.observation import Perceiver
 from push_perception.segmentation import ObservationStatus, SegmentationParams
+from push_perception.tracking import MAX_STEP_ROTATION
 
 TABLE_FRAME = 'table'
 CHANNELS = {'rgb8': 3, 'bgr8': 3, 'rgba8': 4, 'bgra8': 4}
@@ -59,7 +60,7 @@ class PerceptionNode(Node):
         super().__init__('perception')
         self.declare_parameter('plane_height', DEFAULT_PLANE_Z, ParameterDescriptor(
             description='[m] height above the table of the object top face the mask is projected to'))
-        self.declare_parameter('max_step_rotation_deg', 90.0, ParameterDescriptor(
+        self.declare_parameter('max_step_rotation_deg', float(np.rad2deg(MAX_STEP_ROTATION)), ParameterDescriptor(
             description='[deg] largest rotation between two images the tracker resolves'))
         self.declare_parameter('pusher_radius', PUSHER_RADIUS, ParameterDescriptor(
             description='[m] radius of the pusher disc for contact features'))

@@ -26,9 +26,9 @@ from tqdm import tqdm
 
 from push_perception.camera import CameraModel
 from push_perception.contacts import contact_features
-from push_perception.observation import Perceiver
 from push_learning.dataset.card import write_dataset_card
 from push_learning.parallel import imap_in_workers
+from push_learning.run_configuration import PerceptionSettings
 from push_planner.proposals import APPROACH_ANGLE, GAP_RANGE, PUSH_LENGTH, contour_pushes
 from push_learning.dataset.format import MAX_PUSHES, MIN_PUSHES, DatasetReader, DatasetWriter, Sequence
 from push_planner.version import code_version
@@ -66,9 +66,11 @@ def camera_of(world):
     return CameraModel(intrinsics['K'], intrinsics['width'], intrinsics['height'], position, quaternion)
 
 
-def perceiver_of(world, track=True):
-    """A Perceiver of a world's camera, projecting masks to the objects' top face."""
-    return Perceiver(camera_of(world), plane_z=world.config.object_thickness, track=track)
+def perceiver_of(world, track=True, settings=None):
+    """A Perceiver of a world's camera with perception's `settings` (a
+    push_learning.run_configuration.PerceptionSettings; default: the perception node's
+    defaults, projecting masks to the objects' top face)."""
+    return (settings or PerceptionSettings()).perceiver(camera_of(world), world.config.object_thickness, track)
 
 
 def perceive(perceiver, image):

@@ -29,7 +29,8 @@ import time
 import numpy as np
 import torch
 
-from push_learning.evaluation.provenance import plain_config, run_record
+from push_common.dataclass_parameters import plain_config
+from push_learning.evaluation.provenance import run_record
 from push_planner.models.bundle import load_bundle
 from push_planner.planner import TwoStagePlanner
 from push_learning.world_environment import WorldEnvironment

@@ -25,15 +25,20 @@ from tqdm import tqdm
 from push_planner.episode import Mode, Stage, run_episode
 from push_planner.models.bundle import load_bundle
 from push_learning.parallel import imap_in_workers
-from push_planner.planner import Configuration, PlannerConfig, TwoStagePlanner, planner_config_from_file
+from push_planner.planner import Configuration, TwoStagePlanner
+from push_learning.run_configuration import RunConfiguration
 from push_learning.world_environment import WorldEnvironment
 from push_learning.evaluation.trials import (SPLITS, Trial, check_seed, make_trial,  # noqa: F401 (re-exported)
                                             split_with_shape_set, task_for)
+from push_common.dataclass_parameters import plain_config
 from push_learning.evaluation.provenance import run_record
 from push_learning.evaluation.variants import Variant
-from push_sim.world import PushWorld, WorldConfig, world_config_from_file
+from push_sim.world import PushWorld
 
 EXPERIMENTS = {'full': Mode.FULL, 'rotate': Mode.ROTATE, 'translate': Mode.TRANSLATE}
+CONFIG_HELP = ("a graph parameter file (push_bringup's config/graph.yaml form): its planner.*, sim's world.* "
+               "and perception's segmentation.*, plane_height and max_step_rotation_deg replace the defaults "
+               "(push_learning.run_configuration)")
 
 
 def ground_truth_errors(world, trial, goal, start_yaw):
@@ -73,11 +78,13 @@ def run_trial(world, environment, planner, trial, goal, seed=None):
 _worker = {}
 
 
-def _init(weights, world_config):
+def _init(weights, configuration):
+    """A worker's world, perception and models; `configuration`: its RunConfiguration
+    (the planner's is carried by each job, as variants change it)."""
     torch_threads()
-    world = PushWorld(world_config)
+    world = PushWorld(configuration.world)
     bundle = load_bundle(weights)
-    environment = WorldEnvironment(world, bundle)
+    environment = WorldEnvironment(world, bundle, configuration.perception)
     _worker.update(world=world, environment=environment, bundle=bundle, planners={})
 
 
@@ -98,9 +105,10 @@ def _run(job):
     return tag, run_trial(_worker['world'], _worker['environment'], _planner_for(config), trial, goal)
 
 
-def run_jobs(jobs, processes, weights=None, world_config=None):
-    """Yield (tag, result) for each (tag, trial, goal, planner_config) job, in order."""
-    yield from imap_in_workers(_run, jobs, processes, _init, (weights, world_config or WorldConfig()))
+def run_jobs(jobs, processes, weights=None, configuration=None):
+    """Yield (tag, result) for each (tag, trial, goal, planner_config) job, in order, in
+    worlds and perception of `configuration` (a RunConfiguration; default: the shipped)."""
+    yield from imap_in_workers(_run, jobs, processes, _init, (weights, configuration or RunConfiguration()))
 
 
 def trials_for(experiment, split='dev', trials=20, shapes_to_run=None, seed=None, shape_set=None):
@@ -111,16 +119,18 @@ def trials_for(experiment, split='dev', trials=20, shapes_to_run=None, seed=None
 
 
 def evaluate(experiment='full', variant=Variant(), trials=20, split='dev', shapes_to_run=None, seed=None,
-             processes=None, weights=None, world_config=None, progress=True, base_config=None, shape_set=None):
-    """Run one experiment with one variant (on `base_config`, a PlannerConfig; default
-    the shipped one); returns the list of per-trial dicts."""
+             processes=None, weights=None, configuration=None, progress=True, shape_set=None):
+    """Run one experiment with one variant of `configuration` (a RunConfiguration: the
+    planner's the variant changes, the world's and perception's; default: the shipped);
+    returns the list of per-trial dicts."""
+    configuration = configuration or RunConfiguration()
     goal = variant.goal(EXPERIMENTS[experiment])
     goal.validate()
-    config = variant.planner_config(base_config or PlannerConfig())
+    config = variant.planner_config(configuration.planner)
     jobs = [(None, trial, goal, config)
             for trial in trials_for(experiment, split, trials, shapes_to_run, seed, shape_set)]
     processes = processes or os.cpu_count() or 1
-    return [result for _, result in tqdm(run_jobs(jobs, processes, weights, world_config), total=len(jobs),
+    return [result for _, result in tqdm(run_jobs(jobs, processes, weights, configuration), total=len(jobs),
                                          desc=f'{experiment} {variant.key}', disable=not progress,
                                          dynamic_ncols=True)]
 
@@ -171,8 +181,7 @@ def main(argv=None):
     parser.add_argument('--processes', type=int, default=None)
     parser.add_argument('--weights', default=None, help='directory with cap.pt, fde.pt, ppe.pt (default: shipped)')
     parser.add_argument('--config', default=None, metavar='FILE',
-                        help="a graph parameter file (push_bringup's config/graph.yaml form): its planner.* and "
-                             "sim's world.* parameters replace the PlannerConfig and WorldConfig defaults")
+                        help=CONFIG_HELP)
     parser.add_argument('--out', default=None, help='write all results as JSON here')
     args = parser.parse_args(argv)
     try:
@@ -190,8 +199,7 @@ def main(argv=None):
     except ValueError as error:
         parser.error(f'--{error}')
     try:
-        base_config = planner_config_from_file(args.config) if args.config else PlannerConfig()
-        world_config = world_config_from_file(args.config) if args.config else WorldConfig()
+        run_configuration = RunConfiguration.from_file(args.config)
     except ValueError as error:
         parser.error(f'--config: {error}')
     report, planner_configs = {}, {}
@@ -200,11 +208,10 @@ def main(argv=None):
             variant = Variant(Configuration[configuration.upper()], samples, component_means=args.component_means)
             started = time.monotonic()
             results = evaluate(args.experiment, variant, args.trials, split.name, args.shapes, args.seed,
-                               args.processes, args.weights, world_config=world_config, base_config=base_config,
-                               shape_set=split.shape_set)
+                               args.processes, args.weights, configuration=run_configuration, shape_set=split.shape_set)
             table = summarise(results)
             key = f'{args.experiment}/{variant.key}'
-            planner_configs[key] = variant.planner_config(base_config)
+            planner_configs[key] = variant.planner_config(run_configuration.planner)
             report[key] = {'table': table, 'results': results, 'seconds': time.monotonic() - started}
             print(format_table(table, f'{key} ({time.monotonic() - started:.0f} s)'))
     if args.out:
@@ -212,8 +219,9 @@ def main(argv=None):
                                 args.weights)
         document = {'provenance': provenance, 'split': split.name, 'seed': split.seed if args.seed is None else args.seed,
                     'task': task_for(split, EXPERIMENTS[args.experiment], args.seed).record(),
-                    'trials_per_shape': args.trials, 'world': dataclasses.asdict(world_config),
-                    'planner': {key: dataclasses.asdict(config) for key, config in planner_configs.items()},
+                    'trials_per_shape': args.trials, 'world': plain_config(run_configuration.world),
+                    'perception': run_configuration.perception.record(),
+                    'planner': {key: plain_config(config) for key, config in planner_configs.items()},
                     'experiments': report}
         with open(args.out, 'w') as handle:
             json.dump(document, handle, indent=1, default=lambda value: getattr(value, 'value', str(value)))

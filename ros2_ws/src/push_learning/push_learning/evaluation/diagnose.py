@@ -33,13 +33,14 @@ from tqdm import tqdm
 from push_perception.contacts import contact_features
 from push_planner.episode import Stage, run_episode
 from push_learning.evaluation import closed_loop
+from push_common.dataclass_parameters import plain_config
 from push_learning.evaluation.provenance import run_record
 from push_learning.evaluation.trials import SPLITS, check_seed, split_with_shape_set, task_for
 from push_learning.evaluation.variants import Variant
 from push_planner.models.inputs import fde_inputs
 from push_learning.parallel import imap_in_workers
-from push_planner.planner import Configuration, PlannerConfig, planner_config_from_file
-from push_sim.world import WorldConfig, world_config_from_file
+from push_planner.planner import Configuration, PlannerConfig
+from push_learning.run_configuration import RunConfiguration
 
 MODULE = 'push_learning.evaluation.diagnose'
 
@@ -209,8 +210,7 @@ def main(argv=None):
     parser.add_argument('--shapes', nargs='+', default=None)
     parser.add_argument('--seed', type=int, default=None)
     parser.add_argument('--config', default=None, metavar='FILE',
-                        help="a graph parameter file: its planner.* and sim's world.* parameters replace the "
-                             'PlannerConfig and WorldConfig defaults')
+                        help=closed_loop.CONFIG_HELP)
     parser.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE', help='PlannerConfig overrides (after --config)')
     parser.add_argument('--processes', type=int, default=None)
     parser.add_argument('--weights', default=None)
@@ -218,9 +218,8 @@ def main(argv=None):
     args = parser.parse_args(argv)
     try:
         overrides = parse_overrides(args.set)
-        base = planner_config_from_file(args.config) if args.config else PlannerConfig()
-        world_config = world_config_from_file(args.config) if args.config else WorldConfig()
-        config = dataclasses.replace(Variant().planner_config(base), **overrides)
+        configuration = RunConfiguration.from_file(args.config)
+        config = dataclasses.replace(Variant().planner_config(configuration.planner), **overrides)
         check_seed(args.split, SPLITS[args.split].seed if args.seed is None else args.seed)
         split = split_with_shape_set(args.split, args.shape_set)
         trials = closed_loop.trials_for(args.experiment, args.split, args.trials, args.shapes, args.seed,
@@ -231,14 +230,14 @@ def main(argv=None):
     goal = variant.goal(closed_loop.EXPERIMENTS[args.experiment])
     processes = args.processes or os.cpu_count() or 1
     episodes = list(tqdm(imap_in_workers(_run, [(t, goal, config) for t in trials], processes, closed_loop._init,
-                                         (args.weights, world_config)),
+                                         (args.weights, configuration)),
                          total=len(trials), desc=f'diagnose {args.experiment}', dynamic_ncols=True))
     print('\n'.join([f'{args.experiment} {variant.key} {overrides or ""} ({args.split}, {len(trials)} trials)']
                     + summary(episodes)))
     if args.out:
         document = {'provenance': run_record(MODULE, argv, processes, args.weights), 'experiment': args.experiment,
-                    'variant': variant.as_dict(), 'planner': dataclasses.asdict(config), 'split': args.split,
-                    'world': dataclasses.asdict(world_config),
+                    'variant': variant.as_dict(), 'planner': plain_config(config), 'split': args.split,
+                    'world': plain_config(configuration.world), 'perception': configuration.perception.record(),
                     'task': task_for(split, closed_loop.EXPERIMENTS[args.experiment], args.seed).record(),
                     'episodes': episodes}
         with open(args.out, 'w') as handle:

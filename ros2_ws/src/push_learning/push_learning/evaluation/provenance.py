@@ -6,7 +6,6 @@ rerun a result and to tell whether two results can be compared.
 """
 from __future__ import annotations
 
-import dataclasses
 import datetime
 import hashlib
 import os
@@ -79,13 +78,6 @@ def runnable_today(command: str) -> str:
 def command_line(module: str, argv) -> str:
     """The command as a user types it: `python -m MODULE ARGS`."""
     return shlex.join(['python', '-m', module, *argv])
-
-
-def plain_config(config) -> dict:
-    """A configuration dataclass as JSON-ready values (enums by value, tuples as lists):
-    what a result file records as the configuration it ran with."""
-    return {k: (v.value if hasattr(v, 'value') else list(v) if isinstance(v, tuple) else v)
-            for k, v in dataclasses.asdict(config).items()}
 
 
 def now() -> str:

@@ -36,11 +36,11 @@ import time
 from tqdm import tqdm
 
 from push_learning.evaluation import closed_loop, fde_accuracy, report
-from push_learning.evaluation.provenance import now, plain_config, run_record
+from push_common.dataclass_parameters import plain_config
+from push_learning.evaluation.provenance import now, run_record
 from push_learning.evaluation.trials import SPLITS, TEST_SEEDS, check_seed
 from push_learning.evaluation.plan import CELLS, PAPER_TRIALS
-from push_planner.planner import PlannerConfig, planner_config_from_file
-from push_sim.world import WorldConfig, world_config_from_file
+from push_learning.run_configuration import RunConfiguration
 
 MODULE = 'push_learning.evaluation.reproduce'
 QUICK = {'trials': 1, 'shapes': 2, 'heldout_sequences': 12}
@@ -107,7 +107,7 @@ class CellStore:
         self.results[trial_id(result)] = result
         self._append(result)
 
-    def finish(self, wanted, planner_config, world_config):
+    def finish(self, wanted, planner_config, configuration):
         """Write the cell file once every wanted trial is there."""
         if self.final.is_file() or any(key not in self.results for key in wanted):
             return False
@@ -128,7 +128,8 @@ class CellStore:
                                        for k, v in dataclasses.asdict(self.cell.variant.goal(
                                            closed_loop.EXPERIMENTS[self.cell.experiment])).items()},
                               'planner': plain_config(planner_config),
-                              'world': plain_config(world_config)},
+                              'world': plain_config(configuration.world),
+                              'perception': configuration.perception.record()},
             'summary': closed_loop.summarise(trials),
             'trials': trials,
         }
@@ -150,11 +151,11 @@ def dump_cell(document):
 
 # ------------------------------------------------------------------ running
 def run_cells(out, cells, split, trials, shapes, processes, weights, argv, progress=True, run=None,
-              base_config=None, world_config=None):
+              configuration=None):
     """Run every missing trial of `cells`; returns (cell keys completed, trials run, the run record).
-    `run`: the run record, when taken before this call (see main's --restart); `base_config`:
-    the PlannerConfig the cells' variants change (default: the shipped one)."""
-    world_config = world_config or WorldConfig()
+    `run`: the run record, when taken before this call (see main's --restart); `configuration`:
+    a RunConfiguration, whose planner's the cells' variants change (default: the shipped)."""
+    configuration = configuration or RunConfiguration()
     run = run or run_record(MODULE, argv, processes, weights)
     context = {'split': split, 'seed': SPLITS[split].seed, 'trials': trials, 'shapes': list(shapes),
                'weights_sha256': run['weights_sha256']}
@@ -162,21 +163,21 @@ def run_cells(out, cells, split, trials, shapes, processes, weights, argv, progr
     for cell in cells:
         store = stores[cell.key] = CellStore(out, cell, context).open(run)
         goal = cell.variant.goal(closed_loop.EXPERIMENTS[cell.experiment])
-        config = cell.variant.planner_config(base_config or PlannerConfig())
+        config = cell.variant.planner_config(configuration.planner)
         cell_trials = closed_loop.trials_for(cell.experiment, split, trials, shapes)
         wanted[cell.key] = ([(t.shape, t.index) for t in cell_trials], config)
         jobs += [(cell.key, t, goal, config) for t in cell_trials if (t.shape, t.index) not in store.results]
     total = sum(len(w) for w, _ in wanted.values())
     done = []
     for key, (ids, config) in wanted.items():       # complete cells whose trials were all stored
-        if stores[key].finish(ids, config, world_config):
+        if stores[key].finish(ids, config, configuration):
             done.append(key)
     bar = tqdm(total=total, initial=total - len(jobs), unit='trial', desc='evaluation', disable=not progress,
                dynamic_ncols=True)
-    for key, result in closed_loop.run_jobs(jobs, processes, weights, world_config):
+    for key, result in closed_loop.run_jobs(jobs, processes, weights, configuration):
         stores[key].add(result)
         ids, config = wanted[key]
-        if stores[key].finish(ids, config, world_config):
+        if stores[key].finish(ids, config, configuration):
             done.append(key)
             bar.write(f'cell {key}: {sum(r["success"] for r in stores[key].results.values())}/{len(ids)} successes')
         bar.update(1)
@@ -184,12 +185,12 @@ def run_cells(out, cells, split, trials, shapes, processes, weights, argv, progr
     return done, len(jobs), run
 
 
-def verify(out, cells, split, trials, shapes, processes, weights, argv, base_config=None, world_config=None):
+def verify(out, cells, split, trials, shapes, processes, weights, argv, configuration=None):
     """Rerun `cells` in a scratch folder; compare each trial with OUT's, field by field."""
     failures, outcomes = 0, []
     with tempfile.TemporaryDirectory() as scratch:
         _, _, run = run_cells(scratch, cells, split, trials, shapes, processes, weights, argv,
-                              base_config=base_config, world_config=world_config)
+                              configuration=configuration)
         for cell in cells:
             stored = json.loads((pathlib.Path(out) / 'cells' / f'{cell.key}.json').read_text())
             rerun = json.loads((pathlib.Path(scratch) / 'cells' / f'{cell.key}.json').read_text())
@@ -232,15 +233,13 @@ def main(argv=None):
     parser.add_argument('--weights', default=None, help='directory with cap.pt, fde.pt, ppe.pt, fde_vcom.pt '
                                                         '(default: shipped)')
     parser.add_argument('--config', default=None, metavar='FILE',
-                        help="a graph parameter file (push_bringup's config/graph.yaml form): its planner.* and "
-                             "sim's world.* parameters replace the PlannerConfig and WorldConfig defaults of every cell")
+                        help=closed_loop.CONFIG_HELP + ' in every cell')
     parser.add_argument('--restart', action='store_true', help='discard the results stored in --out first')
     parser.add_argument('--verify', action='store_true',
                         help='rerun --cells and compare with the stored results, trial by trial')
     args = parser.parse_args(argv)
     try:
-        base_config = planner_config_from_file(args.config) if args.config else PlannerConfig()
-        world_config = world_config_from_file(args.config) if args.config else WorldConfig()
+        configuration = RunConfiguration.from_file(args.config)
     except ValueError as error:
         parser.error(f'--config: {error}')
     split = SPLITS[args.split]
@@ -261,8 +260,8 @@ def main(argv=None):
     if args.verify:
         if not args.cells:
             parser.error('--verify needs --cells (rerunning everything is the same as a new run)')
-        return 1 if verify(out, cells, split.name, trials, shapes, processes, args.weights, argv, base_config,
-                                world_config) else 0
+        return 1 if verify(out, cells, split.name, trials, shapes, processes, args.weights, argv,
+                                configuration) else 0
     # The provenance (code commit, clean tree) is taken before --restart deletes the
     # stored results: deleting committed result files would mark the tree dirty.
     run = run_record(MODULE, argv, processes, args.weights)
@@ -283,7 +282,7 @@ def main(argv=None):
     print(f'[reproduce] {len(cells)} cells x {len(shapes)} shapes x {trials} trials on the {split.name} split '
           f'({split.description}), {processes} processes -> {out}')
     _, ran, run = run_cells(out, cells, split.name, trials, shapes, processes, args.weights, argv, run=run,
-                            base_config=base_config, world_config=world_config)
+                            configuration=configuration)
     if not args.no_fig10 and not args.cells:
         fde_accuracy.run(out, heldout, processes, args.weights, argv, record=run)
     runs_file = out / 'runs.json'
