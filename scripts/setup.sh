@@ -7,6 +7,7 @@
 #   scripts/setup.sh            # set up (or bring up to date)
 #   scripts/setup.sh --force    # redo every step
 #   scripts/setup.sh --check    # only check the machine and say which Python it would use
+#   scripts/setup.sh --with-ray # also the optional Ray backend (requirements-ray.txt)
 #
 # The interpreter: once .venv exists it is the venv's own, whatever python3 is now; a
 # PYTHON naming another version is refused (with both versions and the fix), since
@@ -20,12 +21,15 @@ venv="$repo/.venv"
 stamps="$venv/.push-setup"
 force=0
 check_only=0
-case "${1:-}" in
-  --force) force=1;;
-  --check) check_only=1;;
-  "") ;;
-  *) printf '[setup] error: unknown option %s (use --force or --check)\n' "$1" >&2; exit 2;;
-esac
+with_ray=0
+for option in "$@"; do
+  case "$option" in
+    --force) force=1;;
+    --check) check_only=1;;
+    --with-ray) with_ray=1;;
+    *) printf '[setup] error: unknown option %s (use --force, --check or --with-ray)\n' "$option" >&2; exit 2;;
+  esac
+done
 
 say() { printf '[setup] %s\n' "$*"; }
 die() { printf '[setup] error: %s\n' "$*" >&2; exit 1; }
@@ -88,6 +92,18 @@ else
   "$vpy" -m pip install --quiet --upgrade pip
   "$vpy" -m pip install --quiet --progress-bar off -r requirements.txt
   mark_done requirements "$req_hash"
+fi
+
+# --- 2b. the optional Ray backend --------------------------------------------------
+if [ "$with_ray" = 1 ]; then
+  ray_hash="$(inputs_hash requirements-ray.txt)-$pyver"
+  if up_to_date ray "$ray_hash"; then
+    say "Ray backend: up to date"
+  else
+    say "installing the Ray backend (requirements-ray.txt)"
+    "$vpy" -m pip install --quiet --progress-bar off -r requirements-ray.txt
+    mark_done ray "$ray_hash"
+  fi
 fi
 
 # --- 3. repair the wheels' exported CMake targets (defect 2) -------------------------

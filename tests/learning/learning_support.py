@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import dataclasses
 
-from push_learning.dataset.format import DatasetWriter
+import numpy as np
+
+from push_learning.dataset.format import DatasetReader, DatasetWriter
 
 NUM_SLOTS = 80          # sequence slots collected; a failed slot stores nothing
 COLLECT_SEED = 1
@@ -22,3 +24,14 @@ def write_sequences(root, sequences, metadata, shard_size) -> None:
     with DatasetWriter(root, metadata, shard_size=shard_size) as writer:
         for sequence in sequences:
             writer.append(dataclasses.replace(sequence))
+
+
+def stored(root):
+    """Every array of a dataset (masks still bit-packed), for exact comparisons."""
+    return DatasetReader(root).load_all().fields
+
+
+def assert_same_data(a, b):
+    assert sorted(a) == sorted(b)
+    for name in a:
+        np.testing.assert_array_equal(a[name], b[name], err_msg=name)

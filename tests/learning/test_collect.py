@@ -9,7 +9,7 @@ import shutil
 
 import numpy as np
 
-from learning_support import COLLECT_SEED
+from learning_support import COLLECT_SEED, assert_same_data, stored
 
 from push_perception.crops import polygon_mask
 from push_learning.dataset.card import CARD_FILE, write_dataset_card
@@ -21,17 +21,6 @@ from push_sim import shapes
 # Pose changes below 1.5 cm and 8 deg count as "no change" and every slot gets one try,
 # so about a third of the slots store nothing: resuming must cope with the gaps.
 FLAKY = CollectionConfig(min_pose_change=(0.015, math.radians(8)), max_tries_per_sequence=1)
-
-
-def stored(root):
-    """Every array of a dataset (masks still bit-packed), for exact comparisons."""
-    return DatasetReader(root).load_all().fields
-
-
-def assert_same_data(a, b):
-    assert sorted(a) == sorted(b)
-    for name in a:
-        np.testing.assert_array_equal(a[name], b[name], err_msg=name)
 
 
 def test_same_seed_same_data_whatever_the_processes_and_shards(reader, tmp_path):

@@ -17,7 +17,6 @@ import argparse
 import dataclasses
 import functools
 import math
-import os
 import sys
 import time
 
@@ -27,7 +26,7 @@ from tqdm import tqdm
 from push_perception.camera import CameraModel
 from push_perception.contacts import contact_features
 from push_learning.dataset.card import write_dataset_card
-from push_learning.parallel import imap_in_workers
+from push_learning.parallel import LocalBackend, add_backend_arguments, backend_from_args
 from push_learning.run_configuration import PerceptionSettings
 from push_planner.proposals import APPROACH_ANGLE, GAP_RANGE, PUSH_LENGTH, contour_pushes
 from push_learning.dataset.format import MAX_PUSHES, MIN_PUSHES, DatasetReader, DatasetWriter, Sequence
@@ -206,11 +205,13 @@ def next_slot(out, writer):
 
 
 def collect(out, sequences, seed=0, processes=None, world_config=None, config=CollectionConfig(),
-            shard_size=1000, progress=True):
+            shard_size=1000, progress=True, backend=None):
     """Collect sequence slots 0 .. `sequences` - 1 into `out`, resuming what is already there.
 
     A slot that fails (see `sequence_for_index`) stores nothing, so `out` may end up with
-    slightly fewer than `sequences` sequences.
+    slightly fewer than `sequences` sequences. `backend`: where the slots run
+    (push_learning.parallel; default: a local pool of `processes`); a slot's draws
+    depend on the seed and its index only, so every backend writes the same dataset.
     """
     world_config = world_config or WorldConfig()
     probe = PushWorld(world_config)
@@ -232,13 +233,13 @@ def collect(out, sequences, seed=0, processes=None, world_config=None, config=Co
     if done >= sequences:
         writer.close()
         return writer
-    processes = processes or os.cpu_count() or 1
+    backend = backend or LocalBackend(processes)
     started = time.monotonic()
     failures = 0
     bar = tqdm(total=sequences, initial=done, unit='seq', desc='collecting', disable=not progress,
                dynamic_ncols=True)
-    for _, sequence in imap_in_workers(sequence_for_index, range(done, sequences), processes,
-                                       _init_worker, (world_config, config, seed), chunksize=8):
+    for _, sequence in backend.imap(sequence_for_index, range(done, sequences), _init_worker,
+                                    (world_config, config, seed), chunksize=8):
         if sequence is None:
             failures += 1
         else:
@@ -250,7 +251,7 @@ def collect(out, sequences, seed=0, processes=None, world_config=None, config=Co
     new = sequences - done
     if progress:
         print(f'collected {new - failures} sequences in {elapsed:.1f} s '
-              f'({new / max(elapsed, 1e-9):.1f} seq/s with {processes} processes; {failures} failed)')
+              f'({new / max(elapsed, 1e-9):.1f} seq/s with {backend.workers} {backend.name} workers; {failures} failed)')
     return writer
 
 
@@ -264,7 +265,8 @@ def main(argv=None):
     parser.add_argument('--shape-set', default=CollectionConfig.shape_set, metavar='SET',
                         help='the objects: a shipped set (train, novel, dev) or a JSON file of polygons '
                              '(push_sim.shape_sets); the paper collects on train')
-    parser.add_argument('--processes', type=int, default=None, help='default: all cores')
+    parser.add_argument('--processes', type=int, default=None, help='workers (default: all cores)')
+    add_backend_arguments(parser)
     parser.add_argument('--image-size', type=int, default=WorldConfig().image_size)
     parser.add_argument('--shard-size', type=int, default=1000)
     args = parser.parse_args(argv)
@@ -274,9 +276,9 @@ def main(argv=None):
         _shape_set(args.shape_set)
     except ValueError as error:
         parser.error(f'--shape-set: {error}')
-    writer = collect(args.out, args.sequences, seed=args.seed, processes=args.processes,
-                     world_config=WorldConfig(image_size=args.image_size), shard_size=args.shard_size,
-                     config=CollectionConfig(shape_set=args.shape_set))
+    with backend_from_args(parser, args) as backend:
+        collect(args.out, args.sequences, seed=args.seed, world_config=WorldConfig(image_size=args.image_size),
+                shard_size=args.shard_size, config=CollectionConfig(shape_set=args.shape_set), backend=backend)
     card = write_dataset_card(args.out)
     print(f'dataset card: {card}')
     return 0

@@ -15,7 +15,6 @@ import argparse
 import dataclasses
 import json
 import math
-import os
 import sys
 import time
 
@@ -24,7 +23,7 @@ from tqdm import tqdm
 
 from push_planner.episode import Mode, Stage, run_episode
 from push_planner.models.bundle import load_bundle
-from push_learning.parallel import imap_in_workers
+from push_learning.parallel import LocalBackend, add_backend_arguments, backend_from_args
 from push_planner.planner import Configuration, TwoStagePlanner
 from push_learning.run_configuration import RunConfiguration
 from push_learning.world_environment import WorldEnvironment
@@ -105,10 +104,12 @@ def _run(job):
     return tag, run_trial(_worker['world'], _worker['environment'], _planner_for(config), trial, goal)
 
 
-def run_jobs(jobs, processes, weights=None, configuration=None):
+def run_jobs(jobs, processes, weights=None, configuration=None, backend=None):
     """Yield (tag, result) for each (tag, trial, goal, planner_config) job, in order, in
-    worlds and perception of `configuration` (a RunConfiguration; default: the shipped)."""
-    yield from imap_in_workers(_run, jobs, processes, _init, (weights, configuration or RunConfiguration()))
+    worlds and perception of `configuration` (a RunConfiguration; default: the shipped),
+    on `backend` (push_learning.parallel; default: a local pool of `processes`)."""
+    backend = backend or LocalBackend(processes)
+    yield from backend.imap(_run, jobs, _init, (weights, configuration or RunConfiguration()))
 
 
 def trials_for(experiment, split='dev', trials=20, shapes_to_run=None, seed=None, shape_set=None):
@@ -119,7 +120,7 @@ def trials_for(experiment, split='dev', trials=20, shapes_to_run=None, seed=None
 
 
 def evaluate(experiment='full', variant=Variant(), trials=20, split='dev', shapes_to_run=None, seed=None,
-             processes=None, weights=None, configuration=None, progress=True, shape_set=None):
+             processes=None, weights=None, configuration=None, progress=True, shape_set=None, backend=None):
     """Run one experiment with one variant of `configuration` (a RunConfiguration: the
     planner's the variant changes, the world's and perception's; default: the shipped);
     returns the list of per-trial dicts."""
@@ -129,8 +130,7 @@ def evaluate(experiment='full', variant=Variant(), trials=20, split='dev', shape
     config = variant.planner_config(configuration.planner)
     jobs = [(None, trial, goal, config)
             for trial in trials_for(experiment, split, trials, shapes_to_run, seed, shape_set)]
-    processes = processes or os.cpu_count() or 1
-    return [result for _, result in tqdm(run_jobs(jobs, processes, weights, configuration), total=len(jobs),
+    return [result for _, result in tqdm(run_jobs(jobs, processes, weights, configuration, backend), total=len(jobs),
                                          desc=f'{experiment} {variant.key}', disable=not progress,
                                          dynamic_ncols=True)]
 
@@ -178,7 +178,8 @@ def main(argv=None):
                              "(push_sim.shape_sets; dev split only; default: the split's)")
     parser.add_argument('--shapes', nargs='+', default=None, help="a subset of the shape set (default: all)")
     parser.add_argument('--seed', type=int, default=None, help="default: the split's seed")
-    parser.add_argument('--processes', type=int, default=None)
+    parser.add_argument('--processes', type=int, default=None, help='workers (default: all cores)')
+    add_backend_arguments(parser)
     parser.add_argument('--weights', default=None, help='directory with cap.pt, fde.pt, ppe.pt (default: shipped)')
     parser.add_argument('--config', default=None, metavar='FILE',
                         help=CONFIG_HELP)
@@ -203,20 +204,23 @@ def main(argv=None):
     except ValueError as error:
         parser.error(f'--config: {error}')
     report, planner_configs = {}, {}
-    for configuration in args.configuration:
-        for samples in args.samples:
-            variant = Variant(Configuration[configuration.upper()], samples, component_means=args.component_means)
-            started = time.monotonic()
-            results = evaluate(args.experiment, variant, args.trials, split.name, args.shapes, args.seed,
-                               args.processes, args.weights, configuration=run_configuration, shape_set=split.shape_set)
-            table = summarise(results)
-            key = f'{args.experiment}/{variant.key}'
-            planner_configs[key] = variant.planner_config(run_configuration.planner)
-            report[key] = {'table': table, 'results': results, 'seconds': time.monotonic() - started}
-            print(format_table(table, f'{key} ({time.monotonic() - started:.0f} s)'))
+    with backend_from_args(parser, args) as backend:
+        for configuration in args.configuration:
+            for samples in args.samples:
+                variant = Variant(Configuration[configuration.upper()], samples, component_means=args.component_means)
+                started = time.monotonic()
+                results = evaluate(args.experiment, variant, args.trials, split.name, args.shapes, args.seed,
+                                   args.processes, args.weights, configuration=run_configuration,
+                                   shape_set=split.shape_set, backend=backend)
+                table = summarise(results)
+                key = f'{args.experiment}/{variant.key}'
+                planner_configs[key] = variant.planner_config(run_configuration.planner)
+                report[key] = {'table': table, 'results': results, 'seconds': time.monotonic() - started}
+                print(format_table(table, f'{key} ({time.monotonic() - started:.0f} s)'))
+        backend_record = backend.record()
     if args.out:
-        provenance = run_record('push_learning.evaluation.closed_loop', argv, args.processes or os.cpu_count() or 1,
-                                args.weights)
+        provenance = run_record('push_learning.evaluation.closed_loop', argv, backend_record['workers'],
+                                args.weights, backend_record)
         document = {'provenance': provenance, 'split': split.name, 'seed': split.seed if args.seed is None else args.seed,
                     'task': task_for(split, EXPERIMENTS[args.experiment], args.seed).record(),
                     'trials_per_shape': args.trials, 'world': plain_config(run_configuration.world),

@@ -23,7 +23,6 @@ import argparse
 import dataclasses
 import json
 import math
-import os
 import sys
 
 import numpy as np
@@ -38,7 +37,7 @@ from push_learning.evaluation.provenance import run_record
 from push_learning.evaluation.trials import SPLITS, check_seed, split_with_shape_set, task_for
 from push_learning.evaluation.variants import Variant
 from push_planner.models.inputs import fde_inputs
-from push_learning.parallel import imap_in_workers
+from push_learning.parallel import add_backend_arguments, backend_from_args
 from push_planner.planner import Configuration, PlannerConfig
 from push_learning.run_configuration import RunConfiguration
 
@@ -212,7 +211,8 @@ def main(argv=None):
     parser.add_argument('--config', default=None, metavar='FILE',
                         help=closed_loop.CONFIG_HELP)
     parser.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE', help='PlannerConfig overrides (after --config)')
-    parser.add_argument('--processes', type=int, default=None)
+    parser.add_argument('--processes', type=int, default=None, help='workers (default: all cores)')
+    add_backend_arguments(parser)
     parser.add_argument('--weights', default=None)
     parser.add_argument('--out', default=None, help='write every episode and push as JSON here')
     args = parser.parse_args(argv)
@@ -228,14 +228,15 @@ def main(argv=None):
         parser.error(str(error))
     variant = Variant(Configuration[args.configuration.upper()], args.samples)
     goal = variant.goal(closed_loop.EXPERIMENTS[args.experiment])
-    processes = args.processes or os.cpu_count() or 1
-    episodes = list(tqdm(imap_in_workers(_run, [(t, goal, config) for t in trials], processes, closed_loop._init,
-                                         (args.weights, configuration)),
-                         total=len(trials), desc=f'diagnose {args.experiment}', dynamic_ncols=True))
+    with backend_from_args(parser, args) as backend:
+        episodes = list(tqdm(backend.imap(_run, [(t, goal, config) for t in trials], closed_loop._init,
+                                          (args.weights, configuration)),
+                             total=len(trials), desc=f'diagnose {args.experiment}', dynamic_ncols=True))
+        backend_record = backend.record()
     print('\n'.join([f'{args.experiment} {variant.key} {overrides or ""} ({args.split}, {len(trials)} trials)']
                     + summary(episodes)))
     if args.out:
-        document = {'provenance': run_record(MODULE, argv, processes, args.weights), 'experiment': args.experiment,
+        document = {'provenance': run_record(MODULE, argv, backend_record['workers'], args.weights, backend_record), 'experiment': args.experiment,
                     'variant': variant.as_dict(), 'planner': plain_config(config), 'split': args.split,
                     'world': plain_config(configuration.world), 'perception': configuration.perception.record(),
                     'task': task_for(split, closed_loop.EXPERIMENTS[args.experiment], args.seed).record(),

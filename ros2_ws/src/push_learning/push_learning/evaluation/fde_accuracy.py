@@ -43,15 +43,17 @@ def series_stats(values):
             'percentiles': [float(v) for v in np.percentile(values, PERCENTILES)]}
 
 
-def run(out, sequences=HELDOUT_SEQUENCES, processes=None, weights=None, argv=(), progress=True, record=None):
+def run(out, sequences=HELDOUT_SEQUENCES, processes=None, weights=None, argv=(), progress=True, record=None,
+        backend=None):
     """Collect (or resume) the held-out set under OUT/heldout_data, evaluate, write the cell file.
     `record`: the run's provenance when the caller took it already (reproduce takes it
-    before it writes any result, which would mark the tree dirty)."""
+    before it writes any result, which would mark the tree dirty); `backend`: where the
+    held-out set is collected (push_learning.parallel; default: a local pool)."""
     out = pathlib.Path(out)
     processes = processes or os.cpu_count() or 1
     started = time.monotonic()
     data = out / 'heldout_data'
-    collect(data, sequences, seed=HELDOUT_SEED, processes=processes, progress=progress)
+    collect(data, sequences, seed=HELDOUT_SEED, processes=processes, progress=progress, backend=backend)
     reader = DatasetReader(data)
     transitions = build_transitions(reader.load_all(), None)
     weights_dir = pathlib.Path(weights) if weights else default_weights_dir()

@@ -84,9 +84,13 @@ def now() -> str:
     return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds')
 
 
-def run_record(module: str, argv, processes: int, weights_dir=None) -> dict:
-    """One run's provenance (the part that is the same for each of its result files)."""
+def run_record(module: str, argv, processes: int, weights_dir=None, backend=None) -> dict:
+    """One run's provenance (the part that is the same for each of its result files);
+    `backend`: the record of the backend it ran on (push_learning.parallel), if given."""
     weights = pathlib.Path(weights_dir) if weights_dir else default_weights_dir()
-    return {'command': command_line(module, argv), 'argv': list(argv), 'started': now(), 'code': code(),
-            'weights_dir': str(weights), 'weights_sha256': weights_hashes(weights),
-            'machine': machine(processes), 'executable': sys.executable}
+    record = {'command': command_line(module, argv), 'argv': list(argv), 'started': now(), 'code': code(),
+              'weights_dir': str(weights), 'weights_sha256': weights_hashes(weights),
+              'machine': machine(processes), 'executable': sys.executable}
+    if backend is not None:
+        record['backend'] = backend
+    return record

@@ -95,6 +95,26 @@ def with_block(text, block, begin=BEGIN, end=END, name='README.md'):
     return head + block + rest.split(end, 1)[1]
 
 
+def publish_block(readme, block, begin, end, what, check=False):
+    """Write `block` between the markers in `readme` (with `check`, only compare);
+    returns 0 if it was up to date or is now, 1 if `check` found it out of date."""
+    readme = pathlib.Path(readme)
+    text = readme.read_text()
+    try:
+        new = with_block(text, block, begin, end, name=str(readme))
+    except ValueError as error:
+        raise SystemExit(str(error)) from None
+    if new == text:
+        print(f'{readme}: {what} up to date')
+        return 0
+    if check:
+        print(f'{readme}: {what} out of date')
+        return 1
+    readme.write_text(new)
+    print(f'rewrote the {what} in {readme}')
+    return 0
+
+
 def find_repo(start=None):
     """The project's checkout: the nearest folder above `start` (default: the current
     folder, then this file) that holds README.md, docs/ and ros2_ws/src/."""

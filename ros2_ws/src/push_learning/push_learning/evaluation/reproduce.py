@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
 import pathlib
 import shutil
 import sys
@@ -40,6 +39,7 @@ from push_common.dataclass_parameters import plain_config
 from push_learning.evaluation.provenance import now, run_record
 from push_learning.evaluation.trials import SPLITS, TEST_SEEDS, check_seed
 from push_learning.evaluation.plan import CELLS, PAPER_TRIALS
+from push_learning.parallel import add_backend_arguments, backend_from_args
 from push_learning.run_configuration import RunConfiguration
 
 MODULE = 'push_learning.evaluation.reproduce'
@@ -151,7 +151,7 @@ def dump_cell(document):
 
 # ------------------------------------------------------------------ running
 def run_cells(out, cells, split, trials, shapes, processes, weights, argv, progress=True, run=None,
-              configuration=None):
+              configuration=None, backend=None):
     """Run every missing trial of `cells`; returns (cell keys completed, trials run, the run record).
     `run`: the run record, when taken before this call (see main's --restart); `configuration`:
     a RunConfiguration, whose planner's the cells' variants change (default: the shipped)."""
@@ -174,7 +174,7 @@ def run_cells(out, cells, split, trials, shapes, processes, weights, argv, progr
             done.append(key)
     bar = tqdm(total=total, initial=total - len(jobs), unit='trial', desc='evaluation', disable=not progress,
                dynamic_ncols=True)
-    for key, result in closed_loop.run_jobs(jobs, processes, weights, configuration):
+    for key, result in closed_loop.run_jobs(jobs, processes, weights, configuration, backend):
         stores[key].add(result)
         ids, config = wanted[key]
         if stores[key].finish(ids, config, configuration):
@@ -185,12 +185,12 @@ def run_cells(out, cells, split, trials, shapes, processes, weights, argv, progr
     return done, len(jobs), run
 
 
-def verify(out, cells, split, trials, shapes, processes, weights, argv, configuration=None):
+def verify(out, cells, split, trials, shapes, processes, weights, argv, configuration=None, backend=None):
     """Rerun `cells` in a scratch folder; compare each trial with OUT's, field by field."""
     failures, outcomes = 0, []
     with tempfile.TemporaryDirectory() as scratch:
         _, _, run = run_cells(scratch, cells, split, trials, shapes, processes, weights, argv,
-                              configuration=configuration)
+                              configuration=configuration, backend=backend)
         for cell in cells:
             stored = json.loads((pathlib.Path(out) / 'cells' / f'{cell.key}.json').read_text())
             rerun = json.loads((pathlib.Path(scratch) / 'cells' / f'{cell.key}.json').read_text())
@@ -229,7 +229,8 @@ def main(argv=None):
     parser.add_argument('--quick', action='store_true',
                         help=f'{QUICK["trials"]} trial on {QUICK["shapes"]} shapes per cell, '
                              f'{QUICK["heldout_sequences"]} held-out sequences: checks the pipeline, not the method')
-    parser.add_argument('--processes', type=int, default=None, help='default: all cores')
+    parser.add_argument('--processes', type=int, default=None, help='workers (default: all cores)')
+    add_backend_arguments(parser)
     parser.add_argument('--weights', default=None, help='directory with cap.pt, fde.pt, ppe.pt, fde_vcom.pt '
                                                         '(default: shipped)')
     parser.add_argument('--config', default=None, metavar='FILE',
@@ -255,16 +256,22 @@ def main(argv=None):
     if trials < 1 or heldout < 1:
         parser.error('--trials and --heldout-sequences must be >= 1')
     cells = [CELLS[key] for key in (args.cells or CELLS)]
-    processes = args.processes or os.cpu_count() or 1
+    if args.verify and not args.cells:
+        parser.error('--verify needs --cells (rerunning everything is the same as a new run)')
+    with backend_from_args(parser, args) as backend:
+        return reproduce(args, argv, backend, cells, split, shapes, trials, heldout, configuration)
+
+
+def reproduce(args, argv, backend, cells, split, shapes, trials, heldout, configuration):
+    """main's run, once its arguments are checked: run (or --verify) the cells on `backend`."""
+    processes = backend.workers
     out = pathlib.Path(args.out)
     if args.verify:
-        if not args.cells:
-            parser.error('--verify needs --cells (rerunning everything is the same as a new run)')
         return 1 if verify(out, cells, split.name, trials, shapes, processes, args.weights, argv,
-                                configuration) else 0
+                           configuration, backend) else 0
     # The provenance (code commit, clean tree) is taken before --restart deletes the
     # stored results: deleting committed result files would mark the tree dirty.
-    run = run_record(MODULE, argv, processes, args.weights)
+    run = run_record(MODULE, argv, processes, args.weights, backend.record())
     if args.restart:
         for folder in ('trials', 'cells'):
             for path in (out / folder).glob('*.json*'):
@@ -280,15 +287,15 @@ def main(argv=None):
     # Work files stay out of git: partial cells and the collected held-out data.
     (out / '.gitignore').write_text('trials/\nheldout_data/\n')
     print(f'[reproduce] {len(cells)} cells x {len(shapes)} shapes x {trials} trials on the {split.name} split '
-          f'({split.description}), {processes} processes -> {out}')
+          f'({split.description}), {processes} {backend.name} workers -> {out}')
     _, ran, run = run_cells(out, cells, split.name, trials, shapes, processes, args.weights, argv, run=run,
-                            configuration=configuration)
+                            configuration=configuration, backend=backend)
     if not args.no_fig10 and not args.cells:
-        fde_accuracy.run(out, heldout, processes, args.weights, argv, record=run)
+        fde_accuracy.run(out, heldout, processes, args.weights, argv, record=run, backend=backend)
     runs_file = out / 'runs.json'
     runs = json.loads(runs_file.read_text()) if runs_file.is_file() else []
     runs.append({'command': run['command'], 'started': run['started'], 'code': run['code'],
-                 'machine': run['machine'], 'trials_run': ran, 'fig10': not args.no_fig10 and not args.cells,
+                 'machine': run['machine'], 'backend': backend.record(), 'trials_run': ran, 'fig10': not args.no_fig10 and not args.cells,
                  'elapsed_s': round(time.monotonic() - started, 1)})
     runs_file.write_text(json.dumps(runs, indent=1) + '\n')
     written = report.write_report(out)

@@ -14,7 +14,8 @@ from push_planner.models.cap import CoarseActionPredictor
 from push_planner.models.inputs import CAP_FIELDS, cap_batch, crops_tensor, fit_normalizer
 from push_planner.models.mdn import kmeans_centres
 from push_learning.training.data import load_split_transitions
-from push_learning.training.loop import TrainConfig, TrainResult, common_parser, config_from_args, train_and_save
+from push_learning.training.loop import (TrainConfig, TrainResult, common_parser, config_from_args,
+                                         seed_everything, train_and_save)
 
 KMEANS_MAX_POINTS = 20000  # k-means of a random subset is enough to spread the initial means
 
@@ -29,6 +30,7 @@ def train_cap(data_dir, out, config: TrainConfig | None = None, *, val_fraction:
     config = config or TrainConfig(batch_size=64, lr=1e-3)
     train, val, dataset_info = load_split_transitions(data_dir, val_fraction, config.seed, crop_fn)
     normalizer = fit_normalizer(train, CAP_FIELDS)
+    seed_everything(config.seed, config.threads)   # the initial weights: from the seed, not the process
     model = CoarseActionPredictor(**(model_config or {}))
     train_batch, val_batch = cap_batch(train, normalizer), cap_batch(val, normalizer)
     actions = train_batch[2].numpy()

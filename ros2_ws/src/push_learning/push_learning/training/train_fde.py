@@ -14,7 +14,8 @@ from push_learning.metrics import fde_pcom_vs_vcom
 from push_planner.models.fde import ForwardDynamicsEstimator
 from push_planner.models.inputs import FDE_FIELDS, PCOM_SOURCES, fde_batch, fit_normalizer
 from push_learning.training.data import load_split_transitions
-from push_learning.training.loop import TrainConfig, TrainResult, common_parser, config_from_args, train_and_save
+from push_learning.training.loop import (TrainConfig, TrainResult, common_parser, config_from_args,
+                                         seed_everything, train_and_save)
 
 
 def fde_loss(model: ForwardDynamicsEstimator, batch):
@@ -28,6 +29,7 @@ def train_fde(data_dir, out, config: TrainConfig | None = None, *, val_fraction:
     # FDE sees no masks (paper Eq. 3): skip cutting crops.
     train, val, dataset_info = load_split_transitions(data_dir, val_fraction, config.seed, with_crops=False)
     normalizer = fit_normalizer(train, FDE_FIELDS)
+    seed_everything(config.seed, config.threads)   # the initial weights: from the seed, not the process
     model = ForwardDynamicsEstimator(**(model_config or {}))
     return train_and_save(model, normalizer, TensorDataset(*fde_batch(train, normalizer, pcom_source=pcom_source)),
                           TensorDataset(*fde_batch(val, normalizer, pcom_source=pcom_source)), fde_loss, config, out,

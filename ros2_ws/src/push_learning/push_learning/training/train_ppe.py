@@ -16,7 +16,8 @@ from push_planner.models.checkpoint import load_checkpoint
 from push_planner.models.inputs import PPE_FIELDS, fit_normalizer, ppe_sequences
 from push_planner.models.ppe import PhysicalPropertyEstimator, ppe_weighted_mse
 from push_learning.training.data import load_split_transitions
-from push_learning.training.loop import TrainConfig, TrainResult, common_parser, config_from_args, train_and_save
+from push_learning.training.loop import (TrainConfig, TrainResult, common_parser, config_from_args,
+                                         seed_everything, train_and_save)
 
 
 def ppe_loss(model: PhysicalPropertyEstimator, batch):
@@ -41,6 +42,7 @@ def train_ppe(data_dir, cap_path, out, config: TrainConfig | None = None, *, val
     config = config or TrainConfig(batch_size=64, lr=1e-3)
     train, val, dataset_info = load_split_transitions(data_dir, val_fraction, config.seed, crop_fn)
     normalizer = fit_normalizer(train, PPE_FIELDS)
+    seed_everything(config.seed, config.threads)   # the initial weights: from the seed, not the process
     model = ppe_with_cap_encoder(cap_path, model_config)
     max_len = int(max(train.step.max(), val.step.max())) + 1
     train_set = TensorDataset(*ppe_sequences(train, normalizer, model, max_len))
