@@ -169,3 +169,27 @@ def test_the_backends_refuse_what_they_cannot_do(ray_head, capsys):
         closed_loop.main(['--address', ray_head['address'], '--trials', '1'])
     assert '--address is for --backend ray' in capsys.readouterr().err
     assert LocalBackend(3).record() == {'name': 'local', 'workers': 3}
+
+
+def test_the_throughput_benchmark_times_both_backends_on_the_same_jobs(ray_head, tmp_path, capsys):
+    from push_learning.evaluation import backend_benchmark
+    out = tmp_path / 'throughput.json'
+    assert backend_benchmark.main(['--episodes', '2', '--sequences', '4', '--workers', '2',
+                                   '--address', ray_head['address'], '--out', str(out)]) == 0
+    document = json.loads(out.read_text())
+    assert document['identical'] == {'episodes': True, 'sequences': True}
+    for name in ('local', 'ray'):
+        figures = document['backends'][name]
+        assert figures['workers'] == 2 and figures['episodes']['count'] == 2 and figures['episodes']['wall_s'] > 0
+        assert figures['sequences']['count'] == 4 and figures['sequences']['per_s'] > 0
+    assert document['provenance']['backend']['address'] == ray_head['address']
+    assert '| Ray | 2 in' in capsys.readouterr().out
+
+
+def test_the_readmes_throughput_block_is_generated_from_the_committed_result():
+    from push_learning.evaluation import backend_benchmark
+    from push_learning.evaluation.publish import find_repo
+    repo = find_repo(pathlib.Path(__file__))
+    result = repo / 'docs' / 'results' / 'backend_throughput.json'
+    assert backend_benchmark.publish(result, repo / 'README.md', check=True) == 0, \
+        f'run python -m push_learning.evaluation.backend_benchmark --publish {result}'
