@@ -13,6 +13,7 @@ import socket
 import subprocess
 import sys
 import tempfile
+import time
 
 import pytest
 
@@ -49,14 +50,40 @@ def ray_command():
     return [shutil.which('ray') or os.path.join(os.path.dirname(sys.executable), 'ray')]
 
 
+def processes_naming(marker):
+    """Process ids whose command line names `marker` (the head's temp dir)."""
+    found = []
+    for pid in filter(str.isdigit, os.listdir('/proc')):
+        try:
+            if marker in pathlib.Path(f'/proc/{pid}/cmdline').read_bytes().decode(errors='replace'):
+                found.append(int(pid))
+        except OSError:
+            continue
+    return found
+
+
+def stop_head(marker, timeout=30):
+    """Stop this head's processes only (`ray stop` would stop every Ray of the machine):
+    SIGTERM, wait for them to exit, SIGKILL what is left."""
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        for pid in processes_naming(marker):
+            try:
+                os.kill(pid, sig)
+            except ProcessLookupError:
+                pass
+        deadline = time.monotonic() + timeout
+        while processes_naming(marker) and time.monotonic() < deadline:
+            time.sleep(0.1)       # polling process exit: there is no event for another process's end
+        if not processes_naming(marker):
+            return
+
+
 def listening_addresses(marker):
     """(address, port) of every listening TCP socket of the processes whose command
     line names `marker` (the head's temp dir)."""
     inodes = set()
-    for pid in filter(str.isdigit, os.listdir('/proc')):
+    for pid in processes_naming(marker):
         try:
-            if marker not in pathlib.Path(f'/proc/{pid}/cmdline').read_bytes().decode(errors='replace'):
-                continue
             for fd in os.listdir(f'/proc/{pid}/fd'):
                 target = os.readlink(f'/proc/{pid}/fd/{fd}')
                 if target.startswith('socket:['):
@@ -89,7 +116,8 @@ def ray_head():
     try:
         yield {'address': f'127.0.0.1:{port}', 'temp_dir': temp}
     finally:
-        subprocess.run([*ray_command(), 'stop'], env=env, capture_output=True, timeout=120)
+        stop_head(temp)
+        assert processes_naming(temp) == [], 'the Ray head did not stop'
         shutil.rmtree(temp, ignore_errors=True)
 
 

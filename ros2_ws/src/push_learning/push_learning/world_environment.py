@@ -8,25 +8,34 @@ from __future__ import annotations
 import numpy as np
 
 from push_perception.contacts import contact_features
-from push_learning.dataset.collect import perceiver_of
+from push_learning.dataset.collect import camera_of
+from push_learning.evaluation.shifts import SensingShift, believed_camera, corrupt_image, rgb8
+from push_learning.run_configuration import PerceptionSettings
 from push_planner.episode import EpisodeAborted, Environment, PushRejected
 from push_planner.pcom_estimator import PcomEstimator
 
 
 class WorldEnvironment(Environment):
 
-    def __init__(self, world, bundle, perception=None):
+    def __init__(self, world, bundle, perception=None, shift=None):
         """`perception`: a push_learning.run_configuration.PerceptionSettings (default:
-        the perception node's defaults)."""
+        the perception node's defaults); `shift`: a SensingShift between the world and
+        what perception receives and believes (default: none, the paper's setting)."""
         self.world = world
-        self.perceiver = perceiver_of(world, settings=perception)
+        self.shift = shift or SensingShift()
+        camera = believed_camera(camera_of(world), self.shift)
+        self.perceiver = (perception or PerceptionSettings()).perceiver(camera, world.config.object_thickness)
+        self._colours = rgb8(world.config.object_rgba), rgb8(world.config.table_rgba)
+        self._noise = np.random.default_rng(0)
         self.estimator = PcomEstimator(bundle.ppe, self.perceiver.camera, bundle.crop_config)
         self._observation = None
 
-    def start(self):
-        """Observe the freshly reset scene; call after world.reset."""
+    def start(self, seed=0):
+        """Observe the freshly reset scene; call after world.reset. `seed`: of the image
+        noise of a shift (the episode's, so a shifted trial is reproducible)."""
         self.perceiver.new_episode()
-        self._observation = self.perceiver.observe(self.world.render())
+        self._noise = np.random.default_rng([seed, 1])
+        self._observation = self.perceiver.observe(self._seen(self.world.render()))
         if not self._observation.ok:
             raise EpisodeAborted(f'perception: {self._observation.message}')
         self.estimator.reset(self._observation.features.vcom)
@@ -44,7 +53,7 @@ class WorldEnvironment(Environment):
             raise PushRejected(f'push rejected: {error}') from error
         if outcome.fell_off:
             raise EpisodeAborted('the object fell off the table')
-        after = self.perceiver.observe(outcome.image)
+        after = self.perceiver.observe(self._seen(outcome.image))
         if not after.ok:
             raise EpisodeAborted(f'perception after the push: {after.message}')
         self.estimator.update(before.mask, after.mask, before.features.vcom, after.features.vcom,
@@ -52,6 +61,12 @@ class WorldEnvironment(Environment):
                               in_contact=bool(contact.in_contact[0]))
         self._observation = after
         return after
+
+    def _seen(self, image):
+        """The image as perception receives it: the rendered one, or its corrupted copy."""
+        if not self.shift.changes_images:
+            return image
+        return corrupt_image(image, self.shift, self._noise, *self._colours)
 
     def estimated_pcom(self):
         return self.estimator.estimate

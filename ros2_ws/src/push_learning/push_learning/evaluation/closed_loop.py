@@ -53,7 +53,7 @@ def run_trial(world, environment, planner, trial, goal, seed=None):
     started = time.perf_counter()
     world.reset(trial.reset_shape, pose=trial.pose, pcom_offset=trial.pcom_offset)
     start_yaw = world.object_pose()[2]
-    environment.start()
+    environment.start(seed=trial.episode_seed)
     goal = dataclasses.replace(goal, target_xy=trial.target_xy)
     result = run_episode(environment, planner, goal, seed=trial.episode_seed if seed is None else seed)
     position, orientation = ground_truth_errors(world, trial, goal, start_yaw)
@@ -77,13 +77,16 @@ def run_trial(world, environment, planner, trial, goal, seed=None):
 _worker = {}
 
 
-def _init(weights, configuration):
+def _init(weights, configuration, shift=None):
     """A worker's world, perception and models; `configuration`: its RunConfiguration
-    (the planner's is carried by each job, as variants change it)."""
+    (the planner's is carried by each job, as variants change it); `shift`: a
+    SensingShift of what perception sees (push_learning.evaluation.shifts), if any."""
     torch_threads()
+    if 'world' in _worker:       # a process that runs jobs itself (one worker) sets up again per run
+        _worker['world'].close()
     world = PushWorld(configuration.world)
     bundle = load_bundle(weights)
-    environment = WorldEnvironment(world, bundle, configuration.perception)
+    environment = WorldEnvironment(world, bundle, configuration.perception, shift)
     _worker.update(world=world, environment=environment, bundle=bundle, planners={})
 
 
@@ -104,12 +107,13 @@ def _run(job):
     return tag, run_trial(_worker['world'], _worker['environment'], _planner_for(config), trial, goal)
 
 
-def run_jobs(jobs, processes, weights=None, configuration=None, backend=None):
+def run_jobs(jobs, processes, weights=None, configuration=None, backend=None, shift=None):
     """Yield (tag, result) for each (tag, trial, goal, planner_config) job, in order, in
-    worlds and perception of `configuration` (a RunConfiguration; default: the shipped),
-    on `backend` (push_learning.parallel; default: a local pool of `processes`)."""
+    worlds and perception of `configuration` (a RunConfiguration; default: the shipped)
+    seeing through `shift` (a SensingShift; default: none), on `backend`
+    (push_learning.parallel; default: a local pool of `processes`)."""
     backend = backend or LocalBackend(processes)
-    yield from backend.imap(_run, jobs, _init, (weights, configuration or RunConfiguration()))
+    yield from backend.imap(_run, jobs, _init, (weights, configuration or RunConfiguration(), shift))
 
 
 def trials_for(experiment, split='dev', trials=20, shapes_to_run=None, seed=None, shape_set=None):

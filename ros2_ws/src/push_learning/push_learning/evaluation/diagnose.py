@@ -96,7 +96,7 @@ def diagnose_trial(world, environment, planner, trial, goal):
     recorded = RecordedPushes(environment)
     world.reset(trial.reset_shape, pose=trial.pose, pcom_offset=trial.pcom_offset)
     start_yaw = world.object_pose()[2]
-    environment.start()
+    environment.start(seed=trial.episode_seed)
     goal = dataclasses.replace(goal, target_xy=trial.target_xy)
     steps = []
     result = run_episode(recorded, planner, goal, seed=trial.episode_seed, on_step=steps.append)

@@ -1,0 +1,212 @@
+"""The robustness suite: Table I's protocol (N = 50, the proposed model, the paper's
+success rule) under one-factor shifts of the world or of the sensing, each at a few
+levels including the training value, on the same trials at every level.
+
+    python -m push_learning.evaluation.robustness --split test --trials 100 --out runs/robustness
+    python -m push_learning.evaluation.robustness --factors table_friction image_noise --trials 20 --out DIR
+
+Each (factor, level) is one result file OUT/levels/<factor>=<level>.json, written when
+its trials are done (a rerun skips those there, so an interrupted run resumes); at the
+end OUT/robustness.md has a table of every level and OUT/<factor>.png a plot of success
+and stage-2 pushes against the level. Physics factors change the simulated world the
+weights never saw (push_sim's WorldConfig; perception keeps the training object height);
+sensing factors change what perception receives or believes
+(push_learning.evaluation.shifts). The training value of each factor is its first level
+marked `training` and repeats the unshifted evaluation.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import pathlib
+import statistics
+import sys
+import time
+
+from tqdm import tqdm
+
+from push_common.dataclass_parameters import plain_config
+from push_learning.evaluation import closed_loop
+from push_learning.evaluation.provenance import run_record
+from push_learning.evaluation.shifts import SensingShift, shifted_trial
+from push_learning.evaluation.trials import ALL_SHIPPED, SPLITS, check_seed
+from push_learning.evaluation.variants import Variant
+from push_learning.parallel import add_backend_arguments, backend_from_args
+from push_learning.run_configuration import PerceptionSettings, RunConfiguration
+from push_sim.world import WorldConfig
+
+MODULE = 'push_learning.evaluation.robustness'
+EXPERIMENT = 'full'     # Table I
+
+
+@dataclasses.dataclass(frozen=True)
+class Factor:
+    """One shift: where it acts (`world`: a WorldConfig field; `sensing`: a SensingShift
+    field), its levels, and the training value among them."""
+
+    name: str
+    label: str
+    acts_on: str            # 'world' or 'sensing'
+    field: str
+    levels: tuple
+    training: float
+    relative: bool = False  # world levels are multiples of the training value
+
+    def configure(self, level):
+        """(RunConfiguration, SensingShift) of one level."""
+        world, shift = WorldConfig(), SensingShift()
+        if self.acts_on == 'world':
+            value = level * getattr(world, self.field) if self.relative else level
+            world = dataclasses.replace(world, **{self.field: value})
+            world.validate()
+        else:
+            shift = dataclasses.replace(shift, **{self.field: level})
+        # Perception keeps assuming the training object's height, as on a robot that was
+        # not told the object changed.
+        perception = PerceptionSettings(plane_height=WorldConfig().object_thickness)
+        return RunConfiguration(world=world, perception=perception), shift
+
+
+FACTORS = {f.name: f for f in (
+    Factor('table_friction', 'table friction (x training 0.5)', 'world', 'table_friction',
+           (0.5, 0.75, 1.0, 1.5, 2.0), 1.0, relative=True),
+    Factor('object_mass', 'object mass and inertia (x training 0.1 kg)', 'world', 'object_mass',
+           (0.5, 1.0, 2.0, 4.0), 1.0, relative=True),
+    Factor('push_speed', 'pusher speed [m/s]', 'world', 'push_speed', (0.025, 0.05, 0.1, 0.2), 0.05),
+    Factor('object_height', 'object height [m] (perception assumes 0.02)', 'world', 'object_thickness',
+           (0.01, 0.02, 0.03, 0.04), 0.02),
+    Factor('camera_offset', 'camera model off its pose along x [mm]', 'sensing', 'camera_offset_mm',
+           (0.0, 2.0, 5.0, 10.0), 0.0),
+    Factor('camera_yaw', 'camera model turned about the vertical [deg]', 'sensing', 'camera_yaw_deg',
+           (0.0, 0.2, 0.5, 1.0), 0.0),
+    Factor('focal_error', 'focal length error of the camera model', 'sensing', 'focal_error',
+           (0.0, 0.005, 0.01, 0.02), 0.0),
+    Factor('image_noise', 'Gaussian image noise [0..255]', 'sensing', 'noise_std', (0.0, 5.0, 10.0, 20.0), 0.0),
+    Factor('image_blur', 'Gaussian image blur [px]', 'sensing', 'blur_sigma_px', (0.0, 0.5, 1.0, 2.0), 0.0),
+    Factor('mask_change', 'object region dilated (+) or eroded (-) [px]', 'sensing', 'mask_change_px',
+           (-2, -1, 0, 1, 2), 0),
+    Factor('pcom_spread', 'PCOM offset from VCOM (x as training drew it; kept 6 mm inside)', 'sensing',
+           'pcom_scale', (1.0, 1.25, 1.5, 2.0), 1.0),
+)}
+
+
+def level_key(factor, level) -> str:
+    return f'{factor.name}={level:g}'
+
+
+def summarise_level(results) -> dict:
+    """Success rate, stage-2 pushes of successful trials, stage-1 pushes."""
+    successes = [r for r in results if r['success']]
+    return {'trials': len(results), 'success_rate': len(successes) / len(results),
+            'stage2_median': statistics.median(r['stage2_steps'] for r in successes) if successes else None,
+            'stage1_mean': statistics.fmean(r['stage1_steps'] for r in results)}
+
+
+def run_level(out, factor, level, trials, goal, planner_config, weights, backend, run, progress=True):
+    """Run (or read back) one level's trials; returns its result document."""
+    path = pathlib.Path(out) / 'levels' / f'{level_key(factor, level)}.json'
+    if path.is_file():
+        return json.loads(path.read_text())
+    configuration, shift = factor.configure(level)
+    jobs = [(None, shifted_trial(trial, shift, ALL_SHIPPED.polygon(trial.shape)), goal, planner_config)
+            for trial in trials]
+    started = time.monotonic()
+    results = [result for _, result in tqdm(
+        closed_loop.run_jobs(jobs, None, weights, configuration, backend, shift), total=len(jobs),
+        desc=level_key(factor, level), disable=not progress, dynamic_ncols=True)]
+    document = {'factor': factor.name, 'label': factor.label, 'level': level, 'training': level == factor.training,
+                'provenance': {**run, 'seconds': round(time.monotonic() - started, 1)},
+                'configuration': {**configuration.record(), 'shift': dataclasses.asdict(shift),
+                                  'planner': plain_config(planner_config)},
+                'summary': summarise_level(results), 'trials': results}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(document, indent=1) + '\n')
+    return document
+
+
+def report(out, documents, split, trials_per_shape):
+    """OUT/robustness.md (a table of every level) and OUT/<factor>.png."""
+    out = pathlib.Path(out)
+    lines = ['# Robustness: Table I (N = 50, proposed) under one-factor shifts', '',
+             f'{split} split, {trials_per_shape} trials per shape, the same trials at every level. '
+             '`*`: the training value.', '',
+             '| factor | level | success | stage-2 pushes (median, successes) | stage-1 pushes (mean) |',
+             '| --- | --- | --- | --- | --- |']
+    by_factor = {}
+    for document in documents:
+        by_factor.setdefault(document['factor'], []).append(document)
+    for name, levels in by_factor.items():
+        for document in levels:
+            summary = document['summary']
+            median = '-' if summary['stage2_median'] is None else f"{summary['stage2_median']:g}"
+            lines.append(f"| {document['label']} | {document['level']:g}{'*' if document['training'] else ''} | "
+                         f"{summary['success_rate']:.2f} | {median} | {summary['stage1_mean']:.1f} |")
+        plot_factor(out / f'{name}.png', levels)
+    (out / 'robustness.md').write_text('\n'.join(lines) + '\n')
+    return out / 'robustness.md'
+
+
+def plot_factor(path, levels):
+    import matplotlib
+    matplotlib.use('Agg')
+    from matplotlib import pyplot as plt
+    x = [d['level'] for d in levels]
+    figure, success_axes = plt.subplots(figsize=(5.5, 3.6))
+    success_axes.plot(x, [d['summary']['success_rate'] for d in levels], 'o-', color='tab:blue')
+    success_axes.set_ylim(0, 1.02)
+    success_axes.set_ylabel('success rate', color='tab:blue')
+    success_axes.set_xlabel(levels[0]['label'])
+    pushes_axes = success_axes.twinx()
+    pushes_axes.plot(x, [d['summary']['stage2_median'] or float('nan') for d in levels], 's--', color='tab:orange')
+    pushes_axes.set_ylabel('stage-2 pushes (median)', color='tab:orange')
+    for d in levels:
+        if d['training']:
+            success_axes.axvline(d['level'], color='grey', linewidth=0.8, linestyle=':')
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+
+
+def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument('--factors', nargs='+', choices=sorted(FACTORS), default=list(FACTORS))
+    parser.add_argument('--split', choices=sorted(SPLITS), default='dev',
+                        help='dev: look here while developing; test: report (docs/evaluation.md)')
+    parser.add_argument('--trials', type=int, default=20, help='trials per shape (paper: 100)')
+    parser.add_argument('--shapes', nargs='+', default=None, help="a subset of the split's shapes")
+    parser.add_argument('--weights', default=None, help='default: shipped')
+    parser.add_argument('--processes', type=int, default=None, help='workers (default: all cores)')
+    add_backend_arguments(parser)
+    parser.add_argument('--out', required=True, help='results folder (created or resumed)')
+    args = parser.parse_args(argv)
+    split = SPLITS[args.split]
+    check_seed(split.name, split.seed)
+    unknown = set(args.shapes or []) - set(split.shapes)
+    if unknown:
+        parser.error(f'--shapes: {sorted(unknown)} are not in the {split.name} split ({list(split.shapes)})')
+    if args.trials < 1:
+        parser.error('--trials must be >= 1')
+    trials = closed_loop.trials_for(EXPERIMENT, split.name, args.trials, args.shapes)
+    variant = Variant()
+    goal = variant.goal(closed_loop.EXPERIMENTS[EXPERIMENT])
+    planner_config = variant.planner_config(RunConfiguration().planner)
+    documents = []
+    with backend_from_args(parser, args) as backend:
+        run = run_record(MODULE, argv, backend.workers, args.weights, backend.record())
+        for name in args.factors:
+            factor = FACTORS[name]
+            for level in factor.levels:
+                document = run_level(args.out, factor, level, trials, goal, planner_config, args.weights, backend, run)
+                summary = document['summary']
+                print(f"{level_key(factor, level)}: success {summary['success_rate']:.2f}, stage-2 median "
+                      f"{summary['stage2_median']}", flush=True)
+                documents.append(document)
+    print(f'report: {report(args.out, documents, split.name, args.trials)}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,104 @@
+"""The robustness suite's shifts do what they say, and its command runs, reports and
+resumes (on the tiny test weights: these check the plumbing, not the planner's skill)."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from push_learning.dataset.collect import camera_of
+from push_learning.evaluation import robustness
+from push_learning.evaluation.shifts import SensingShift, believed_camera, corrupt_image, rgb8, shifted_trial
+from push_learning.evaluation.trials import ALL_SHIPPED, make_trial
+from push_learning.world_environment import WorldEnvironment
+from push_perception.segmentation import segment_object
+from push_planner.episode import Mode
+from push_sim.world import PushWorld, WorldConfig
+
+
+@pytest.fixture(scope='module')
+def world():
+    world = PushWorld()
+    world.reset('dev_wedge', pose=(0.1, -0.05, 0.4))
+    yield world
+    world.close()
+
+
+def test_a_believed_camera_off_its_pose_moves_where_perception_puts_points(world):
+    camera = camera_of(world)
+    pixel = camera.table_to_pixel(np.array([[0.1, -0.05]]))
+    moved = believed_camera(camera, SensingShift(camera_offset_mm=5.0)).pixel_to_table(pixel)
+    assert moved[0] == pytest.approx([0.105, -0.05], abs=2e-4)
+    turned = believed_camera(camera, SensingShift(camera_yaw_deg=1.0)).pixel_to_table(pixel)
+    assert math.hypot(*(turned[0] - [0.1, -0.05])) == pytest.approx(math.radians(1.0) * math.hypot(0.1, 0.05),
+                                                                    rel=0.05)
+    longer = believed_camera(camera, SensingShift(focal_error=0.01)).pixel_to_table(pixel)
+    assert math.hypot(*longer[0]) == pytest.approx(math.hypot(0.1, 0.05) / 1.01, rel=2e-3)
+    assert believed_camera(camera, SensingShift()).pixel_to_table(pixel) == pytest.approx(
+        camera.pixel_to_table(pixel))
+
+
+def test_image_shifts_change_the_mask_by_their_pixels_and_are_reproducible(world):
+    image = world.render()
+    colours = rgb8(WorldConfig().object_rgba), rgb8(WorldConfig().table_rgba)
+    area = np.count_nonzero(segment_object(image).mask)
+    areas = {px: np.count_nonzero(segment_object(corrupt_image(image, SensingShift(mask_change_px=px),
+                                                               np.random.default_rng(0), *colours)).mask)
+             for px in (-1, 1)}
+    assert areas[-1] < area < areas[1]
+    noisy = [corrupt_image(image, SensingShift(noise_std=10.0), np.random.default_rng(3), *colours) for _ in range(2)]
+    np.testing.assert_array_equal(noisy[0], noisy[1])
+    assert 8 < np.std(noisy[0].astype(float) - image[..., :3]) < 12
+    assert not SensingShift().changes_images
+    with pytest.raises(ValueError):
+        SensingShift(mask_change_px=9)
+
+
+def test_the_environment_perceives_through_the_shift(world, weights_dir):
+    from push_planner.models.bundle import load_bundle
+    bundle = load_bundle(weights_dir)
+    plain = WorldEnvironment(world, bundle).start().features.vcom
+    shifted = WorldEnvironment(world, bundle, shift=SensingShift(camera_offset_mm=10.0)).start().features.vcom
+    assert np.subtract(shifted, plain) == pytest.approx([0.01, 0.0], abs=1e-3)
+
+
+def test_a_farther_pcom_stays_where_the_world_accepts_one():
+    from shapely.geometry import Point
+    from push_sim import scenes
+    polygon = ALL_SHIPPED.polygon('dev_wedge')
+    region = scenes.pcom_region(polygon, box_fraction=1.0)
+    for index in range(6):
+        trial = make_trial('dev_wedge', index, Mode.FULL)
+        for scale in (1.5, 3.0):
+            offset = np.asarray(shifted_trial(trial, SensingShift(pcom_scale=scale), polygon).pcom_offset)
+            assert region.contains(Point(*offset))
+            ratio = np.linalg.norm(offset) / np.linalg.norm(trial.pcom_offset)
+            assert 1.0 <= ratio <= scale + 1e-9
+            np.testing.assert_allclose(offset, ratio * np.asarray(trial.pcom_offset))   # along the same line
+    near = make_trial('dev_wedge', 0, Mode.FULL)
+    assert shifted_trial(near, SensingShift(), polygon) is near
+
+
+def test_a_physics_level_changes_the_world_and_keeps_perceptions_height():
+    configuration, shift = robustness.FACTORS['object_height'].configure(0.04)
+    assert configuration.world.object_thickness == 0.04 and configuration.perception.plane_height == 0.02
+    configuration, _ = robustness.FACTORS['table_friction'].configure(2.0)
+    assert configuration.world.table_friction == 2 * WorldConfig().table_friction and shift == SensingShift()
+
+
+def test_the_suite_runs_reports_and_resumes(weights_dir, tmp_path, capsys):
+    args = ['--factors', 'image_noise', 'table_friction', '--trials', '1', '--shapes', 'dev_wedge',
+            '--weights', str(weights_dir), '--processes', '1', '--out', str(tmp_path)]
+    assert robustness.main(args) == 0
+    levels = sorted((tmp_path / 'levels').glob('*.json'))
+    assert len(levels) == len(robustness.FACTORS['image_noise'].levels) + len(robustness.FACTORS['table_friction'].levels)
+    document = json.loads((tmp_path / 'levels' / 'image_noise=10.json').read_text())
+    assert document['configuration']['shift']['noise_std'] == 10.0 and len(document['trials']) == 1
+    assert json.loads((tmp_path / 'levels' / 'table_friction=2.json').read_text())[
+        'configuration']['world']['table_friction'] == 1.0
+    report = (tmp_path / 'robustness.md').read_text()
+    assert '| Gaussian image noise [0..255] | 0* |' in report and (tmp_path / 'image_noise.png').stat().st_size > 0
+    written = {path.name: path.read_text() for path in levels}
+    capsys.readouterr()
+    assert robustness.main(args) == 0         # resumes: every level is read back, none run again
+    assert {path.name: path.read_text() for path in levels} == written
