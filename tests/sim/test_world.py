@@ -157,10 +157,21 @@ def test_bad_push_raises(world, kwargs, field):
     (dict(scale=10.0), "polygon: area"),
     (dict(friction=-0.1), "friction"),
     (dict(mass=0.0), "mass"),
+    (dict(table_friction=np.nan), "table_friction"),
+    (dict(table_friction=3.0), "table_friction"),
 ])
 def test_bad_reset_raises(world, kwargs, field):
     with pytest.raises(ValueError, match=field):
         world.reset("object3", **kwargs)
+
+
+def test_a_scenes_table_friction_is_its_own_and_the_next_reset_has_the_configurations(world):
+    def table_friction():
+        return world._client.getDynamicsInfo(world._table, -1)[1]
+    world.reset("object3", table_friction=0.9)
+    assert table_friction() == pytest.approx(0.9)
+    world.reset("object3")
+    assert table_friction() == pytest.approx(world.config.table_friction)
 
 
 def test_push_before_reset_is_an_error():

@@ -214,8 +214,8 @@ class PushWorld:
     def reset(self, polygon_or_shape_name: PolygonLike, scale: float = 1.0,
               aspect: float = 1.0, pose: Sequence[float] = (0.0, 0.0, 0.0),
               pcom_offset: Sequence[float] = (0.0, 0.0),
-              friction: Optional[float] = None, mass: Optional[float] = None
-              ) -> SpawnResult:
+              friction: Optional[float] = None, mass: Optional[float] = None,
+              table_friction: Optional[float] = None) -> SpawnResult:
         """Rebuild the scene with one object.
 
         ``polygon_or_shape_name``: a shipped shape name (shapes.ALL_SHAPES) or a simple
@@ -258,13 +258,18 @@ class PushWorld:
         mass = cfg.object_mass if mass is None else float(mass)
         if not (math.isfinite(mass) and 1e-3 <= mass <= 10.0):
             raise ValueError(f"mass: must be in [0.001, 10] kg, got {mass}")
+        # This scene's table only (domain randomisation); the next reset without it
+        # has the configuration's again.
+        table_friction = cfg.table_friction if table_friction is None else float(table_friction)
+        if not (math.isfinite(table_friction) and 0.01 <= table_friction <= 2.0):
+            raise ValueError(f"table_friction: must be in [0.01, 2], got {table_friction}")
 
-        self._build_scene(poly, (x, y, yaw), pcom, friction, mass)
+        self._build_scene(poly, (x, y, yaw), pcom, friction, mass, table_friction)
         self._spawn = SpawnResult(name, poly, (x, y, yaw), (float(pcom[0]), float(pcom[1])),
                                   float(Polygon(poly).area), friction, mass)
         return self._spawn
 
-    def _build_scene(self, poly, pose, pcom, friction, mass) -> None:
+    def _build_scene(self, poly, pose, pcom, friction, mass, table_friction) -> None:
         cfg, c = self.config, self._client
         c.resetSimulation()
         # resetSimulation forgets every engine parameter: set them again, every time.
@@ -318,7 +323,7 @@ class PushWorld:
                            maxForce=cfg.pusher_max_force)
         c.setCollisionFilterPair(self._pusher, table, -1, -1, 0)
 
-        for body, mu in ((table, cfg.table_friction), (self._object, friction),
+        for body, mu in ((table, table_friction), (self._object, friction),
                          (self._pusher, cfg.pusher_friction)):
             c.changeDynamics(body, -1, lateralFriction=mu, rollingFriction=0.0,
                              spinningFriction=0.0, restitution=0.0,

@@ -62,6 +62,15 @@ def dataset_statistics(reader):
     }
 
 
+def randomisation_lines(ranges):
+    """The card's domain-randomisation section: the ranges drawn from per sequence."""
+    if not ranges:
+        return ['Domain randomisation: none (one world, as in the paper).', '']
+    return ['## Domain randomisation', '', 'Drawn per sequence (push_learning.dataset.randomisation):', '',
+            '| factor | range |', '| --- | --- |',
+            *[f'| {name} | {low:g} to {high:g} |' for name, (low, high) in ranges.items()], '']
+
+
 def write_dataset_card(root):
     """Compute the statistics of the dataset at `root` and write CARD.md (and card.json)."""
     root = pathlib.Path(root)
@@ -75,6 +84,7 @@ def write_dataset_card(root):
         f'- seed: {metadata.get("seed")}, code version: {metadata.get("code_version")}',
         f'- image: {metadata["image_shape"][1]} x {metadata["image_shape"][0]} px',
         f'- pushes per sequence: {stats["pushes_per_sequence"]}', '',
+        *randomisation_lines(metadata.get('collection', {}).get('randomisation')),
         '## Shape mix', '', '| shape | sequences |', '| --- | --- |',
         *[f'| {name} | {count} |' for name, count in stats['shapes'].items()], '',
         '## Actions and their effect', '', '| quantity | mean | p10 | median | p90 |',

@@ -16,6 +16,7 @@ a progress bar and a dataset card.
 import argparse
 import dataclasses
 import functools
+import json
 import math
 import sys
 import time
@@ -26,6 +27,8 @@ from tqdm import tqdm
 from push_perception.camera import CameraModel
 from push_perception.contacts import contact_features
 from push_learning.dataset.card import write_dataset_card
+from push_learning.dataset.randomisation import PRESETS, Randomisation
+from push_learning.evaluation.shifts import corrupt_image, rgb8
 from push_learning.parallel import LocalBackend, add_backend_arguments, backend_from_args
 from push_learning.run_configuration import PerceptionSettings
 from push_planner.proposals import APPROACH_ANGLE, GAP_RANGE, PUSH_LENGTH, contour_pushes
@@ -56,6 +59,18 @@ class CollectionConfig:
     max_tilt: float = math.radians(10)
     max_tries_per_push: int = 30
     max_tries_per_sequence: int = 10
+    # Per-sequence factors of the world and the images (push_learning.dataset.
+    # randomisation); off by default: the paper collects in one world.
+    randomisation: Randomisation = Randomisation()
+
+
+def collection_record(config) -> dict:
+    """What a dataset's metadata records of its CollectionConfig. Randomisation only
+    when it is on, so a dataset collected without it has the metadata it always had."""
+    record = json.loads(json.dumps(dataclasses.asdict(config)))     # plain JSON: tuples as lists
+    if not config.randomisation.active:
+        del record['randomisation']
+    return record
 
 
 def camera_of(world):
@@ -91,6 +106,16 @@ def sample_push(contour, rng, config, table_half):
     return start, end, contact
 
 
+def _image_shift(world, draw):
+    """image -> the image perception gets: as rendered, or shifted by the draw's
+    SensingShift with noise from the draw's own generator."""
+    if draw is None or not draw.shift.changes_images:
+        return lambda image: image
+    rng = np.random.default_rng(draw.noise_seed)
+    colours = rgb8(world.config.object_rgba), rgb8(world.config.table_rgba)
+    return lambda image: corrupt_image(image, draw.shift, rng, *colours)
+
+
 def pose_changed(before, after, thresholds):
     moved = math.hypot(after[0] - before[0], after[1] - before[1])
     turned = abs(math.remainder(after[2] - before[2], 2 * math.pi))
@@ -103,11 +128,12 @@ def _shape_set(spec):
     return load_shape_set(spec)
 
 
-def collect_sequence(world, perceiver, rng, config=CollectionConfig(), seed=0):
+def collect_sequence(world, perceiver, rng, config=CollectionConfig(), seed=0, draw=None):
     """One sequence, or None if the scene could not be perceived or pushed enough.
 
     `perceiver` is a push_perception Perceiver without tracking (collection records
-    ground-truth poses; tracking would halve the throughput).
+    ground-truth poses; tracking would halve the throughput). `draw`: the sequence's
+    randomised factors (a randomisation.Draw), or None for the world as configured.
     """
     cfg = world.config
     table_half = cfg.table_size / 2
@@ -118,10 +144,12 @@ def collect_sequence(world, perceiver, rng, config=CollectionConfig(), seed=0):
     polygon = shapes.scaled(shape_set.polygon(name), scale, aspect)
     pose = scenes.random_pose(polygon, rng, position_range=config.position_range)
     pcom = scenes.random_pcom_offset(polygon, rng)
-    world.reset(shape_set.reset_shape(name), scale=scale, aspect=aspect, pose=pose, pcom_offset=pcom)
+    randomised = {} if draw is None else dict(mass=draw.mass, table_friction=draw.table_friction)
+    world.reset(shape_set.reset_shape(name), scale=scale, aspect=aspect, pose=pose, pcom_offset=pcom, **randomised)
     if world.object_tilt() > config.max_tilt:
         return None                 # tipped over while settling: redraw the scene
-    seen = perceive(perceiver, world.render())
+    seen_image = _image_shift(world, draw)
+    seen = perceive(perceiver, seen_image(world.render()))
     if seen is None:
         return None
     target_pushes = int(rng.integers(MIN_PUSHES, MAX_PUSHES + 1))
@@ -135,7 +163,7 @@ def collect_sequence(world, perceiver, rng, config=CollectionConfig(), seed=0):
                 continue
             start, end, contact = drawn
             try:
-                outcome = world.push(start, end)
+                outcome = world.push(start, end, speed=None if draw is None else draw.push_speed)
             except ValueError:      # e.g. the true outline is a pixel closer than perceived
                 continue
             if outcome.touched:     # a push that missed left the scene as it was: redraw
@@ -146,7 +174,7 @@ def collect_sequence(world, perceiver, rng, config=CollectionConfig(), seed=0):
             break                   # tipped onto its side: end the sequence before it
         if not pose_changed(gt_before, outcome.pose, config.min_pose_change):
             break                   # only pushes that change the pose are recorded
-        after = perceive(perceiver, outcome.image)
+        after = perceive(perceiver, seen_image(outcome.image))
         if after is None:
             break
         pushes.append((start, end, contact))
@@ -182,9 +210,11 @@ def _init_worker(world_config, config, base_seed):
 def sequence_for_index(index):
     """Sequence `index` of the dataset: deterministic given the base seed."""
     rng = np.random.default_rng([_worker['seed'], index])
+    randomisation = _worker['config'].randomisation
+    draw = randomisation.draw(_worker['world'].config, _worker['seed'], index) if randomisation.active else None
     for _ in range(_worker['config'].max_tries_per_sequence):
         sequence = collect_sequence(_worker['world'], _worker['perceiver'], rng, _worker['config'],
-                                    seed=index)
+                                    seed=index, draw=draw)
         if sequence is not None:
             return index, sequence
     return index, None
@@ -223,7 +253,7 @@ def collect(out, sequences, seed=0, processes=None, world_config=None, config=Co
                    'position': camera.position.tolist(), 'quaternion_xyzw': camera.quaternion_xyzw.tolist()},
         'simulator': {k: (list(v) if isinstance(v, tuple) else v)
                       for k, v in dataclasses.asdict(world_config).items()},
-        'collection': {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(config).items()},
+        'collection': collection_record(config),
         'shape_set': _shape_set(config.shape_set).record(),
         'seed': int(seed),
         'code_version': code_version(),
@@ -269,6 +299,9 @@ def main(argv=None):
     add_backend_arguments(parser)
     parser.add_argument('--image-size', type=int, default=WorldConfig().image_size)
     parser.add_argument('--shard-size', type=int, default=1000)
+    parser.add_argument('--randomise', choices=sorted(PRESETS), default='none',
+                        help='domain randomisation per sequence (push_learning.dataset.randomisation): '
+                             "robustness draws the factors of the robustness suite's ranges; none: the paper's one world")
     args = parser.parse_args(argv)
     if args.sequences < 1:
         parser.error('--sequences must be >= 1')
@@ -278,7 +311,8 @@ def main(argv=None):
         parser.error(f'--shape-set: {error}')
     with backend_from_args(parser, args) as backend:
         collect(args.out, args.sequences, seed=args.seed, world_config=WorldConfig(image_size=args.image_size),
-                shard_size=args.shard_size, config=CollectionConfig(shape_set=args.shape_set), backend=backend)
+                shard_size=args.shard_size, config=CollectionConfig(shape_set=args.shape_set, randomisation=PRESETS[args.randomise]),
+                backend=backend)
     card = write_dataset_card(args.out)
     print(f'dataset card: {card}')
     return 0
