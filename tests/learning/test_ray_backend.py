@@ -51,18 +51,28 @@ def ray_command():
 
 
 def processes_naming(marker):
-    """Process ids whose command line names `marker` (the head's temp dir)."""
-    found = []
+    """Process ids of the head: those whose command line names `marker` (its temp dir)
+    and their descendants (Ray's agents and workers rename themselves `ray::...`)."""
+    parents, named = {}, set()
     for pid in filter(str.isdigit, os.listdir('/proc')):
         try:
             if marker in pathlib.Path(f'/proc/{pid}/cmdline').read_bytes().decode(errors='replace'):
-                found.append(int(pid))
-        except OSError:
+                named.add(int(pid))
+            stat = pathlib.Path(f'/proc/{pid}/stat').read_text()
+            parents[int(pid)] = int(stat.rsplit(')', 1)[1].split()[1])
+        except (OSError, IndexError, ValueError):
             continue
-    return found
+    found, grown = set(named), True
+    while grown:
+        grown = False
+        for pid, parent in parents.items():
+            if parent in found and pid not in found:
+                found.add(pid)
+                grown = True
+    return sorted(found)
 
 
-def stop_head(marker, timeout=30):
+def stop_head(marker, timeout=10):
     """Stop this head's processes only (`ray stop` would stop every Ray of the machine):
     SIGTERM, wait for them to exit, SIGKILL what is left."""
     for sig in (signal.SIGTERM, signal.SIGKILL):
