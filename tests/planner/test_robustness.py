@@ -96,9 +96,32 @@ def test_the_suite_runs_reports_and_resumes(weights_dir, tmp_path, capsys):
     assert document['configuration']['shift']['noise_std'] == 10.0 and len(document['trials']) == 1
     assert json.loads((tmp_path / 'levels' / 'table_friction=2.json').read_text())[
         'configuration']['world']['table_friction'] == 1.0
+    trial = document['trials'][0]
+    assert len(trial['pcom_error_mm']) == trial['stage1_steps'] + trial['stage2_steps'] > 0
+    assert all(0 <= e < 100 for e in trial['pcom_error_mm'])
+    assert document['summary']['pcom_error_median_mm']['1'] == trial['pcom_error_mm'][0]
     report = (tmp_path / 'robustness.md').read_text()
     assert '| Gaussian image noise [0..255] | 0* |' in report and (tmp_path / 'image_noise.png').stat().st_size > 0
     written = {path.name: path.read_text() for path in levels}
     capsys.readouterr()
     assert robustness.main(args) == 0         # resumes: every level is read back, none run again
     assert {path.name: path.read_text() for path in levels} == written
+
+
+def test_two_runs_compare_level_by_level_and_refuse_different_trials(weights_dir, tmp_path, capsys):
+    common = ['--factors', 'mask_change', '--trials', '1', '--shapes', 'dev_wedge', '--weights', str(weights_dir),
+              '--processes', '1']
+    assert robustness.main([*common, '--out', str(tmp_path / 'paper')]) == 0
+    assert robustness.main([*common, '--out', str(tmp_path / 'other')]) == 0
+    assert robustness.main(['--compare', str(tmp_path / 'paper'), str(tmp_path / 'other'),
+                            '--out', str(tmp_path / 'cmp')]) == 0
+    table = (tmp_path / 'cmp' / 'comparison.md').read_text()
+    rows = [line for line in table.splitlines() if line.startswith('| object region')]
+    assert len(rows) == len(robustness.FACTORS['mask_change'].levels) and all('| +0.00 |' in r for r in rows)
+    level = tmp_path / 'other' / 'levels' / 'mask_change=1.json'
+    document = json.loads(level.read_text())
+    document['trials'][0]['trial'] = 99
+    level.write_text(json.dumps(document))
+    with pytest.raises(SystemExit):
+        robustness.main(['--compare', str(tmp_path / 'paper'), str(tmp_path / 'other'), '--out', str(tmp_path)])
+    assert 'mask_change=1: the two runs ran different trials' in capsys.readouterr().err

@@ -47,15 +47,17 @@ def ground_truth_errors(world, trial, goal, start_yaw):
     return math.hypot(x - target_xy[0], y - target_xy[1]), abs(math.remainder(yaw - start_yaw - rotation, 2 * math.pi))
 
 
-def run_trial(world, environment, planner, trial, goal, seed=None):
+def run_trial(world, environment, planner, trial, goal, seed=None, on_step=None):
     """One episode; returns a plain dict: success by ground truth, pushes, errors, and
-    under 'timing' the only fields that differ between two runs of the same trial."""
+    under 'timing' the only fields that differ between two runs of the same trial.
+    `on_step`: called with each executed step's StepRecord (push_planner.episode)."""
     started = time.perf_counter()
     world.reset(trial.reset_shape, pose=trial.pose, pcom_offset=trial.pcom_offset)
     start_yaw = world.object_pose()[2]
     environment.start(seed=trial.episode_seed)
     goal = dataclasses.replace(goal, target_xy=trial.target_xy)
-    result = run_episode(environment, planner, goal, seed=trial.episode_seed if seed is None else seed)
+    result = run_episode(environment, planner, goal, seed=trial.episode_seed if seed is None else seed,
+                         on_step=on_step)
     position, orientation = ground_truth_errors(world, trial, goal, start_yaw)
     success = position <= goal.position_tolerance and orientation <= goal.orientation_tolerance
     stage2 = [s for s in result.steps if s.stage == Stage.CAP_FDE]

@@ -4,6 +4,7 @@ levels including the training value, on the same trials at every level.
 
     python -m push_learning.evaluation.robustness --split test --trials 100 --out runs/robustness
     python -m push_learning.evaluation.robustness --factors table_friction image_noise --trials 20 --out DIR
+    python -m push_learning.evaluation.robustness --compare runs/robustness runs/robustness_dr --out runs/compare
 
 Each (factor, level) is one result file OUT/levels/<factor>=<level>.json, written when
 its trials are done (a rerun skips those there, so an interrupted run resumes); at the
@@ -24,6 +25,7 @@ import statistics
 import sys
 import time
 
+import numpy as np
 from tqdm import tqdm
 
 from push_common.dataclass_parameters import plain_config
@@ -95,12 +97,36 @@ def level_key(factor, level) -> str:
     return f'{factor.name}={level:g}'
 
 
+INTERACTIONS = (1, 2, 4, 8)     # PPE's error is reported after these many pushes
+
+
+def _run_tracking_pcom(job):
+    """closed_loop's job, and PPE's PCOM error [mm] after each push of the episode."""
+    _, trial, goal, config = job
+    worker = closed_loop._worker
+    environment = worker['environment']
+    errors = []
+
+    def on_step(_record):
+        errors.append(1e3 * float(np.linalg.norm(np.subtract(environment.estimated_pcom(),
+                                                             environment.true_pcom()))))
+    result = closed_loop.run_trial(worker['world'], environment, closed_loop._planner_for(config), trial, goal,
+                                   on_step=on_step)
+    return {**result, 'pcom_error_mm': [round(e, 3) for e in errors]}
+
+
 def summarise_level(results) -> dict:
-    """Success rate, stage-2 pushes of successful trials, stage-1 pushes."""
+    """Success rate, stage-2 pushes of successful trials, stage-1 pushes, and PPE's
+    median PCOM error after 1, 2, 4 and 8 pushes (over the trials that made that many)."""
     successes = [r for r in results if r['success']]
+    pcom = {}
+    for k in INTERACTIONS:
+        after = [r['pcom_error_mm'][k - 1] for r in results if len(r['pcom_error_mm']) >= k]
+        pcom[str(k)] = statistics.median(after) if after else None
     return {'trials': len(results), 'success_rate': len(successes) / len(results),
             'stage2_median': statistics.median(r['stage2_steps'] for r in successes) if successes else None,
-            'stage1_mean': statistics.fmean(r['stage1_steps'] for r in results)}
+            'stage1_mean': statistics.fmean(r['stage1_steps'] for r in results),
+            'pcom_error_median_mm': pcom}
 
 
 def run_level(out, factor, level, trials, goal, planner_config, weights, backend, run, progress=True):
@@ -112,9 +138,8 @@ def run_level(out, factor, level, trials, goal, planner_config, weights, backend
     jobs = [(None, shifted_trial(trial, shift, ALL_SHIPPED.polygon(trial.shape)), goal, planner_config)
             for trial in trials]
     started = time.monotonic()
-    results = [result for _, result in tqdm(
-        closed_loop.run_jobs(jobs, None, weights, configuration, backend, shift), total=len(jobs),
-        desc=level_key(factor, level), disable=not progress, dynamic_ncols=True)]
+    results = list(tqdm(backend.imap(_run_tracking_pcom, jobs, closed_loop._init, (weights, configuration, shift)),
+                        total=len(jobs), desc=level_key(factor, level), disable=not progress, dynamic_ncols=True))
     document = {'factor': factor.name, 'label': factor.label, 'level': level, 'training': level == factor.training,
                 'provenance': {**run, 'seconds': round(time.monotonic() - started, 1)},
                 'configuration': {**configuration.record(), 'shift': dataclasses.asdict(shift),
@@ -131,8 +156,9 @@ def report(out, documents, split, trials_per_shape):
     lines = ['# Robustness: Table I (N = 50, proposed) under one-factor shifts', '',
              f'{split} split, {trials_per_shape} trials per shape, the same trials at every level. '
              '`*`: the training value.', '',
-             '| factor | level | success | stage-2 pushes (median, successes) | stage-1 pushes (mean) |',
-             '| --- | --- | --- | --- | --- |']
+             '| factor | level | success | stage-2 pushes (median, successes) | stage-1 pushes (mean) | '
+             'PPE PCOM error after 1, 2, 4, 8 pushes (median mm) |',
+             '| --- | --- | --- | --- | --- | --- |']
     by_factor = {}
     for document in documents:
         by_factor.setdefault(document['factor'], []).append(document)
@@ -140,8 +166,9 @@ def report(out, documents, split, trials_per_shape):
         for document in levels:
             summary = document['summary']
             median = '-' if summary['stage2_median'] is None else f"{summary['stage2_median']:g}"
+            pcom = ', '.join('-' if v is None else f'{v:.1f}' for v in summary['pcom_error_median_mm'].values())
             lines.append(f"| {document['label']} | {document['level']:g}{'*' if document['training'] else ''} | "
-                         f"{summary['success_rate']:.2f} | {median} | {summary['stage1_mean']:.1f} |")
+                         f"{summary['success_rate']:.2f} | {median} | {summary['stage1_mean']:.1f} | {pcom} |")
         plot_factor(out / f'{name}.png', levels)
     (out / 'robustness.md').write_text('\n'.join(lines) + '\n')
     return out / 'robustness.md'
@@ -168,6 +195,44 @@ def plot_factor(path, levels):
     plt.close(figure)
 
 
+def read_levels(folder) -> dict:
+    """{(factor, level): result document} of a robustness results folder."""
+    documents = [json.loads(path.read_text()) for path in sorted((pathlib.Path(folder) / 'levels').glob('*.json'))]
+    if not documents:
+        raise ValueError(f'{folder}: no level results (levels/*.json)')
+    return {(d['factor'], d['level']): d for d in documents}
+
+
+def compare(reference, other, out):
+    """OUT/comparison.md: two runs of the suite (for example the paper-faithful and the
+    randomised weights) level by level, on the levels both ran."""
+    runs = [read_levels(reference), read_levels(other)]
+    common = [key for key in runs[0] if key in runs[1]]
+    if not common:
+        raise ValueError(f'{reference} and {other} have no level in common')
+    for key in common:
+        if [t['trial'] for t in runs[0][key]['trials']] != [t['trial'] for t in runs[1][key]['trials']] or \
+                [t['shape'] for t in runs[0][key]['trials']] != [t['shape'] for t in runs[1][key]['trials']]:
+            raise ValueError(f'{level_key(FACTORS[key[0]], key[1])}: the two runs ran different trials')
+    names = [pathlib.Path(reference).name, pathlib.Path(other).name]
+    lines = [f'# Robustness: {names[1]} against {names[0]}', '',
+             'Success on the same trials at each level (`*`: the training value); weights:', '',
+             *[f"- {name}: {runs[i][common[0]]['provenance'].get('weights_dir')}" for i, name in enumerate(names)], '',
+             f'| factor | level | {names[0]} | {names[1]} | difference | stage-2 pushes (medians) |',
+             '| --- | --- | --- | --- | --- | --- |']
+    for key in common:
+        a, b = runs[0][key], runs[1][key]
+        rates = a['summary']['success_rate'], b['summary']['success_rate']
+        medians = ' / '.join('-' if d['summary']['stage2_median'] is None else f"{d['summary']['stage2_median']:g}"
+                             for d in (a, b))
+        lines.append(f"| {a['label']} | {key[1]:g}{'*' if a['training'] else ''} | {rates[0]:.2f} | {rates[1]:.2f} | "
+                     f"{rates[1] - rates[0]:+.2f} | {medians} |")
+    path = pathlib.Path(out) / 'comparison.md'
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text('\n'.join(lines) + '\n')
+    return path
+
+
 def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
@@ -181,7 +246,15 @@ def main(argv=None):
     parser.add_argument('--processes', type=int, default=None, help='workers (default: all cores)')
     add_backend_arguments(parser)
     parser.add_argument('--out', required=True, help='results folder (created or resumed)')
+    parser.add_argument('--compare', nargs=2, metavar=('REFERENCE', 'OTHER'), default=None,
+                        help='run nothing: compare two results folders level by level into OUT/comparison.md')
     args = parser.parse_args(argv)
+    if args.compare:
+        try:
+            print(f'comparison: {compare(*args.compare, args.out)}')
+        except ValueError as error:
+            parser.error(f'--compare: {error}')
+        return 0
     split = SPLITS[args.split]
     check_seed(split.name, split.seed)
     unknown = set(args.shapes or []) - set(split.shapes)
