@@ -102,6 +102,9 @@ def test_the_suite_runs_reports_and_resumes(weights_dir, tmp_path, capsys):
     assert document['summary']['pcom_error_median_mm']['1'] == trial['pcom_error_mm'][0]
     report = (tmp_path / 'robustness.md').read_text()
     assert '| Gaussian image noise [0..255] | 0* |' in report and (tmp_path / 'image_noise.png').stat().st_size > 0
+    block = '\n'.join(robustness.readme_lines(list(robustness.read_levels(tmp_path).values())))
+    assert '| Gaussian image noise [0..255] | 0*: ' in block and 'Below 0.9 with these weights: ' in block
+    assert f'weights {weights_dir}' in block
     written = {path.name: path.read_text() for path in levels}
     capsys.readouterr()
     assert robustness.main(args) == 0         # resumes: every level is read back, none run again
