@@ -96,3 +96,20 @@ def test_the_closed_loop_workers_and_result_file_use_the_graph_files_perception(
     assert document['perception'] == RunConfiguration.from_file(path).perception.record()
     assert document['world']['table_friction'] == 0.25
     assert document['planner']['rotate/proposed-n50']['sample_rounds'] == 4
+
+
+def test_a_trial_perception_cannot_start_is_a_failure_not_a_crash(weights_dir):
+    from push_learning.evaluation.variants import Variant
+    blind = RunConfiguration(perception=PerceptionSettings(SegmentationParams(min_object_pixels=10 ** 6)))
+    closed_loop._init(str(weights_dir), blind)
+    try:
+        trial = closed_loop.trials_for('rotate', 'dev', 1, ['dev_wedge'])[0]
+        variant = Variant()
+        goal = variant.goal(closed_loop.EXPERIMENTS['rotate'])
+        _, result = closed_loop._run((None, trial, goal, variant.planner_config(PlannerConfig())))
+    finally:
+        closed_loop._worker['world'].close()
+        closed_loop._worker.clear()
+    assert not result['success'] and result['stage1_steps'] == result['stage2_steps'] == 0
+    assert result['message'].startswith('aborted at the start: perception')
+    assert result['position_error'] < 0.01        # by ground truth: the object stayed where it was

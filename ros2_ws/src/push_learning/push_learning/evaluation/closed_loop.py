@@ -21,7 +21,7 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from push_planner.episode import Mode, Stage, run_episode
+from push_planner.episode import EpisodeAborted, EpisodeResult, Mode, Stage, run_episode
 from push_planner.models.bundle import load_bundle
 from push_learning.parallel import LocalBackend, add_backend_arguments, backend_from_args
 from push_planner.planner import Configuration, TwoStagePlanner
@@ -54,10 +54,14 @@ def run_trial(world, environment, planner, trial, goal, seed=None, on_step=None)
     started = time.perf_counter()
     world.reset(trial.reset_shape, pose=trial.pose, pcom_offset=trial.pcom_offset)
     start_yaw = world.object_pose()[2]
-    environment.start(seed=trial.episode_seed)
     goal = dataclasses.replace(goal, target_xy=trial.target_xy)
-    result = run_episode(environment, planner, goal, seed=trial.episode_seed if seed is None else seed,
-                         on_step=on_step)
+    try:
+        environment.start(seed=trial.episode_seed)
+    except EpisodeAborted as error:     # perception cannot see the object (e.g. a shifted image): a failure
+        result = EpisodeResult(False, 0, 0, math.nan, math.nan, f'aborted at the start: {error}', [])
+    else:
+        result = run_episode(environment, planner, goal, seed=trial.episode_seed if seed is None else seed,
+                             on_step=on_step)
     position, orientation = ground_truth_errors(world, trial, goal, start_yaw)
     success = position <= goal.position_tolerance and orientation <= goal.orientation_tolerance
     stage2 = [s for s in result.steps if s.stage == Stage.CAP_FDE]
