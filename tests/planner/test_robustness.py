@@ -2,6 +2,7 @@
 resumes (on the tiny test weights: these check the plumbing, not the planner's skill)."""
 import json
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -128,3 +129,11 @@ def test_two_runs_compare_level_by_level_and_refuse_different_trials(weights_dir
     with pytest.raises(SystemExit):
         robustness.main(['--compare', str(tmp_path / 'paper'), str(tmp_path / 'other'), '--out', str(tmp_path)])
     assert 'mask_change=1: the two runs ran different trials' in capsys.readouterr().err
+
+
+def test_the_readmes_robustness_block_is_generated_from_the_committed_results():
+    from push_learning.evaluation.publish import find_repo
+    repo = find_repo(pathlib.Path(__file__))
+    results = repo / 'docs' / 'results' / 'robustness'
+    assert robustness.publish(results, repo / 'README.md', check=True) == 0, \
+        f'run python -m push_learning.evaluation.robustness --out {results} --publish'

@@ -206,7 +206,8 @@ def readme_lines(documents) -> list:
     shapes = sorted({t['shape'] for t in first['trials']})
     weights = ('weights ' + first['provenance']['weights_dir'] if '--weights' in first['provenance']['argv']
                else 'the shipped weights')
-    lines = [f"Measured by `{first['provenance']['command']}` at {first['provenance']['code']['commit'][:7]}: "
+    commits = ' and '.join(dict.fromkeys(d['provenance']['code']['commit'][:7] for d in documents))
+    lines = [f"Measured by `{first['provenance']['command']}` at {commits} (each level's file names its own): "
              f"Table I (N = 50, proposed), {trials} trials per level ({len(shapes)} shapes: "
              f"{trials // len(shapes)} per shape; the paper runs 100), {weights}. `*`: the training value.", '',
              '| factor | success at each level | stage-2 pushes (median) |', '| --- | --- | --- |']
