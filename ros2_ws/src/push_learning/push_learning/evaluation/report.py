@@ -201,7 +201,8 @@ def provenance_section(cells, results):
     if verifications.is_file():
         for entry in json.loads(verifications.read_text()):
             for cell in entry['cells']:
-                lines.append(f'- rerun `{cell["cell"]}` at `{entry["code"]["commit"][:12]}` ({entry["started"]}): '
+                backend = ' on Ray workers' if '--backend ray' in entry['command'] else ''
+                lines.append(f'- rerun `{cell["cell"]}` at `{entry["code"]["commit"][:12]}` ({entry["started"]}{backend}): '
                              f'{cell["identical_trials"]}/{cell["trials"]} trials identical field by field, summary '
                              f'{"identical" if cell["summary_identical"] else "DIFFERENT"}')
     lines += ['', 'Each cell file in `cells/` holds its trials (per-trial JSON), its configuration and its '

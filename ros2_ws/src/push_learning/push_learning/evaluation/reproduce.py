@@ -189,7 +189,8 @@ def verify(out, cells, split, trials, shapes, processes, weights, argv, configur
     """Rerun `cells` in a scratch folder; compare each trial with OUT's, field by field."""
     failures, outcomes = 0, []
     with tempfile.TemporaryDirectory() as scratch:
-        _, _, run = run_cells(scratch, cells, split, trials, shapes, processes, weights, argv,
+        run = run_record(MODULE, argv, processes, weights, backend.record() if backend else None)
+        _, _, run = run_cells(scratch, cells, split, trials, shapes, processes, weights, argv, run=run,
                               configuration=configuration, backend=backend)
         for cell in cells:
             stored = json.loads((pathlib.Path(out) / 'cells' / f'{cell.key}.json').read_text())
@@ -207,7 +208,8 @@ def verify(out, cells, split, trials, shapes, processes, weights, argv, configur
     log = pathlib.Path(out) / 'verifications.json'
     entries = json.loads(log.read_text()) if log.is_file() else []
     entries.append({'command': run['command'], 'started': run['started'], 'code': run['code'],
-                    'machine': run['machine'], 'cells': outcomes})
+                    'machine': run['machine'], **({'backend': run['backend']} if 'backend' in run else {}),
+                    'cells': outcomes})
     log.write_text(json.dumps(entries, indent=1) + '\n')
     return failures
 
