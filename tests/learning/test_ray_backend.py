@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import os
 import pathlib
+import select
 import shutil
 import signal
 import socket
@@ -72,19 +73,42 @@ def processes_naming(marker):
     return sorted(found)
 
 
+def wait_for_exits(pids, timeout):
+    """Wait until every process of `pids` has exited (each one's pidfd becomes readable
+    when it does), at most `timeout` seconds in all; returns those still running."""
+    handles = {}
+    for pid in pids:
+        try:
+            handles[os.pidfd_open(pid)] = pid
+        except ProcessLookupError:
+            pass
+    poller = select.poll()
+    for fd in handles:
+        poller.register(fd, select.POLLIN)
+    deadline = time.monotonic() + timeout
+    try:
+        while handles and time.monotonic() < deadline:
+            for fd, _ in poller.poll(max(0.0, deadline - time.monotonic()) * 1e3):
+                poller.unregister(fd)
+                os.close(fd)
+                del handles[fd]
+        return sorted(handles.values())
+    finally:
+        for fd in handles:
+            os.close(fd)
+
+
 def stop_head(marker, timeout=10):
     """Stop this head's processes only (`ray stop` would stop every Ray of the machine):
     SIGTERM, wait for them to exit, SIGKILL what is left."""
     for sig in (signal.SIGTERM, signal.SIGKILL):
-        for pid in processes_naming(marker):
+        pids = processes_naming(marker)
+        for pid in pids:
             try:
                 os.kill(pid, sig)
             except ProcessLookupError:
                 pass
-        deadline = time.monotonic() + timeout
-        while processes_naming(marker) and time.monotonic() < deadline:
-            time.sleep(0.1)       # polling process exit: there is no event for another process's end
-        if not processes_naming(marker):
+        if not wait_for_exits(pids, timeout):
             return
 
 

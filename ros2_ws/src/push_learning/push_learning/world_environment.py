@@ -8,9 +8,8 @@ from __future__ import annotations
 import numpy as np
 
 from push_perception.contacts import contact_features
-from push_learning.dataset.collect import camera_of
-from push_learning.evaluation.shifts import SensingShift, believed_camera, corrupt_image, rgb8
-from push_learning.run_configuration import PerceptionSettings
+from push_learning.dataset.collect import perceiver_of
+from push_learning.evaluation.shifts import SensingShift, image_shifter
 from push_planner.episode import EpisodeAborted, Environment, PushRejected
 from push_planner.pcom_estimator import PcomEstimator
 
@@ -23,10 +22,8 @@ class WorldEnvironment(Environment):
         what perception receives and believes (default: none, the paper's setting)."""
         self.world = world
         self.shift = shift or SensingShift()
-        camera = believed_camera(camera_of(world), self.shift)
-        self.perceiver = (perception or PerceptionSettings()).perceiver(camera, world.config.object_thickness)
-        self._colours = rgb8(world.config.object_rgba), rgb8(world.config.table_rgba)
-        self._noise = np.random.default_rng(0)
+        self.perceiver = perceiver_of(world, settings=perception, shift=self.shift)
+        self._seen = image_shifter(self.shift, world.config, np.random.default_rng(0))
         self.estimator = PcomEstimator(bundle.ppe, self.perceiver.camera, bundle.crop_config)
         self._observation = None
 
@@ -34,7 +31,7 @@ class WorldEnvironment(Environment):
         """Observe the freshly reset scene; call after world.reset. `seed`: of the image
         noise of a shift (the episode's, so a shifted trial is reproducible)."""
         self.perceiver.new_episode()
-        self._noise = np.random.default_rng([seed, 1])
+        self._seen = image_shifter(self.shift, self.world.config, np.random.default_rng([seed, 1]))
         self._observation = self.perceiver.observe(self._seen(self.world.render()))
         if not self._observation.ok:
             raise EpisodeAborted(f'perception: {self._observation.message}')
@@ -61,12 +58,6 @@ class WorldEnvironment(Environment):
                               in_contact=bool(contact.in_contact[0]))
         self._observation = after
         return after
-
-    def _seen(self, image):
-        """The image as perception receives it: the rendered one, or its corrupted copy."""
-        if not self.shift.changes_images:
-            return image
-        return corrupt_image(image, self.shift, self._noise, *self._colours)
 
     def estimated_pcom(self):
         return self.estimator.estimate

@@ -28,7 +28,7 @@ from push_perception.camera import CameraModel
 from push_perception.contacts import contact_features
 from push_learning.dataset.card import write_dataset_card
 from push_learning.dataset.randomisation import PRESETS, Randomisation
-from push_learning.evaluation.shifts import corrupt_image, rgb8
+from push_learning.evaluation.shifts import believed_camera, image_shifter
 from push_learning.parallel import LocalBackend, add_backend_arguments, backend_from_args
 from push_learning.run_configuration import PerceptionSettings
 from push_planner.proposals import APPROACH_ANGLE, GAP_RANGE, PUSH_LENGTH, contour_pushes
@@ -80,11 +80,13 @@ def camera_of(world):
     return CameraModel(intrinsics['K'], intrinsics['width'], intrinsics['height'], position, quaternion)
 
 
-def perceiver_of(world, track=True, settings=None):
+def perceiver_of(world, track=True, settings=None, shift=None):
     """A Perceiver of a world's camera with perception's `settings` (a
     push_learning.run_configuration.PerceptionSettings; default: the perception node's
-    defaults, projecting masks to the objects' top face)."""
-    return (settings or PerceptionSettings()).perceiver(camera_of(world), world.config.object_thickness, track)
+    defaults, projecting masks to the objects' top face), believing the camera model
+    `shift` (a SensingShift) puts it at (default: the true one)."""
+    camera = camera_of(world) if shift is None else believed_camera(camera_of(world), shift)
+    return (settings or PerceptionSettings()).perceiver(camera, world.config.object_thickness, track)
 
 
 def perceive(perceiver, image):
@@ -104,16 +106,6 @@ def sample_push(contour, rng, config, table_half):
     if not contact.in_contact[0] or contact.overlapping_start[0]:
         return None
     return start, end, contact
-
-
-def _image_shift(world, draw):
-    """image -> the image perception gets: as rendered, or shifted by the draw's
-    SensingShift with noise from the draw's own generator."""
-    if draw is None or not draw.shift.changes_images:
-        return lambda image: image
-    rng = np.random.default_rng(draw.noise_seed)
-    colours = rgb8(world.config.object_rgba), rgb8(world.config.table_rgba)
-    return lambda image: corrupt_image(image, draw.shift, rng, *colours)
 
 
 def pose_changed(before, after, thresholds):
@@ -148,7 +140,8 @@ def collect_sequence(world, perceiver, rng, config=CollectionConfig(), seed=0, d
     world.reset(shape_set.reset_shape(name), scale=scale, aspect=aspect, pose=pose, pcom_offset=pcom, **randomised)
     if world.object_tilt() > config.max_tilt:
         return None                 # tipped over while settling: redraw the scene
-    seen_image = _image_shift(world, draw)
+    seen_image = (image_shifter(draw.shift, world.config, np.random.default_rng(draw.noise_seed)) if draw
+                  else lambda image: image)
     seen = perceive(perceiver, seen_image(world.render()))
     if seen is None:
         return None

@@ -24,8 +24,10 @@ from push_learning.dataset.collect import collect
 from push_learning.evaluation import closed_loop
 from push_learning.evaluation.provenance import run_record
 from push_learning.evaluation.publish import find_repo, publish_block
+from push_learning.evaluation.trials import SPLITS
 from push_learning.evaluation.variants import Variant
 from push_learning.parallel import LocalBackend
+from push_planner.planner import PlannerConfig
 
 MODULE = 'push_learning.evaluation.backend_benchmark'
 BEGIN, END = '<!-- backend-throughput:begin -->', '<!-- backend-throughput:end -->'
@@ -34,12 +36,12 @@ EXPERIMENT = 'full'          # Table I episodes: the evaluation's bulk
 
 def episode_jobs(episodes):
     """The first `episodes` dev-split Table I trials (N = 50, the proposed model)."""
-    shapes = len(closed_loop.SPLITS['dev'].shapes)
+    shapes = len(SPLITS['dev'].shapes)
     trials = closed_loop.trials_for(EXPERIMENT, 'dev', math.ceil(episodes / shapes))
     trials = sorted(trials, key=lambda t: (t.index, t.shape))[:episodes]
     variant = Variant()
     goal = variant.goal(closed_loop.EXPERIMENTS[EXPERIMENT])
-    config = variant.planner_config(closed_loop.RunConfiguration().planner)
+    config = variant.planner_config(PlannerConfig())
     return [(None, trial, goal, config) for trial in trials]
 
 

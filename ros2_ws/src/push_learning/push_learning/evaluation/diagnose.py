@@ -236,7 +236,8 @@ def main(argv=None):
     print('\n'.join([f'{args.experiment} {variant.key} {overrides or ""} ({args.split}, {len(trials)} trials)']
                     + summary(episodes)))
     if args.out:
-        document = {'provenance': run_record(MODULE, argv, backend_record['workers'], args.weights, backend_record), 'experiment': args.experiment,
+        document = {'provenance': run_record(MODULE, argv, backend_record['workers'], args.weights, backend_record),
+                    'experiment': args.experiment,
                     'variant': variant.as_dict(), 'planner': plain_config(config), 'split': args.split,
                     'world': plain_config(configuration.world), 'perception': configuration.perception.record(),
                     'task': task_for(split, closed_loop.EXPERIMENTS[args.experiment], args.seed).record(),

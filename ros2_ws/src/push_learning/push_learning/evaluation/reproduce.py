@@ -297,7 +297,8 @@ def reproduce(args, argv, backend, cells, split, shapes, trials, heldout, config
     runs_file = out / 'runs.json'
     runs = json.loads(runs_file.read_text()) if runs_file.is_file() else []
     runs.append({'command': run['command'], 'started': run['started'], 'code': run['code'],
-                 'machine': run['machine'], 'backend': backend.record(), 'trials_run': ran, 'fig10': not args.no_fig10 and not args.cells,
+                 'machine': run['machine'], 'backend': backend.record(), 'trials_run': ran,
+                 'fig10': not args.no_fig10 and not args.cells,
                  'elapsed_s': round(time.monotonic() - started, 1)})
     runs_file.write_text(json.dumps(runs, indent=1) + '\n')
     written = report.write_report(out)

@@ -12,8 +12,8 @@ end OUT/robustness.md has a table of every level and OUT/<factor>.png a plot of 
 and stage-2 pushes against the level. Physics factors change the simulated world the
 weights never saw (push_sim's WorldConfig; perception keeps the training object height);
 sensing factors change what perception receives or believes
-(push_learning.evaluation.shifts). The training value of each factor is its first level
-marked `training` and repeats the unshifted evaluation.
+(push_learning.evaluation.shifts). Each factor's levels include its training value
+(`training`), which repeats the unshifted evaluation.
 """
 from __future__ import annotations
 
@@ -150,6 +150,14 @@ def run_level(out, factor, level, trials, goal, planner_config, weights, backend
     return document
 
 
+def by_factor(documents) -> dict:
+    """{factor name: its level documents, in the given order}."""
+    grouped = {}
+    for document in documents:
+        grouped.setdefault(document['factor'], []).append(document)
+    return grouped
+
+
 def report(out, documents, split, trials_per_shape):
     """OUT/robustness.md (a table of every level) and OUT/<factor>.png."""
     out = pathlib.Path(out)
@@ -159,10 +167,7 @@ def report(out, documents, split, trials_per_shape):
              '| factor | level | success | stage-2 pushes (median, successes) | stage-1 pushes (mean) | '
              'PPE PCOM error after 1, 2, 4, 8 pushes (median mm) |',
              '| --- | --- | --- | --- | --- | --- |']
-    by_factor = {}
-    for document in documents:
-        by_factor.setdefault(document['factor'], []).append(document)
-    for name, levels in by_factor.items():
+    for name, levels in by_factor(documents).items():
         for document in levels:
             summary = document['summary']
             median = '-' if summary['stage2_median'] is None else f"{summary['stage2_median']:g}"
@@ -211,11 +216,8 @@ def readme_lines(documents) -> list:
              f"Table I (N = 50, proposed), {trials} trials per level ({len(shapes)} shapes: "
              f"{trials // len(shapes)} per shape; the paper runs 100), {weights}. `*`: the training value.", '',
              '| factor | success at each level | stage-2 pushes (median) |', '| --- | --- | --- |']
-    by_factor = {}
-    for document in documents:
-        by_factor.setdefault(document['factor'], []).append(document)
     weak = []
-    for levels in by_factor.values():
+    for levels in by_factor(documents).values():
         cells = [f"{d['level']:g}{'*' if d['training'] else ''}: {d['summary']['success_rate']:.2f}" for d in levels]
         pushes = [f"{d['summary']['stage2_median']:g}" if d['summary']['stage2_median'] is not None else '-'
                   for d in levels]

@@ -92,6 +92,16 @@ def corrupt_image(image: np.ndarray, shift: SensingShift, rng: np.random.Generat
     return out
 
 
+def image_shifter(shift: SensingShift, world_config, rng: np.random.Generator):
+    """image -> the image perception receives under `shift`: the rendered one itself
+    when the shift changes no image, else its corrupted copy (the new border pixels in
+    the world's object and table colours, noise from `rng`)."""
+    if not shift.changes_images:
+        return lambda image: image
+    colours = rgb8(world_config.object_rgba), rgb8(world_config.table_rgba)
+    return lambda image: corrupt_image(image, shift, rng, *colours)
+
+
 def shifted_trial(trial, shift: SensingShift, polygon):
     """The trial with its PCOM offset scaled by `shift.pcom_scale`, or by the largest
     factor below it that keeps the PCOM where the world accepts one (inside `polygon`,
