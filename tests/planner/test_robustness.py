@@ -137,3 +137,25 @@ def test_the_readmes_robustness_block_is_generated_from_the_committed_results():
     results = repo / 'docs' / 'results' / 'robustness'
     assert robustness.publish(results, repo / 'README.md', check=True) == 0, \
         f'run python -m push_learning.evaluation.robustness --out {results} --publish'
+
+
+def test_the_unshifted_comparison_states_the_cost_and_refuses_other_trials(tmp_path):
+    from push_learning.evaluation import robustness_comparison
+
+    def cell(path, successes):
+        trials = [{'shape': shape, 'trial': k, 'success': k < successes[shape]}
+                  for shape in ('object1', 'object2') for k in range(10)]
+        summary = {shape: {'success_rate': successes[shape] / 10} for shape in successes}
+        path.write_text(json.dumps({'cell': {'key': 'full-proposed-n50', 'label': 'proposed, N = 50'},
+                                    'summary': summary, 'trials': trials}))
+        return path
+    reference = cell(tmp_path / 'a.json', {'object1': 10, 'object2': 9})
+    other = cell(tmp_path / 'b.json', {'object1': 9, 'object2': 9})
+    lines = robustness_comparison.unshifted_lines(reference, other, ['paper', 'randomised'])
+    assert '| paper | 1.00 | 0.90 | 0.950 ' in lines[2] and '| randomised | 0.90 | 0.90 | 0.900 ' in lines[3]
+    assert 'costs +0.050 (over the 0.01 allowed)' in lines[-1]
+    document = json.loads(other.read_text())
+    document['trials'][0]['trial'] = 99
+    other.write_text(json.dumps(document))
+    with pytest.raises(ValueError, match='different trials'):
+        robustness_comparison.unshifted_lines(reference, other, ['paper', 'randomised'])

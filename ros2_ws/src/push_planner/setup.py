@@ -13,6 +13,9 @@ setup(
         ('share/' + package_name, ['package.xml']),
         # The shipped model weights and their model card.
         ('share/' + package_name + '/weights', glob.glob('weights/*.pt') + glob.glob('weights/*.md') + glob.glob('weights/*.json')),
+        # Weights trained on domain-randomised data (an extension; never the default).
+        ('share/' + package_name + '/weights_randomised',
+         glob.glob('weights_randomised/*.pt') + glob.glob('weights_randomised/*.md') + glob.glob('weights_randomised/*.json')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

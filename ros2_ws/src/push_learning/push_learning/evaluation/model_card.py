@@ -6,13 +6,18 @@ evaluation's test-split results (the cell files of push_learning.evaluation.repr
 if given. Nothing in it is typed by hand.
 
     python -m push_learning.evaluation.model_card --weights DIR [--results docs/results]
+    python -m push_learning.evaluation.model_card --weights ros2_ws/src/push_planner/weights_randomised \
+        --results docs/results/randomised --reference docs/results
 """
 import argparse
+import dataclasses
 import json
 import pathlib
 import sys
 
-from push_learning.evaluation import report
+from push_learning.dataset.card import randomisation_lines
+from push_learning.dataset.randomisation import PRESETS
+from push_learning.evaluation import report, robustness as robustness_suite, robustness_comparison
 from push_learning.evaluation.provenance import runnable_today
 from push_planner.models.checkpoint import load_checkpoint
 
@@ -22,7 +27,48 @@ def _fde_row(label, block):
             f'{block["orientation_deg_mean"]:.2f} | {block["orientation_deg_median"]:.2f} | {block["count"]} |')
 
 
-def model_card(weights, results=None):
+def randomisation_preset(ranges):
+    """The `collect --randomise` preset whose ranges a dataset records, or None."""
+    for name, preset in PRESETS.items():
+        if preset.active and json.loads(json.dumps(dataclasses.asdict(preset))) == ranges:
+            return name
+    return None
+
+
+def header_lines(data):
+    """Title and introduction: the paper-faithful weights, or weights trained on a
+    domain-randomised dataset (an extension, shipped apart from them)."""
+    if not data.get('randomisation'):
+        return ['# Model card: the shipped CAP, PPE and FDE', '',
+                'Models of "A 2-Stage Framework for Learning to Push Unknown Objects" (paper §III), trained by the '
+                'commands below on the paper-scale simulated dataset (paper §IV). The mask encoder is a small CNN '
+                'trained with CAP (no ImageNet weights can be fetched here; paper: a frozen ImageNet ResNet) and '
+                'frozen for PPE.', '']
+    return ['# Model card: CAP, PPE and FDE trained on domain-randomised data', '',
+            'An extension of the paper, which trains and tests in one simulated world: the same models, '
+            'hyper-parameters and commands as the shipped paper-faithful weights (`weights/`), trained on a '
+            'dataset collected with domain randomisation, whose table friction, object mass, pusher speed and '
+            'image corruptions were drawn per sequence (ranges below). These are separate weights; they do '
+            'not replace the paper-faithful ones, which the paper\'s tables are reproduced with. The mask '
+            'encoder is a small CNN trained with CAP and frozen for PPE.', '']
+
+
+def collect_command(data):
+    """The collection command, as far as the checkpoint records the dataset."""
+    counts = data.get('counts', {})
+    preset = randomisation_preset(data.get('randomisation'))
+    command = (f'python -m push_learning.dataset.collect --out data/{pathlib.Path(data["path"]).name} '
+               f'--sequences {counts.get("sequences", 57000)}')
+    if data.get('randomisation'):
+        command += f' --randomise {preset}' if preset else '   # with the randomisation ranges below'
+    return command
+
+
+def model_card(weights, results=None, reference=None):
+    """The card's Markdown. `results`: the weights' results folder (reproduce's cells/,
+    and the robustness suite's robustness/ if there is one); `reference`: another
+    weights' results folder of the same layout (the paper-faithful docs/results), set
+    beside them on the same trials."""
     weights = pathlib.Path(weights)
     checkpoints = {name: load_checkpoint(weights / f'{name}.pt')
                    for name in ('cap', 'ppe', 'fde', 'fde_vcom') if (weights / f'{name}.pt').is_file()}
@@ -30,12 +76,11 @@ def model_card(weights, results=None):
     cap = checkpoints['cap']
     data = cap['dataset_info']
     counts = data.get('counts', {})
+    # Weights in the push_planner package are copied there from the training run's folder.
+    shipped = ([f'# then copied to ros2_ws/src/push_planner/{weights.resolve().name}/']
+               if weights.resolve().parent.name == 'push_planner' else [])
     lines = [
-        '# Model card: the shipped CAP, PPE and FDE', '',
-        'Models of "A 2-Stage Framework for Learning to Push Unknown Objects" (paper §III), trained by the '
-        'commands below on the paper-scale simulated dataset (paper §IV). The mask encoder is a small CNN '
-        'trained with CAP (no ImageNet weights can be fetched here; paper: a frozen ImageNet ResNet) and '
-        'frozen for PPE.', '',
+        *header_lines(data),
         '## Data', '',
         f'- dataset: `{pathlib.Path(data["path"]).name}`, {counts.get("sequences", "?")} sequences, '
         f'{counts.get("pushes", "?")} pushes, collection seed {data.get("dataset_seed")}, '
@@ -44,10 +89,11 @@ def model_card(weights, results=None):
         f'{data["val_sequences"]} validation sequences ({data["train_pushes"]} / {data["val_pushes"]} pushes); '
         'the 7 novel shapes are never collected',
         f'- crops: {data["crop"]["width_m"]} m of table around VCOM at {data["crop"]["size"]} px', '',
+        *(randomisation_lines(data['randomisation']) if data.get('randomisation') else []),
         '## Commands', '', '```',
-        f'python -m push_learning.dataset.collect --out data/paper --sequences {counts.get("sequences", 57000)}',
+        collect_command(data),
         *[runnable_today(entry['command']) for entry in log.values()],
-        '# then copied to ros2_ws/src/push_planner/weights/',
+        *shipped,
         *evaluation_commands(results), '```', '',
         '## Training', '', '| model | epochs | best epoch | steps | time | code version |', '| --- | --- | --- | --- | --- | --- |',
     ]
@@ -76,7 +122,25 @@ def model_card(weights, results=None):
         lines.append(_fde_row('VCOM (fde_vcom.pt)', checkpoints['fde_vcom']['metrics']['validation']['vcom']))
     if results is not None:
         lines += ['', *results_summary(results, heading='##')]
+    robustness = pathlib.Path(results) / 'robustness' if results is not None else None
+    if robustness is not None and robustness.is_dir():
+        lines += [*([''] if lines[-1] else []), *robustness_section(robustness, results, reference)]
     return '\n'.join(lines).rstrip('\n') + '\n'
+
+
+def robustness_section(robustness, results, reference=None):
+    """The robustness suite's table for these weights and, with `reference`, the
+    comparison with the reference weights on the same shifted and unshifted trials."""
+    lines = ['## Robustness (an extension: one-factor shifts of the world and the sensing)', '',
+             *robustness_suite.readme_lines(robustness_suite.levels_in_order(robustness))]
+    if reference is None or not (pathlib.Path(reference) / 'robustness').is_dir():
+        return lines
+    cell = 'cells/full-proposed-n50.json'
+    unshifted = ((pathlib.Path(reference) / cell, pathlib.Path(results) / cell)
+                 if (pathlib.Path(reference) / cell).is_file() and (pathlib.Path(results) / cell).is_file() else None)
+    return lines + ['', '### Beside the reference weights, on the same trials', '',
+                    *robustness_comparison.comparison_lines(pathlib.Path(reference) / 'robustness', robustness,
+                                                            unshifted)]
 
 
 def evaluation_commands(results):
@@ -140,11 +204,17 @@ def decision_benchmark_section(results, heading='###'):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--weights', required=True)
-    parser.add_argument('--results', default=None, help='a results folder written by reproduce (its cells/)')
+    parser.add_argument('--results', default=None, help='a results folder written by reproduce (its cells/), '
+                        "with the robustness suite's robustness/ in it if there is one")
+    parser.add_argument('--reference', default=None, metavar='RESULTS',
+                        help="another weights' results folder of the same layout (e.g. the paper-faithful "
+                             'docs/results) to set beside these on the same trials')
     parser.add_argument('--out', default=None, help='default: WEIGHTS/MODEL_CARD.md')
     args = parser.parse_args(argv)
+    if args.reference and not args.results:
+        parser.error('--reference needs --results')
     out = pathlib.Path(args.out or pathlib.Path(args.weights) / 'MODEL_CARD.md')
-    out.write_text(model_card(args.weights, args.results))
+    out.write_text(model_card(args.weights, args.results, args.reference))
     print(f'model card: {out}')
     return 0
 

@@ -133,7 +133,12 @@ def targets(repo):
     readme = repo / 'README.md'
     text = with_block(readme.read_text(), readme_block(results))
     text = with_block(text, learning_block(weights), LEARNING_BEGIN, LEARNING_END)
-    return {readme: text, weights / 'MODEL_CARD.md': model_card(weights, results)}
+    published = {readme: text, weights / 'MODEL_CARD.md': model_card(weights, results)}
+    # Weights trained on domain-randomised data (an extension), beside the paper-faithful ones.
+    randomised = repo / 'ros2_ws' / 'src' / 'push_planner' / 'weights_randomised'
+    if (randomised / 'cap.pt').is_file():
+        published[randomised / 'MODEL_CARD.md'] = model_card(randomised, results / 'randomised', reference=results)
+    return published
 
 
 def main(argv=None):

@@ -5,6 +5,7 @@ levels including the training value, on the same trials at every level.
     python -m push_learning.evaluation.robustness --split test --trials 100 --out runs/robustness
     python -m push_learning.evaluation.robustness --factors table_friction image_noise --trials 20 --out DIR
     python -m push_learning.evaluation.robustness --compare runs/robustness runs/robustness_dr --out runs/compare
+    (the comparison: push_learning.evaluation.robustness_comparison)
 
 Each (factor, level) is one result file OUT/levels/<factor>=<level>.json, written when
 its trials are done (a rerun skips those there, so an interrupted run resumes); at the
@@ -36,6 +37,8 @@ from push_learning.evaluation.trials import ALL_SHIPPED, SPLITS, check_seed
 from push_learning.evaluation.variants import Variant
 from push_learning.parallel import add_backend_arguments, backend_from_args
 from push_learning.run_configuration import PerceptionSettings, RunConfiguration
+from push_planner.models.bundle import default_weights_dir
+from push_planner.models.checkpoint import load_checkpoint
 from push_sim.world import WorldConfig
 
 MODULE = 'push_learning.evaluation.robustness'
@@ -54,6 +57,18 @@ class Factor:
     levels: tuple
     training: float
     relative: bool = False  # world levels are multiples of the training value
+    # The collector's Randomisation field that draws this factor (None: not randomised).
+    randomised_as: str | None = None
+
+    def trained_on(self, level, ranges) -> bool:
+        """Whether `level` lies within the ranges a randomised dataset drew this factor
+        from (`ranges`: its Randomisation record; None: one world, the training value)."""
+        if not ranges or self.randomised_as is None:
+            return level == self.training
+        low, high = ranges[self.randomised_as]
+        # A *_scale range multiplies the world's value: an absolute level is first made a multiple.
+        value = level / self.training if self.randomised_as.endswith('_scale') and not self.relative else level
+        return low - 1e-9 <= value <= high + 1e-9
 
     def configure(self, level):
         """(RunConfiguration, SensingShift) of one level."""
@@ -72,10 +87,11 @@ class Factor:
 
 FACTORS = {f.name: f for f in (
     Factor('table_friction', 'table friction (x training 0.5)', 'world', 'table_friction',
-           (0.5, 0.75, 1.0, 1.5, 2.0), 1.0, relative=True),
+           (0.5, 0.75, 1.0, 1.5, 2.0), 1.0, relative=True, randomised_as='table_friction_scale'),
     Factor('object_mass', 'object mass and inertia (x training 0.1 kg)', 'world', 'object_mass',
-           (0.5, 1.0, 2.0, 4.0), 1.0, relative=True),
-    Factor('push_speed', 'pusher speed [m/s]', 'world', 'push_speed', (0.025, 0.05, 0.1, 0.2), 0.05),
+           (0.5, 1.0, 2.0, 4.0), 1.0, relative=True, randomised_as='mass_scale'),
+    Factor('push_speed', 'pusher speed [m/s]', 'world', 'push_speed', (0.025, 0.05, 0.1, 0.2), 0.05,
+           randomised_as='push_speed_scale'),
     Factor('object_height', 'object height [m] (perception assumes 0.02)', 'world', 'object_thickness',
            (0.01, 0.02, 0.03, 0.04), 0.02),
     Factor('camera_offset', 'camera model off its pose along x [mm]', 'sensing', 'camera_offset_mm',
@@ -84,10 +100,12 @@ FACTORS = {f.name: f for f in (
            (0.0, 0.2, 0.5, 1.0), 0.0),
     Factor('focal_error', 'focal length error of the camera model', 'sensing', 'focal_error',
            (0.0, 0.005, 0.01, 0.02), 0.0),
-    Factor('image_noise', 'Gaussian image noise [0..255]', 'sensing', 'noise_std', (0.0, 5.0, 10.0, 20.0), 0.0),
-    Factor('image_blur', 'Gaussian image blur [px]', 'sensing', 'blur_sigma_px', (0.0, 0.5, 1.0, 2.0), 0.0),
+    Factor('image_noise', 'Gaussian image noise [0..255]', 'sensing', 'noise_std', (0.0, 5.0, 10.0, 20.0), 0.0,
+           randomised_as='noise_std'),
+    Factor('image_blur', 'Gaussian image blur [px]', 'sensing', 'blur_sigma_px', (0.0, 0.5, 1.0, 2.0), 0.0,
+           randomised_as='blur_sigma_px'),
     Factor('mask_change', 'object region dilated (+) or eroded (-) [px]', 'sensing', 'mask_change_px',
-           (-2, -1, 0, 1, 2), 0),
+           (-2, -1, 0, 1, 2), 0, randomised_as='mask_change_px'),
     Factor('pcom_spread', 'PCOM offset from VCOM (x as training drew it; kept 6 mm inside)', 'sensing',
            'pcom_scale', (1.0, 1.25, 1.5, 2.0), 1.0),
 )}
@@ -141,6 +159,7 @@ def run_level(out, factor, level, trials, goal, planner_config, weights, backend
     results = list(tqdm(backend.imap(_run_tracking_pcom, jobs, closed_loop._init, (weights, configuration, shift)),
                         total=len(jobs), desc=level_key(factor, level), disable=not progress, dynamic_ncols=True))
     document = {'factor': factor.name, 'label': factor.label, 'level': level, 'training': level == factor.training,
+                'weights_randomisation': weights_randomisation(weights),
                 'provenance': {**run, 'seconds': round(time.monotonic() - started, 1)},
                 'configuration': {**configuration.record(), 'shift': dataclasses.asdict(shift),
                                   'planner': plain_config(planner_config)},
@@ -148,6 +167,13 @@ def run_level(out, factor, level, trials, goal, planner_config, weights, backend
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(document, indent=1) + '\n')
     return document
+
+
+def weights_randomisation(weights):
+    """The randomisation ranges of the dataset the weights were trained on (their CAP
+    checkpoint records them), or None: the paper's one world."""
+    cap = pathlib.Path(weights) / 'cap.pt' if weights else default_weights_dir() / 'cap.pt'
+    return load_checkpoint(cap)['dataset_info'].get('randomisation')
 
 
 def by_factor(documents) -> dict:
@@ -230,12 +256,16 @@ def readme_lines(documents) -> list:
 
 def publish(folder, readme, check=False):
     from push_learning.evaluation.publish import publish_block
-    documents = list(read_levels(folder).values())
-    order = {name: i for i, name in enumerate(FACTORS)}
-    documents.sort(key=lambda d: (order.get(d['factor'], len(order)), d['level']))
+    documents = levels_in_order(folder)
     block = '\n'.join([BEGIN, f'<!-- generated by `python -m {MODULE} --publish ...` from docs/results/robustness; '
                               'do not edit -->', '', *readme_lines(documents), '', END])
     return publish_block(readme, block, BEGIN, END, 'robustness results', check)
+
+
+def levels_in_order(folder) -> list:
+    """A results folder's level documents, factor by factor in FACTORS' order."""
+    order = {name: i for i, name in enumerate(FACTORS)}
+    return sorted(read_levels(folder).values(), key=lambda d: (order.get(d['factor'], len(order)), d['level']))
 
 
 def read_levels(folder) -> dict:
@@ -244,36 +274,6 @@ def read_levels(folder) -> dict:
     if not documents:
         raise ValueError(f'{folder}: no level results (levels/*.json)')
     return {(d['factor'], d['level']): d for d in documents}
-
-
-def compare(reference, other, out):
-    """OUT/comparison.md: two runs of the suite (for example the paper-faithful and the
-    randomised weights) level by level, on the levels both ran."""
-    runs = [read_levels(reference), read_levels(other)]
-    common = [key for key in runs[0] if key in runs[1]]
-    if not common:
-        raise ValueError(f'{reference} and {other} have no level in common')
-    for key in common:
-        if [t['trial'] for t in runs[0][key]['trials']] != [t['trial'] for t in runs[1][key]['trials']] or \
-                [t['shape'] for t in runs[0][key]['trials']] != [t['shape'] for t in runs[1][key]['trials']]:
-            raise ValueError(f'{level_key(FACTORS[key[0]], key[1])}: the two runs ran different trials')
-    names = [pathlib.Path(reference).name, pathlib.Path(other).name]
-    lines = [f'# Robustness: {names[1]} against {names[0]}', '',
-             'Success on the same trials at each level (`*`: the training value); weights:', '',
-             *[f"- {name}: {runs[i][common[0]]['provenance'].get('weights_dir')}" for i, name in enumerate(names)], '',
-             f'| factor | level | {names[0]} | {names[1]} | difference | stage-2 pushes (medians) |',
-             '| --- | --- | --- | --- | --- | --- |']
-    for key in common:
-        a, b = runs[0][key], runs[1][key]
-        rates = a['summary']['success_rate'], b['summary']['success_rate']
-        medians = ' / '.join('-' if d['summary']['stage2_median'] is None else f"{d['summary']['stage2_median']:g}"
-                             for d in (a, b))
-        lines.append(f"| {a['label']} | {key[1]:g}{'*' if a['training'] else ''} | {rates[0]:.2f} | {rates[1]:.2f} | "
-                     f"{rates[1] - rates[0]:+.2f} | {medians} |")
-    path = pathlib.Path(out) / 'comparison.md'
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text('\n'.join(lines) + '\n')
-    return path
 
 
 def main(argv=None):
@@ -291,16 +291,25 @@ def main(argv=None):
     parser.add_argument('--out', required=True, help='results folder (created or resumed)')
     parser.add_argument('--compare', nargs=2, metavar=('REFERENCE', 'OTHER'), default=None,
                         help='run nothing: compare two results folders level by level into OUT/comparison.md')
+    parser.add_argument('--unshifted', nargs=2, metavar=('REFERENCE_CELL', 'OTHER_CELL'), default=None,
+                        help="with --compare: the two weights' reproduce cell files of Table I (N = 50) on the "
+                             'unshifted test split, for what randomisation costs there')
     parser.add_argument('--publish', action='store_true',
-                        help="run nothing: write the README's robustness block from OUT's results")
+                        help="run nothing: write the README's robustness block from OUT's results (with "
+                             '--compare: the comparison block)')
     parser.add_argument('--check', action='store_true', help='with --publish: exit 1 if the README is out of date')
     args = parser.parse_args(argv)
-    if args.publish:
+    if args.unshifted and not args.compare:
+        parser.error('--unshifted goes with --compare')
+    if args.publish and not args.compare:
         from push_learning.evaluation.publish import find_repo
         return publish(args.out, find_repo() / 'README.md', args.check)
     if args.compare:
+        from push_learning.evaluation import robustness_comparison
         try:
-            print(f'comparison: {compare(*args.compare, args.out)}')
+            if args.publish:
+                return robustness_comparison.publish(*args.compare, args.unshifted, args.check)
+            print(f'comparison: {robustness_comparison.compare(*args.compare, args.out, args.unshifted)}')
         except ValueError as error:
             parser.error(f'--compare: {error}')
         return 0

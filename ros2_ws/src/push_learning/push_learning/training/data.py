@@ -34,5 +34,8 @@ def load_split_transitions(data_dir, val_fraction: float, seed: int,
             "dataset_seed": reader.metadata.get("seed"), "counts": reader.metadata.get("counts", {}),
             "split_seed": seed, "val_fraction": val_fraction, "train_sequences": len(train_ids),
             "val_sequences": len(val_ids), "train_pushes": len(train), "val_pushes": len(val),
-            "crop": crop_fn.config if crop_fn is not None else None}
+            "crop": crop_fn.config if crop_fn is not None else None,
+            # The ranges of a domain-randomised dataset (None: one world, the paper's), so
+            # that a checkpoint says what its data was without the dataset at hand.
+            "randomisation": reader.metadata.get("collection", {}).get("randomisation")}
     return train, val, info
