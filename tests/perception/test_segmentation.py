@@ -98,3 +98,16 @@ def test_the_perceiver_segments_with_the_thresholds_it_is_given():
     comments = field_comments(SegmentationParams)
     assert all(comments.get(name) for name in ('min_saturation', 'min_value', 'min_object_pixels')), comments
     assert not comments['min_object_pixels'].startswith(':')
+
+
+def test_a_region_too_thin_to_outline_is_not_an_object():
+    """A region one pixel wide traces to a line (2 contour points): reported as no
+    object, with the reason, rather than as a contour no push can be planned against."""
+    from push_perception.observation import Perceiver
+    from push_perception.segmentation import SegmentationParams
+    cam = synthetic.camera(128)
+    line = np.array([[-0.04, -0.001], [0.04, -0.001], [0.04, 0.001], [-0.04, 0.001]]) + [0.013, 0.011]
+    observation = Perceiver(cam, segmentation=SegmentationParams(min_object_pixels=1)).observe(
+        synthetic.render(cam, [line], noise=0.0))
+    assert observation.status == ObservationStatus.NO_OBJECT and observation.features is None
+    assert 'too thin to outline: its contour has 2 points' in observation.message

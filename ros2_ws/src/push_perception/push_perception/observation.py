@@ -63,6 +63,12 @@ class Perceiver:
         if not segmentation.ok:
             return Observation(segmentation.status, segmentation.message)
         features = compute_features(segmentation.mask, self.camera, self.plane_z)
+        if len(features.contour) < 3:
+            # A region a pixel or so wide (an eroded thin object) traces to a line, which no
+            # contact feature, crop registration or push can be computed against.
+            return Observation(ObservationStatus.NO_OBJECT,
+                               f'the object region ({int(segmentation.mask.sum())} px) is too thin to outline: '
+                               f'its contour has {len(features.contour)} points')
         pose = None
         if self.track:
             if self._tracking:
