@@ -56,9 +56,12 @@ def measure_anisotropy(shape: str = "trapezoid", offset: float = 0.0, length: fl
     }
 
 
+# (shape, push offset from VCOM [m]): a centred and an off-centre push, a concave shape, a novel shape.
+CASES = (("trapezoid", 0.0), ("trapezoid", 0.01), ("l_shape", 0.0), ("object5", 0.015))
+
+
 def main() -> None:
-    for shape, offset in (("trapezoid", 0.0), ("trapezoid", 0.01), ("l_shape", 0.0),
-                          ("object5", 0.015)):
+    for shape, offset in CASES:
         m = measure_anisotropy(shape, offset)
         print(f"{shape:10s} offset {offset * 100:4.1f} cm | along 0/45 deg: "
               f"{m['along_0'] * 1e3:6.2f}/{m['along_45'] * 1e3:6.2f} mm "

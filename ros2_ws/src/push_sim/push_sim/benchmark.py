@@ -80,6 +80,30 @@ def _worker(args) -> int:
     return n
 
 
+def measure(pushes: int = 2000, processes: int = os.cpu_count(), image_size: int = WorldConfig().image_size,
+            progress: bool = True) -> dict:
+    """Per-push physics and render times (ms, mean), pushes/s in one process, and
+    pushes/s of a pool of ``processes`` (its start-up included)."""
+    with PushWorld(WorldConfig(image_size=image_size)) as world:
+        _typical_pushes(world, 20, seed=1)  # warm up
+        t0 = time.perf_counter()
+        times = []
+        for chunk in tqdm(range(0, pushes, 100), desc="1 process", unit="x100", disable=not progress):
+            times += _typical_pushes(world, min(100, pushes - chunk), seed=chunk)
+        wall = time.perf_counter() - t0
+    physics, render = np.mean(times, axis=0) * 1e3
+    one_process = pushes / wall
+    per = max(1, pushes // processes)
+    jobs = [(per, image_size, 1000 + k) for k in range(processes)]
+    t0 = time.perf_counter()
+    with mp.get_context("spawn").Pool(processes) as pool:
+        done = sum(pool.map(_worker, jobs))
+    wall = time.perf_counter() - t0
+    return {"image_size": image_size, "pushes": pushes, "processes": processes,
+            "physics_ms": float(physics), "render_ms": float(render),
+            "one_process_per_s": one_process, "pool_per_s": done / wall}
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--pushes", type=int, default=2000, help="pushes per run")
@@ -87,27 +111,13 @@ def main(argv=None) -> None:
                         help="pool size (default: os.cpu_count())")
     parser.add_argument("--image-size", type=int, default=WorldConfig().image_size)
     args = parser.parse_args(argv)
-
-    with PushWorld(WorldConfig(image_size=args.image_size)) as world:
-        _typical_pushes(world, 20, seed=1)  # warm up
-        t0 = time.perf_counter()
-        times = []
-        for chunk in tqdm(range(0, args.pushes, 100), desc="1 process", unit="x100"):
-            times += _typical_pushes(world, min(100, args.pushes - chunk), seed=chunk)
-        wall = time.perf_counter() - t0
-    physics, render = np.mean(times, axis=0) * 1e3
-    print(f"image {args.image_size} px: physics {physics:.2f} ms/push, "
-          f"render {render:.2f} ms/frame")
-    print(f"1 process: {args.pushes / wall:.0f} pushes/s")
-
-    per = max(1, args.pushes // args.processes)
-    jobs = [(per, args.image_size, 1000 + k) for k in range(args.processes)]
-    t0 = time.perf_counter()
-    with mp.get_context("spawn").Pool(args.processes) as pool:
-        done = sum(pool.map(_worker, jobs))
-    wall = time.perf_counter() - t0
-    print(f"pool of {args.processes}: {done / wall:.0f} pushes/s "
-          f"({done / wall / args.processes:.0f} per process, including start-up)")
+    if args.pushes < 1 or args.processes < 1:
+        parser.error("--pushes and --processes must be >= 1")
+    m = measure(args.pushes, args.processes, args.image_size)
+    print(f"image {m['image_size']} px: physics {m['physics_ms']:.2f} ms/push, render {m['render_ms']:.2f} ms/frame")
+    print(f"1 process: {m['one_process_per_s']:.0f} pushes/s")
+    print(f"pool of {m['processes']}: {m['pool_per_s']:.0f} pushes/s "
+          f"({m['pool_per_s'] / m['processes']:.0f} per process, including start-up)")
 
 
 if __name__ == "__main__":
