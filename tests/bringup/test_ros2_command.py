@@ -2,6 +2,7 @@
 import re
 import subprocess
 import threading
+import time
 
 import pytest
 from geometry_msgs.msg import PointStamped
@@ -53,11 +54,22 @@ def test_echo_once_prints_the_message_as_ros2cli_does(point_publisher):
     assert bad.returncode == 1 and "invalid field 'point.w'" in bad.stderr
 
 
+def listing_with(line, *args, deadline_s=30.0):
+    """`ros2 topic list ARGS` run until its output has `line`: a run's --spin-time is
+    how long it waits for discovery, which a loaded machine can outlast (as ros2cli)."""
+    deadline = time.monotonic() + deadline_s
+    while True:
+        result = ros2('topic', 'list', *args, '--spin-time', '2')
+        assert result.returncode == 0, result.stderr
+        lines = result.stdout.splitlines()
+        if line in lines or time.monotonic() > deadline:
+            return lines
+
+
 def test_topic_list_shows_names_and_types(point_publisher):
-    result = ros2('topic', 'list', '-t', '--spin-time', '2')
-    assert result.returncode == 0, result.stderr
-    assert f'{TOPIC} [geometry_msgs/msg/PointStamped]' in result.stdout.splitlines()
-    names = ros2('topic', 'list', '--spin-time', '2').stdout.splitlines()
+    assert f'{TOPIC} [geometry_msgs/msg/PointStamped]' in listing_with(f'{TOPIC} [geometry_msgs/msg/PointStamped]',
+                                                                        '-t')
+    names = listing_with(TOPIC)
     assert TOPIC in names and names == sorted(names)
 
 

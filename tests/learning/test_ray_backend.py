@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import os
 import pathlib
+import secrets
 import select
 import shutil
 import signal
@@ -20,7 +21,10 @@ import pytest
 
 # Ray's own settings for a head on this machine only (see push_learning.ray_backend),
 # set before anything imports Ray: it reads them at import.
-RAY_ENV = {'RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER': '0', 'RAY_USAGE_STATS_ENABLED': '0'}
+# Ray 2.61 refuses to start a head without an authentication token: the test head, the
+# drivers in this process and the commands it starts share one made for this session.
+RAY_ENV = {'RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER': '0', 'RAY_USAGE_STATS_ENABLED': '0',
+           'RAY_AUTH_MODE': 'token', 'RAY_AUTH_TOKEN': secrets.token_hex(32)}
 os.environ.update(RAY_ENV)
 
 from learning_support import COLLECT_SEED, assert_same_data, stored
