@@ -38,7 +38,8 @@ def test_the_checkpoints_and_the_card_say_what_the_data_drew(randomised_weights,
     for name in ('cap', 'ppe', 'fde'):
         assert load_checkpoint(randomised_weights / f'{name}.pt')['dataset_info']['randomisation'] == RANGES, name
     card = model_card(randomised_weights)
-    assert card.startswith('# Model card: CAP, PPE and FDE trained on domain-randomised data')
+    assert card.startswith('# Model card: weights trained on domain-randomised data')
+    assert 'CAP, PPE, FDE trained with the same models' in card and 'is kept from' not in card
     assert 'do not replace the paper-faithful ones' in card.replace('\n', ' ')
     assert ('python -m push_learning.dataset.collect --out data/data_randomised --sequences 12 '
             '--randomise robustness') in card
@@ -62,3 +63,20 @@ def test_the_suite_knows_which_levels_the_weights_were_trained_on(randomised_wei
     assert robustness.weights_randomisation(None) is None
     assert not robustness.FACTORS['table_friction'].trained_on(2.0, None)
     assert robustness.FACTORS['table_friction'].trained_on(1.0, None)
+
+
+def test_a_card_of_randomised_ppe_and_fde_beside_a_one_world_cap(randomised_weights, dataset_dir, tmp_path):
+    """PPE and FDE retrained on randomised data, CAP kept from one-world weights: the
+    card names both datasets and the CAP the commands did not train."""
+    import shutil
+    mixed = tmp_path / 'mixed'
+    shutil.copytree(randomised_weights, mixed)
+    train_cap.main(['--data', str(dataset_dir), '--out', str(mixed / 'cap.pt'), *COMMON])
+    (mixed / 'training_log.json').write_text(json.dumps({
+        'ppe': {'command': 'python -m push_learning.training.train_ppe --data data/data_randomised', 'seconds': 1.0},
+        'fde': {'command': 'python -m push_learning.training.train_fde --data data/data_randomised', 'seconds': 1.0}}))
+    card = model_card(mixed)
+    assert 'PPE, FDE trained with the same models' in card and 'CAP (with the mask encoder PPE uses) is kept' in card
+    assert '- cap: dataset `data`' in card and '- ppe, fde: dataset `data_randomised`' in card
+    assert '# cap.pt: not trained by these commands: a checkpoint from elsewhere, trained on `data`' in card
+    assert robustness.weights_randomisation(mixed) == RANGES

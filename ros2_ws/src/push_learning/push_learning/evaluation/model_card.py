@@ -18,7 +18,8 @@ import sys
 from push_learning.dataset.card import randomisation_lines
 from push_learning.dataset.randomisation import PRESETS
 from push_learning.evaluation import report, robustness as robustness_suite, robustness_comparison
-from push_learning.evaluation.provenance import runnable_today
+from push_learning.evaluation.provenance import runnable_today, sha256
+from push_planner.models.bundle import default_weights_dir
 from push_planner.models.checkpoint import load_checkpoint
 
 
@@ -35,22 +36,65 @@ def randomisation_preset(ranges):
     return None
 
 
-def header_lines(data):
-    """Title and introduction: the paper-faithful weights, or weights trained on a
-    domain-randomised dataset (an extension, shipped apart from them)."""
-    if not data.get('randomisation'):
+def header_lines(randomised, others):
+    """Title and introduction: the paper-faithful weights, or weights whose models
+    `randomised` were trained on a domain-randomised dataset (an extension, shipped apart
+    from them); `others`: the models of these weights that were not."""
+    if not randomised:
         return ['# Model card: the shipped CAP, PPE and FDE', '',
                 'Models of "A 2-Stage Framework for Learning to Push Unknown Objects" (paper §III), trained by the '
                 'commands below on the paper-scale simulated dataset (paper §IV). The mask encoder is a small CNN '
                 'trained with CAP (no ImageNet weights can be fetched here; paper: a frozen ImageNet ResNet) and '
                 'frozen for PPE.', '']
-    return ['# Model card: CAP, PPE and FDE trained on domain-randomised data', '',
-            'An extension of the paper, which trains and tests in one simulated world: the same models, '
-            'hyper-parameters and commands as the shipped paper-faithful weights (`weights/`), trained on a '
-            'dataset collected with domain randomisation, whose table friction, object mass, pusher speed and '
-            'image corruptions were drawn per sequence (ranges below). These are separate weights; they do '
-            'not replace the paper-faithful ones, which the paper\'s tables are reproduced with. The mask '
-            'encoder is a small CNN trained with CAP and frozen for PPE.', '']
+    kept = (f' {", ".join(name.upper() for name in others)} (with the mask encoder PPE uses) is kept from the '
+            'paper-faithful weights, trained on the one-world dataset (see Data).' if others else '')
+    return ['# Model card: weights trained on domain-randomised data', '',
+            'An extension of the paper, which trains and tests in one simulated world: '
+            f'{", ".join(name.upper() for name in randomised)} trained with the same models, hyper-parameters and '
+            'commands as the shipped paper-faithful weights (`weights/`), on a dataset collected with domain '
+            'randomisation, whose table friction, object mass, pusher speed and image corruptions were drawn per '
+            f'sequence (ranges below).{kept} These are separate weights; they do not replace the paper-faithful '
+            "ones, which the paper's tables are reproduced with.", '']
+
+
+def dataset_lines(checkpoints):
+    """The Data section's lines: each dataset the checkpoints were trained on, with the
+    models trained on it when there is more than one."""
+    datasets = {}
+    for name, checkpoint in checkpoints.items():
+        data = checkpoint['dataset_info']
+        datasets.setdefault((data['path'], data.get('dataset_code_version')), []).append(name)
+    lines = []
+    for names in datasets.values():
+        data = checkpoints[names[0]]['dataset_info']
+        counts = data.get('counts', {})
+        models = '' if len(datasets) == 1 else f'{", ".join(names)}: '
+        crop = next((checkpoints[n]['dataset_info']['crop'] for n in names if checkpoints[n]['dataset_info']['crop']),
+                    None)
+        lines += [f'- {models}dataset `{pathlib.Path(data["path"]).name}`, {counts.get("sequences", "?")} sequences, '
+                  f'{counts.get("pushes", "?")} pushes, collection seed {data.get("dataset_seed")}, '
+                  f'code {data.get("dataset_code_version")}'
+                  + (', domain-randomised' if data.get('randomisation') else ''),
+                  f'  - split by whole sequences (seed {data["split_seed"]}): {data["train_sequences"]} train / '
+                  f'{data["val_sequences"]} validation sequences ({data["train_pushes"]} / {data["val_pushes"]} '
+                  'pushes); the 7 novel shapes are never collected',
+                  *([f'  - crops: {crop["width_m"]} m of table around VCOM at {crop["size"]} px'] if crop else [])]
+    return lines + ['']
+
+
+def untrained_here_lines(checkpoints, log):
+    """A comment for each checkpoint that the training log's commands did not make."""
+    shipped = default_weights_dir()
+    lines = []
+    for name, checkpoint in checkpoints.items():
+        if log and name not in log:
+            same = (shipped / f'{name}.pt').is_file() and \
+                sha256(shipped / f'{name}.pt') == checkpoint.get('_sha256')
+            source = 'the shipped weights/' + f'{name}.pt' if same else 'a checkpoint from elsewhere'
+            lines.append(f'# {name}.pt: not trained by these commands: {source}, trained on '
+                         f'`{pathlib.Path(checkpoint["dataset_info"]["path"]).name}` '
+                         f'(code {checkpoint["code_version"]})')
+    return lines
 
 
 def collect_command(data):
@@ -70,28 +114,24 @@ def model_card(weights, results=None, reference=None):
     weights' results folder of the same layout (the paper-faithful docs/results), set
     beside them on the same trials."""
     weights = pathlib.Path(weights)
-    checkpoints = {name: load_checkpoint(weights / f'{name}.pt')
+    checkpoints = {name: {**load_checkpoint(weights / f'{name}.pt'), '_sha256': sha256(weights / f'{name}.pt')}
                    for name in ('cap', 'ppe', 'fde', 'fde_vcom') if (weights / f'{name}.pt').is_file()}
     log = json.loads((weights / 'training_log.json').read_text()) if (weights / 'training_log.json').is_file() else {}
     cap = checkpoints['cap']
-    data = cap['dataset_info']
-    counts = data.get('counts', {})
+    randomised = [name for name, c in checkpoints.items() if c['dataset_info'].get('randomisation')]
+    ranges = checkpoints[randomised[0]]['dataset_info']['randomisation'] if randomised else None
+    datasets = list({c['dataset_info']['path']: c['dataset_info'] for c in checkpoints.values()}.values())
     # Weights in the push_planner package are copied there from the training run's folder.
     shipped = ([f'# then copied to ros2_ws/src/push_planner/{weights.resolve().name}/']
                if weights.resolve().parent.name == 'push_planner' else [])
     lines = [
-        *header_lines(data),
+        *header_lines(randomised, [name for name in checkpoints if name not in randomised and name != 'fde_vcom']),
         '## Data', '',
-        f'- dataset: `{pathlib.Path(data["path"]).name}`, {counts.get("sequences", "?")} sequences, '
-        f'{counts.get("pushes", "?")} pushes, collection seed {data.get("dataset_seed")}, '
-        f'code {data.get("dataset_code_version")}',
-        f'- split by whole sequences (seed {data["split_seed"]}): {data["train_sequences"]} train / '
-        f'{data["val_sequences"]} validation sequences ({data["train_pushes"]} / {data["val_pushes"]} pushes); '
-        'the 7 novel shapes are never collected',
-        f'- crops: {data["crop"]["width_m"]} m of table around VCOM at {data["crop"]["size"]} px', '',
-        *(randomisation_lines(data['randomisation']) if data.get('randomisation') else []),
+        *dataset_lines(checkpoints),
+        *(randomisation_lines(ranges) if ranges else []),
         '## Commands', '', '```',
-        collect_command(data),
+        *[collect_command(data) for data in datasets],
+        *untrained_here_lines(checkpoints, log),
         *[runnable_today(entry['command']) for entry in log.values()],
         *shipped,
         *evaluation_commands(results), '```', '',

@@ -170,10 +170,15 @@ def run_level(out, factor, level, trials, goal, planner_config, weights, backend
 
 
 def weights_randomisation(weights):
-    """The randomisation ranges of the dataset the weights were trained on (their CAP
-    checkpoint records them), or None: the paper's one world."""
-    cap = pathlib.Path(weights) / 'cap.pt' if weights else default_weights_dir() / 'cap.pt'
-    return load_checkpoint(cap)['dataset_info'].get('randomisation')
+    """The randomisation ranges of the dataset the weights' models were trained on (each
+    checkpoint records its dataset's; some models may keep the paper-faithful ones), or
+    None: all of them trained in the paper's one world."""
+    folder = pathlib.Path(weights) if weights else default_weights_dir()
+    for name in ('ppe', 'fde', 'cap'):
+        ranges = load_checkpoint(folder / f'{name}.pt')['dataset_info'].get('randomisation')
+        if ranges:
+            return ranges
+    return None
 
 
 def by_factor(documents) -> dict:
