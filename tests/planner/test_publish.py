@@ -16,7 +16,7 @@ def test_published_results_match_the_committed_result_files():
     assert set(targets) == {REPO / 'README.md', REPO / 'ros2_ws/src/push_planner/weights/MODEL_CARD.md',
                             *([randomised / 'MODEL_CARD.md'] if (randomised / 'cap.pt').is_file() else [])}
     for path, text in targets.items():
-        assert path.read_text() == text, (f'{path.relative_to(REPO)} is not what docs/results generates: '
+        assert path.is_file() and path.read_text() == text, (f'{path.relative_to(REPO)} is not what docs/results generates: '
                                           'run python -m push_learning.evaluation.publish')
 
 

@@ -121,7 +121,7 @@ def test_two_runs_compare_level_by_level_and_refuse_different_trials(weights_dir
                             '--out', str(tmp_path / 'cmp')]) == 0
     table = (tmp_path / 'cmp' / 'comparison.md').read_text()
     rows = [line for line in table.splitlines() if line.startswith('| object region')]
-    assert len(rows) == len(robustness.FACTORS['mask_change'].levels) and all('| +0.00 |' in r for r in rows)
+    assert len(rows) == len(robustness.FACTORS['mask_change'].levels) and all('| +0 |' in r for r in rows)
     level = tmp_path / 'other' / 'levels' / 'mask_change=1.json'
     document = json.loads(level.read_text())
     document['trials'][0]['trial'] = 99
@@ -152,10 +152,23 @@ def test_the_unshifted_comparison_states_the_cost_and_refuses_other_trials(tmp_p
     reference = cell(tmp_path / 'a.json', {'object1': 10, 'object2': 9})
     other = cell(tmp_path / 'b.json', {'object1': 9, 'object2': 9})
     lines = robustness_comparison.unshifted_lines(reference, other, ['paper', 'randomised'])
-    assert '| paper | 1.00 | 0.90 | 0.950 ' in lines[2] and '| randomised | 0.90 | 0.90 | 0.900 ' in lines[3]
+    assert '| paper | 1.00 | 0.90 | 0.950 ' in lines[4] and '| randomised | 0.90 | 0.90 | 0.900 ' in lines[5]
     assert 'costs +0.050 (over the 0.01 allowed)' in lines[-1]
     document = json.loads(other.read_text())
     document['trials'][0]['trial'] = 99
     other.write_text(json.dumps(document))
     with pytest.raises(ValueError, match='different trials'):
         robustness_comparison.unshifted_lines(reference, other, ['paper', 'randomised'])
+
+
+def test_the_readmes_comparison_block_is_the_committed_comparison():
+    """The shipped and the randomised weights on the same shifted and unshifted trials."""
+    from push_learning.evaluation import robustness_comparison
+    from push_learning.evaluation.publish import find_repo
+    repo = find_repo(pathlib.Path(__file__))
+    results = repo / 'docs' / 'results'
+    cell = 'cells/full-proposed-n50.json'
+    assert robustness_comparison.publish(results / 'robustness', results / 'randomised' / 'robustness',
+                                         (results / cell, results / 'randomised' / cell), check=True,
+                                         readme=repo / 'README.md') == 0, \
+        'run python -m push_learning.evaluation.robustness --compare ... --publish (README: "Weights trained on randomised data")'

@@ -149,7 +149,7 @@ def main(argv=None):
     repo = find_repo(args.repo)
     stale = []
     for path, text in targets(repo).items():
-        if path.read_text() != text:
+        if not path.is_file() or path.read_text() != text:     # a new card is written too
             stale.append(path)
             if not args.check:
                 path.write_text(text)

@@ -53,7 +53,7 @@ def level_table(reference, other, names):
     """The level-by-level table and the levels within the other weights' training ranges
     whose success is below GOAL."""
     first, second, common = paired_levels(reference, other)
-    lines = [f'| factor | level | {names[0]} | {names[1]} | difference | stage-2 pushes (medians) | '
+    lines = [f'| factor | level | {names[0]} | {names[1]} | difference (trials) | stage-2 pushes (medians) | '
              f'PPE PCOM error after 1, 2, 4, 8 pushes (median mm): {names[0]} / {names[1]} |',
              '| --- | --- | --- | --- | --- | --- | --- |']
     within, below = 0, []
@@ -62,9 +62,11 @@ def level_table(reference, other, names):
         factor = FACTORS[key[0]]
         trained = factor.trained_on(key[1], b.get('weights_randomisation'))
         rates = a['summary']['success_rate'], b['summary']['success_rate']
+        # In successes: two rates that round alike can differ by a trial.
+        gained = sum(t['success'] for t in b['trials']) - sum(t['success'] for t in a['trials'])
         mark = ('*' if a['training'] else '') + ('†' if trained else '')
         lines.append(f"| {a['label']} | {key[1]:g}{mark} | {rates[0]:.2f} | {rates[1]:.2f} | "
-                     f"{rates[1] - rates[0]:+.2f} | {_median(a)} / {_median(b)} | {_pcom(a)} / {_pcom(b)} |")
+                     f"{gained:+d} | {_median(a)} / {_median(b)} | {_pcom(a)} / {_pcom(b)} |")
         if trained:
             within += 1
             if rates[1] < GOAL:
@@ -80,7 +82,9 @@ def unshifted_lines(reference_cell, other_cell, names):
     if cells[0]['cell']['key'] != cells[1]['cell']['key']:
         raise ValueError(f"{reference_cell} is {cells[0]['cell']['key']}, {other_cell} is {cells[1]['cell']['key']}")
     shapes = list(dict.fromkeys(t['shape'] for t in cells[0]['trials']))
-    lines = [f"| weights | {' | '.join(shapes)} | pooled (95 % Wilson) |", '| --- |' + ' --- |' * (len(shapes) + 1)]
+    lines = [f"On the unshifted test split, the same {len(cells[0]['trials'])} trials "
+             f"({cells[0]['cell']['label']}) with each weights' reproduce cell:", '',
+             f"| weights | {' | '.join(shapes)} | pooled (95 % Wilson) |", '| --- |' + ' --- |' * (len(shapes) + 1)]
     rates = []
     for name, cell in zip(names, cells):
         successes, count = pooled(cell['trials'])
@@ -111,8 +115,8 @@ def comparison_lines(reference, other, unshifted=None):
     table, within, below = level_table(reference, other, names)
     trials = first['summary']['trials']
     lines = [f"Table I (N = 50, proposed) on the same {trials} trials at each level, by "
-             f"`{first['provenance']['command']}` ({names[0]}: weights {first['provenance']['weights_dir']}) and "
-             f"`{second['provenance']['command']}` ({names[1]}: weights {second['provenance']['weights_dir']}). "
+             f"`{first['provenance']['command']}` ({names[0]}: {first['provenance']['weights_dir']}) and "
+             f"`{second['provenance']['command']}` ({names[1]}: {second['provenance']['weights_dir']}). "
              "`*`: the paper's training value; `†`: within the ranges the second weights were trained on.", '',
              *table, '',
              f'Within the trained ranges, {within - len(below)} of {within} levels reach {GOAL} with '
