@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import json
 import pathlib
 import statistics
@@ -169,6 +170,7 @@ def run_level(out, factor, level, trials, goal, planner_config, weights, backend
     return document
 
 
+@functools.lru_cache(maxsize=None)      # once per weights folder, not once per level
 def weights_randomisation(weights):
     """The randomisation ranges of the dataset the weights' models were trained on (each
     checkpoint records its dataset's; some models may keep the paper-faithful ones), or
@@ -267,10 +269,15 @@ def publish(folder, readme, check=False):
     return publish_block(readme, block, BEGIN, END, 'robustness results', check)
 
 
+def level_order(factor_name, level):
+    """Sort key of a (factor, level): factor by factor in FACTORS' order, then by level."""
+    names = list(FACTORS)
+    return (names.index(factor_name) if factor_name in FACTORS else len(names), level)
+
+
 def levels_in_order(folder) -> list:
     """A results folder's level documents, factor by factor in FACTORS' order."""
-    order = {name: i for i, name in enumerate(FACTORS)}
-    return sorted(read_levels(folder).values(), key=lambda d: (order.get(d['factor'], len(order)), d['level']))
+    return sorted(read_levels(folder).values(), key=lambda d: level_order(d['factor'], d['level']))
 
 
 def read_levels(folder) -> dict:

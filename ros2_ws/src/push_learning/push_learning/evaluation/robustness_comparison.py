@@ -6,7 +6,7 @@ paper-faithful weights against weights trained on domain-randomised data.
 
 Level by level: success, stage-2 pushes, and PPE's PCOM error after 1, 2, 4 and 8
 pushes of each; which levels lie within the ranges the other weights were trained on
-(their CAP checkpoint records the dataset's randomisation), and whether success is at
+(their checkpoints record the dataset's randomisation), and whether success is at
 least GOAL at each of them. `--unshifted` adds Table I (N = 50) on the unshifted test
 split from two reproduce cell files, for what the randomisation costs there (at most
 MAX_COST). `--publish` writes the README's comparison block instead of DIR/comparison.md.
@@ -17,7 +17,7 @@ import json
 import pathlib
 
 from push_learning.evaluation.report import pooled, wilson_interval
-from push_learning.evaluation.robustness import FACTORS, level_key, read_levels
+from push_learning.evaluation.robustness import FACTORS, level_key, level_order, read_levels
 
 GOAL = 0.95         # success at every level within the ranges trained on (issue 15)
 MAX_COST = 0.01     # what the randomisation may cost on the unshifted test split
@@ -35,8 +35,7 @@ def paired_levels(reference, other):
         if [(t['shape'], t['trial']) for t in runs[0][key]['trials']] != \
                 [(t['shape'], t['trial']) for t in runs[1][key]['trials']]:
             raise ValueError(f'{level_key(FACTORS[key[0]], key[1])}: the two runs ran different trials')
-    order = {name: i for i, name in enumerate(FACTORS)}
-    common.sort(key=lambda key: (order.get(key[0], len(order)), key[1]))
+    common.sort(key=lambda key: level_order(*key))
     return runs[0], runs[1], common
 
 
