@@ -30,9 +30,10 @@ def test_diagnose_records_every_push_by_ground_truth(weights_dir, tmp_path, caps
         if push['stage'] == 1:
             assert push['length'] <= 0.012 + 0.05 + 0.01     # gap + the capped travel + a slanted-face back-off
         elif not push['fallback']:
-            # 2.5 cm, or longer by the episode's 4 mm back-offs where the executor refused the start.
+            # 2.5 cm, or longer by the episode's back-offs (4 mm each, less at the pusher's
+            # reach) where the executor refused the start.
             back_offs = (push['length'] - 0.025) / PlannerConfig().refused_push_back_off
-            assert -1e-6 < back_offs < PlannerConfig().refused_push_retries + 1e-6 and abs(back_offs - round(back_offs)) < 1e-6
+            assert -1e-6 < back_offs < PlannerConfig().refused_push_retries + 1e-6
             assert 0 <= push['valid_fraction'] <= 1 and set(push['rejected']) >= {'misses', 'too_close'}
             assert push['fde_true_position_mm'] >= 0 and push['fde_planned_orientation_deg'] >= 0
 

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from push_planner.episode import Goal, Mode, Stage, run_episode
-from push_planner.planner import Configuration
+from push_planner.episode import Goal, Mode, PushRejected, Stage, run_episode
+from push_planner.planner import Configuration, TwoStagePlanner
 
 from planner_support import FakeEnvironment, TARGET_XY, reset_scene
 
@@ -132,3 +132,48 @@ def test_an_invalid_goal_raises_before_anything_moves(planner, observation):
     with pytest.raises(ValueError, match="num_samples"):
         run_episode(environment, planner, dataclasses.replace(Goal(), num_samples=0))
     assert environment.executed == []
+
+
+class RefusingEnvironment(FakeEnvironment):
+    """Refuses every push whose start lies less than `clear` (m) back from the first
+    push's start, along its line: a start the true outline covers that far."""
+
+    def __init__(self, observation, clear):
+        super().__init__(observation)
+        self.clear, self.first = clear, None
+
+    def execute(self, start, end):
+        self.executed.append((tuple(start), tuple(end)))
+        start, end = np.asarray(start), np.asarray(end)
+        if self.first is None:
+            self.first = start
+        if np.linalg.norm(start - self.first) < self.clear - 1e-9:
+            raise PushRejected("push rejected: start: the pusher overlaps the object")
+        self.first = None           # the next push is judged from its own start
+        return self._observation
+
+
+@pytest.mark.parametrize("clear_steps, succeeds", [(6, True), (15, True), (16, False)])
+def test_a_refused_start_backs_off_along_the_push_as_often_as_configured(planner, observation, clear_steps,
+                                                                        succeeds):
+    back_off = planner.config.refused_push_back_off
+    environment = RefusingEnvironment(observation, clear=clear_steps * back_off)
+    planner = TwoStagePlanner(planner.bundle, planner.camera, dataclasses.replace(planner.config, refused_push_retries=15))
+    goal = Goal(mode=Mode.TRANSLATE, target_xy=TARGET_XY, max_steps=1, **UNREACHABLE)
+    result = run_episode(environment, planner, goal)
+    tries = environment.executed
+    assert len(tries) == min(clear_steps, 15) + 1
+    first, last = np.asarray(tries[0][0]), np.asarray(tries[-1][0])
+    direction = np.subtract(tries[0][1], tries[0][0]) / np.linalg.norm(np.subtract(tries[0][1], tries[0][0]))
+    assert last == pytest.approx(first - direction * back_off * (len(tries) - 1))     # straight back
+    if succeeds:
+        assert result.stage2_steps == 1 and result.steps[0].start == pytest.approx(tuple(last))
+    else:
+        assert result.stage2_steps == 0 and "overlaps the object" in result.message
+
+
+def test_reach_along_is_the_distance_to_the_pushers_reach(planner):
+    reach = planner.config.table_half_size + planner.config.pusher_reach_beyond_table
+    assert planner.reach_along((reach - 0.002, 0.0), (1.0, 0.0)) == pytest.approx(0.002)
+    assert planner.reach_along((0.0, 0.0), (-0.6, 0.8)) == pytest.approx(reach / 0.8)
+    assert planner.reach_along((reach + 0.01, 0.0), (-1.0, 0.0)) == 0.0          # outside already

@@ -1,5 +1,6 @@
 """The robustness suite's shifts do what they say, and its command runs, reports and
 resumes (on the tiny test weights: these check the plumbing, not the planner's skill)."""
+import dataclasses
 import json
 import math
 import pathlib
@@ -11,6 +12,7 @@ from push_learning.dataset.collect import camera_of
 from push_learning.evaluation import robustness
 from push_learning.evaluation.shifts import SensingShift, believed_camera, corrupt_image, rgb8, shifted_trial
 from push_learning.evaluation.trials import ALL_SHIPPED, make_trial
+from push_learning.run_configuration import RunConfiguration
 from push_learning.world_environment import WorldEnvironment
 from push_perception.segmentation import segment_object
 from push_planner.episode import Mode
@@ -85,6 +87,26 @@ def test_a_physics_level_changes_the_world_and_keeps_perceptions_height():
     assert configuration.world.object_thickness == 0.04 and configuration.perception.plane_height == 0.02
     configuration, _ = robustness.FACTORS['table_friction'].configure(2.0)
     assert configuration.world.table_friction == 2 * WorldConfig().table_friction and shift == SensingShift()
+
+
+def test_a_level_shifts_the_given_configuration_not_the_shipped_one(tmp_path):
+    base = RunConfiguration(world=dataclasses.replace(WorldConfig(), table_friction=0.8, push_speed=0.08))
+    configuration, _ = robustness.FACTORS['table_friction'].configure(2.0, base)
+    # A relative level multiplies the training value; the other fields stay the base's.
+    assert configuration.world.table_friction == 2 * WorldConfig().table_friction
+    assert configuration.world.push_speed == 0.08 and configuration.planner == base.planner
+
+
+def test_config_and_set_reach_the_planner_and_bad_ones_are_refused(weights_dir, tmp_path, capsys):
+    args = ['--factors', 'image_noise', '--trials', '1', '--shapes', 'dev_wedge', '--weights', str(weights_dir),
+            '--processes', '1', '--out', str(tmp_path)]
+    assert robustness.main([*args, '--set', 'refused_push_retries=9']) == 0
+    document = json.loads((tmp_path / 'levels' / 'image_noise=0.json').read_text())
+    assert document['configuration']['planner']['refused_push_retries'] == 9
+    for bad in (['--set', 'no_such=1'], ['--set', 'refused_push_retries=-1'], ['--config', str(tmp_path / 'none.yaml')]):
+        with pytest.raises(SystemExit):
+            robustness.main([*args, *bad])
+        assert '--config/--set' in capsys.readouterr().err
 
 
 def test_the_suite_runs_reports_and_resumes(weights_dir, tmp_path, capsys):

@@ -173,13 +173,15 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
                 observation = environment.execute(start, end)
                 break
             except PushRejected:
-                backed_off = start - direction * back_off
-                if attempt == max_back_offs or not planner.within_reach([backed_off]):
+                # Back along the push, at most to the pusher's reach (an object at the
+                # table's edge leaves less than a whole step there; 1 um inside it, for rounding).
+                step = min(back_off, planner.reach_along(start, -direction) - 1e-6)
+                if attempt == max_back_offs or step < 1e-4:
                     raise
-                start = backed_off
+                start = start - direction * step
                 # A push already as long as the executor takes moves back whole.
                 if float(np.linalg.norm(end - start)) > planner.config.max_push_length - PUSH_LENGTH_ROUNDING:
-                    end = end - direction * back_off
+                    end = end - direction * step
         decision.start, decision.end = start, end
         counts[stage] += 1
         position, orientation = errors(observation, target_xy, target_yaw, goal.mode)

@@ -122,11 +122,16 @@ class PlannerConfig:
     # Chosen on the dev split (docs/evaluation.md): 4 mm against as drawn, 2 and 8 mm.
     candidate_gap: float | None = 0.004
     # m: a push the executor refuses (its start touches the object) is retried with its
-    # start moved back along the push by this much, at most refused_push_retries times:
-    # the perceived contour cuts acute corners by a few millimetres, so a start that
-    # clears the perceived outline can still touch the true one.
+    # start moved back along the push by this much (less where the pusher's reach ends),
+    # at most refused_push_retries times: the perceived contour cuts acute corners by a
+    # few millimetres, so a start that clears the perceived outline can still touch the
+    # true one. A mask that lies inside the true outline (eroded by a pixel or two) needs
+    # up to ~3 cm where the line runs into a concave corner: 15 retries (6 cm) against 6
+    # took the dev split's masks eroded by 2 px from 0.67 to 0.86 and by 1 px from 0.94 to
+    # 0.97 (randomised weights; 25 retries gained nothing more); only episodes that used
+    # to end on a refused push change (docs/evaluation.md).
     refused_push_back_off: float = 0.004
-    refused_push_retries: int = 6                   # see refused_push_back_off
+    refused_push_retries: int = 15                  # see refused_push_back_off
 
     # (low, high) of each number a user may set (a ROS parameter's range too).
     RANGES: typing.ClassVar[dict] = dict(
@@ -320,6 +325,16 @@ class TwoStagePlanner:
     def within_reach(self, points):
         reach = self.config.table_half_size + self.config.pusher_reach_beyond_table
         return bool(np.all(np.abs(np.asarray(points)) <= reach))
+
+    def reach_along(self, point, direction):
+        """How far `point` can move along unit `direction` and stay within the pusher's
+        reach (0 if it is already outside)."""
+        reach = self.config.table_half_size + self.config.pusher_reach_beyond_table
+        point, direction = np.asarray(point, dtype=float), np.asarray(direction, dtype=float)
+        if np.any(np.abs(point) > reach):
+            return 0.0
+        limits = [((reach if d > 0 else -reach) - p) / d for p, d in zip(point, direction) if abs(d) > 1e-12]
+        return float(max(0.0, min(limits))) if limits else math.inf
 
     def greedy_push(self, contour, pcom, target_xy, remaining, vcom=None, long_pushes=True):
         """Push through `pcom` toward `target_xy`: start just before the contour on the

@@ -32,6 +32,7 @@ from tqdm import tqdm
 
 from push_common.dataclass_parameters import plain_config
 from push_learning.evaluation import closed_loop
+from push_learning.evaluation.diagnose import parse_overrides
 from push_learning.evaluation.provenance import run_record
 from push_learning.evaluation.shifts import SensingShift, shifted_trial
 from push_learning.evaluation.trials import ALL_SHIPPED, SPLITS, check_seed
@@ -71,19 +72,22 @@ class Factor:
         value = level / self.training if self.randomised_as.endswith('_scale') and not self.relative else level
         return low - 1e-9 <= value <= high + 1e-9
 
-    def configure(self, level):
-        """(RunConfiguration, SensingShift) of one level."""
-        world, shift = WorldConfig(), SensingShift()
+    def configure(self, level, base=None):
+        """(RunConfiguration, SensingShift) of one level, shifted from `base` (a
+        RunConfiguration; default: the shipped one). Relative world levels multiply the
+        training world's value, not the base's."""
+        base = base or RunConfiguration()
+        world, shift = base.world, SensingShift()
         if self.acts_on == 'world':
-            value = level * getattr(world, self.field) if self.relative else level
+            value = level * getattr(WorldConfig(), self.field) if self.relative else level
             world = dataclasses.replace(world, **{self.field: value})
             world.validate()
         else:
             shift = dataclasses.replace(shift, **{self.field: level})
         # Perception keeps assuming the training object's height, as on a robot that was
         # not told the object changed.
-        perception = PerceptionSettings(plane_height=WorldConfig().object_thickness)
-        return RunConfiguration(world=world, perception=perception), shift
+        perception = dataclasses.replace(base.perception, plane_height=WorldConfig().object_thickness)
+        return dataclasses.replace(base, world=world, perception=perception), shift
 
 
 FACTORS = {f.name: f for f in (
@@ -148,12 +152,14 @@ def summarise_level(results) -> dict:
             'pcom_error_median_mm': pcom}
 
 
-def run_level(out, factor, level, trials, goal, planner_config, weights, backend, run, progress=True):
-    """Run (or read back) one level's trials; returns its result document."""
+def run_level(out, factor, level, trials, goal, planner_config, weights, backend, run, progress=True,
+              base=None):
+    """Run (or read back) one level's trials, in `base` (a RunConfiguration; default:
+    the shipped) shifted to the level; returns its result document."""
     path = pathlib.Path(out) / 'levels' / f'{level_key(factor, level)}.json'
     if path.is_file():
         return json.loads(path.read_text())
-    configuration, shift = factor.configure(level)
+    configuration, shift = factor.configure(level, base)
     jobs = [(None, shifted_trial(trial, shift, ALL_SHIPPED.polygon(trial.shape)), goal, planner_config)
             for trial in trials]
     started = time.monotonic()
@@ -299,6 +305,9 @@ def main(argv=None):
     parser.add_argument('--shapes', nargs='+', default=None, help="a subset of the split's shapes")
     parser.add_argument('--weights', default=None, help='default: shipped')
     parser.add_argument('--processes', type=int, default=None, help='workers (default: all cores)')
+    parser.add_argument('--config', default=None, metavar='FILE', help=closed_loop.CONFIG_HELP)
+    parser.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',
+                        help='PlannerConfig overrides (after --config)')
     add_backend_arguments(parser)
     parser.add_argument('--out', required=True, help='results folder (created or resumed)')
     parser.add_argument('--compare', nargs=2, metavar=('REFERENCE', 'OTHER'), default=None,
@@ -332,17 +341,22 @@ def main(argv=None):
         parser.error(f'--shapes: {sorted(unknown)} are not in the {split.name} split ({list(split.shapes)})')
     if args.trials < 1:
         parser.error('--trials must be >= 1')
+    try:
+        base = RunConfiguration.from_file(args.config)
+        planner_config = dataclasses.replace(Variant().planner_config(base.planner), **parse_overrides(args.set))
+        planner_config.validate()
+    except (ValueError, TypeError) as error:
+        parser.error(f'--config/--set: {error}')
     trials = closed_loop.trials_for(EXPERIMENT, split.name, args.trials, args.shapes)
-    variant = Variant()
-    goal = variant.goal(closed_loop.EXPERIMENTS[EXPERIMENT])
-    planner_config = variant.planner_config(RunConfiguration().planner)
+    goal = Variant().goal(closed_loop.EXPERIMENTS[EXPERIMENT])
     documents = []
     with backend_from_args(parser, args) as backend:
         run = run_record(MODULE, argv, backend.workers, args.weights, backend.record())
         for name in args.factors:
             factor = FACTORS[name]
             for level in factor.levels:
-                document = run_level(args.out, factor, level, trials, goal, planner_config, args.weights, backend, run)
+                document = run_level(args.out, factor, level, trials, goal, planner_config, args.weights, backend, run,
+                                     base=base)
                 summary = document['summary']
                 print(f"{level_key(factor, level)}: success {summary['success_rate']:.2f}, stage-2 median "
                       f"{summary['stage2_median']}", flush=True)
