@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from push_planner.episode import Goal, Mode, PushRejected, Stage, run_episode
-from push_planner.planner import Configuration, TwoStagePlanner
+from push_planner.episode import Goal, Mode, PushRejected, Stage, next_greedy_travel, run_episode
+from push_planner.planner import Configuration, PlannerConfig, TwoStagePlanner
 
 from planner_support import FakeEnvironment, TARGET_XY, reset_scene
 
@@ -177,3 +177,14 @@ def test_reach_along_is_the_distance_to_the_pushers_reach(planner):
     assert planner.reach_along((reach - 0.002, 0.0), (1.0, 0.0)) == pytest.approx(0.002)
     assert planner.reach_along((0.0, 0.0), (-0.6, 0.8)) == pytest.approx(reach / 0.8)
     assert planner.reach_along((reach + 0.01, 0.0), (-1.0, 0.0)) == 0.0          # outside already
+
+
+def test_stage_1_lengthens_its_pushes_only_while_the_object_goes_straight():
+    off = PlannerConfig()
+    assert next_greedy_travel(off, 0.05, 0.0) == 0.05                   # off by default: every push the same
+    config = dataclasses.replace(off, stage1_straight_turn_deg=8.0, stage1_travel_step=0.02)
+    straight, turned = math.radians(3.0), math.radians(12.0)
+    assert next_greedy_travel(config, 0.05, straight) == pytest.approx(0.07)
+    assert next_greedy_travel(config, 0.09, straight) == pytest.approx(config.max_push_length)   # capped
+    assert next_greedy_travel(config, 0.09, turned) == config.stage1_max_travel                  # back to the base
+    assert next_greedy_travel(dataclasses.replace(config, stage1_max_travel=None), None, straight) is None

@@ -143,6 +143,16 @@ def errors(observation, target_xy, target_yaw, mode):
     return position, abs(wrap_angle(target_yaw - observation.pose[2]))
 
 
+def next_greedy_travel(config, travel, turned):
+    """The next greedy push's longest travel after one of `travel` turned the object by
+    `turned` rad (PlannerConfig.stage1_straight_turn_deg)."""
+    if config.stage1_straight_turn_deg is None or travel is None:
+        return travel
+    if turned < math.radians(config.stage1_straight_turn_deg):
+        return min(travel + config.stage1_travel_step, config.max_push_length)
+    return config.stage1_max_travel
+
+
 def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, seed: int = 0,
                 on_step: Callable[[StepRecord], None] = None,
                 should_stop: Callable[[], Optional[str]] = None) -> EpisodeResult:
@@ -203,6 +213,7 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
     try:
         # Stage 1 (full pose only): greedy through PCOM until close to the target position.
         if goal.mode == Mode.FULL:
+            max_travel = planner.config.stage1_max_travel
             while counts[Stage.GREEDY] < planner.config.stage1_max_steps:
                 remaining = errors(observation, target_xy, target_yaw, goal.mode)[0]
                 if remaining <= planner.config.stage1_switch_distance:
@@ -218,10 +229,13 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
                 pcom = pcom_for(goal.configuration, environment, observation)
                 started = time.perf_counter()
                 decision = planner.greedy_push(observation.features.contour, pcom, target_xy, remaining,
-                                               vcom=observation.features.vcom)
+                                               vcom=observation.features.vcom, max_travel=max_travel)
                 if decision is None:
                     break       # no greedy push starts on the table: stage 2 takes over
+                yaw_before = observation.pose[2]
                 execute(Stage.GREEDY, decision, pcom, time.perf_counter() - started)
+                max_travel = next_greedy_travel(planner.config, max_travel,
+                                                abs(wrap_angle(observation.pose[2] - yaw_before)))
         # Stage 2: CAP + FDE through sub-goals.
         while not within_tolerance():
             if counts[Stage.CAP_FDE] >= goal.max_steps:

@@ -80,6 +80,14 @@ class PlannerConfig:
     # greedy pushes per trial; 7 and 10 cm lost 2.4 points of success (the object spins
     # and PPE, trained on 2.5 cm pushes, loses track).
     stage1_max_travel: float | None = 0.05
+    # deg: None keeps every greedy push to stage1_max_travel. A number lets stage 1
+    # lengthen its pushes while the object goes straight: after a greedy push that turned
+    # the object less than this, the next may travel stage1_travel_step further (up to
+    # the executor's longest push); after one that turned it more, it is back to
+    # stage1_max_travel. (A long push through a PCOM estimate that is off spins the
+    # object; one that went straight says the line through PCOM holds.)
+    stage1_straight_turn_deg: float | None = None
+    stage1_travel_step: float = 0.02
     # m: the executor's longest push (push_sim WorldConfig.max_push_length, the
     # ExecutePush limit); a long greedy push is capped to it (the episode's back-offs of
     # a refused push then move its end back too).
@@ -138,6 +146,7 @@ class PlannerConfig:
         push_length=(0.005, 0.1), subgoal_translation=(0.001, 0.2), subgoal_rotation=(0.01, math.pi),
         stage1_switch_distance=(0.0, 0.3), score_translation_scale=(1e-3, 1.0), stage1_max_steps=(1, 1000),
         stage1_edge_margin=(0.0, 0.2), stage1_gap=(0.0, 0.05), stage1_travel=(0.001, 0.1),
+        stage1_straight_turn_deg=(0.0, 180.0), stage1_travel_step=(0.0, 0.1),
         stage1_max_travel=(0.001, 0.2), max_push_length=(0.01, 1.0), stop_margin_position=(0.0, 0.05),
         stop_margin_orientation=(0.0, 0.5), sample_rounds=(1, 100), start_clearance=(0.0, 0.02),
         pusher_radius=(0.001, 0.05), table_half_size=(0.05, 5.0), pusher_reach_beyond_table=(0.0, 0.5),
@@ -336,16 +345,17 @@ class TwoStagePlanner:
         limits = [((reach if d > 0 else -reach) - p) / d for p, d in zip(point, direction) if abs(d) > 1e-12]
         return float(max(0.0, min(limits))) if limits else math.inf
 
-    def greedy_push(self, contour, pcom, target_xy, remaining, vcom=None, long_pushes=True):
+    def greedy_push(self, contour, pcom, target_xy, remaining, vcom=None, long_pushes=True, max_travel=None):
         """Push through `pcom` toward `target_xy`: start just before the contour on the
         line through PCOM, travel at most the remaining distance (and at most
-        stage1_max_travel with `long_pushes`, shrunk until the object's expected centre
-        stays expected_edge_margin inside the table; stage1_travel without). None if no such
-        push starts on the table (then the direction is turned by up to 40 degrees)."""
+        stage1_max_travel, or `max_travel` if given, with `long_pushes`, shrunk until the
+        object's expected centre stays expected_edge_margin inside the table;
+        stage1_travel without). None if no such push starts on the table (then the
+        direction is turned by up to 40 degrees)."""
         cfg = self.config
         heading = math.atan2(target_xy[1] - pcom[1], target_xy[0] - pcom[0])
         longest = (cfg.stage1_travel if cfg.stage1_max_travel is None or not long_pushes
-                   else max(cfg.stage1_max_travel, cfg.stage1_travel))
+                   else max(cfg.stage1_max_travel if max_travel is None else max_travel, cfg.stage1_travel))
         travels = [min(longest, max(remaining, 0.002))]
         while travels[-1] > cfg.stage1_travel + 1e-9:
             travels.append(max(travels[-1] / 2, min(cfg.stage1_travel, travels[0])))
