@@ -74,8 +74,18 @@ def test_a_run_resumes_where_it_stopped_and_a_cell_reruns_bit_for_bit(quick, cap
     assert 'verify translate-proposed-n50: 2/2 trials identical, summary identical' in capsys.readouterr().out
     (record,) = json.loads((out / 'verifications.json').read_text())
     assert record['cells'] == [{'cell': 'translate-proposed-n50', 'trials': 2, 'identical_trials': 2,
-                                'summary_identical': True, 'stored_by': [record['code']['commit']]}]
+                                'summary_identical': True, 'stored_by': [record['code']['commit']],
+                                'stored_on': [record['machine']['cpu_model']]}]
     assert '2/2 trials identical' in reproduce.report.render(out)[0]
+    # Stored on another CPU model: said, as trials then go their own ways.
+    path = out / 'cells' / 'translate-proposed-n50.json'
+    document = json.loads(path.read_text())
+    for run in document['provenance']['runs']:
+        run['machine']['cpu_model'] = 'Another CPU'
+    path.write_text(json.dumps(document))
+    capsys.readouterr()
+    reproduce.main(args + ['--verify', '--cells', 'translate-proposed-n50'])
+    assert 'stored on Another CPU, rerun on ' in capsys.readouterr().out
     # A stored result that the rerun does not reproduce is reported.
     path = out / 'cells' / 'translate-proposed-n50.json'
     document = json.loads(path.read_text())

@@ -199,11 +199,18 @@ def verify(out, cells, split, trials, shapes, processes, weights, argv, configur
             same = sum(deterministic(a) == deterministic(b) for a, b in pairs)
             ok = same == len(pairs) == len(stored['trials']) and stored['summary'] == rerun['summary']
             failures += not ok
+            # Trials are bit-identical on one CPU model only: another one's floating-point
+            # paths (torch's kernels, the physics) send the same trial down another path.
+            stored_on = sorted({r['machine']['cpu_model'] for r in stored['provenance']['runs']})
+            other_cpu = stored_on != [run['machine']['cpu_model']]
             print(f'verify {cell.key}: {same}/{len(stored["trials"])} trials identical, summary '
-                  f'{"identical" if stored["summary"] == rerun["summary"] else "DIFFERS"}')
+                  f'{"identical" if stored["summary"] == rerun["summary"] else "DIFFERS"}'
+                  + (f' (stored on {", ".join(stored_on)}, rerun on {run["machine"]["cpu_model"]}: trials are '
+                     'identical only on the same CPU model)' if other_cpu else ''))
             outcomes.append({'cell': cell.key, 'trials': len(stored['trials']), 'identical_trials': same,
                              'summary_identical': stored['summary'] == rerun['summary'],
-                             'stored_by': [r['code']['commit'] for r in stored['provenance']['runs']]})
+                             'stored_by': [r['code']['commit'] for r in stored['provenance']['runs']],
+                             'stored_on': stored_on})
     # Each verification is recorded beside the results it checked.
     log = pathlib.Path(out) / 'verifications.json'
     entries = json.loads(log.read_text()) if log.is_file() else []
