@@ -31,11 +31,18 @@ def run_time_line(results):
         return []
     episodes = sum(len(c['trials']) for c in cells)
     worker_minutes = sum(c['provenance']['worker_seconds'] for c in cells) / 60
-    machine = cells[0]['provenance']['runs'][0]['machine']
+    # Cells made on different CPU models are named by model: their trials are
+    # bit-identical only on the model that made them (docs/evaluation.md).
+    machines = {}
+    for cell in cells:
+        machine = cell['provenance']['runs'][-1]['machine']
+        key = (machine['cpu_model'], machine['cores'], machine['processes'], machine['torch_threads_per_process'])
+        machines[key] = machines.get(key, 0) + 1
+    where = '; '.join(f'{n} cell{"s" if n > 1 else ""} on {cpu}, {cores} cores, {processes} worker processes of '
+                      f'{threads} torch thread' for (cpu, cores, processes, threads), n in sorted(machines.items()))
     started = sorted(run['started'] for c in cells for run in c['provenance']['runs'])
     line = (f'The stored results: {episodes} episodes in {len(cells)} cells, {worker_minutes:.0f} worker-minutes, '
-            f'started {started[0]} to {started[-1]}, on {machine["cpu_model"]}, {machine["cores"]} cores, '
-            f'{machine["processes"]} worker processes of {machine["torch_threads_per_process"]} torch thread')
+            f'started {started[0]} to {started[-1]}: {where}')
     runs_file = pathlib.Path(results) / 'runs.json'
     if runs_file.is_file():
         runs = json.loads(runs_file.read_text())

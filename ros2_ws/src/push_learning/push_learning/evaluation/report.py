@@ -207,11 +207,13 @@ def provenance_section(cells, results):
                              f'{"identical" if cell["summary_identical"] else "DIFFERENT"}')
     lines += ['', 'Each cell file in `cells/` holds its trials (per-trial JSON), its configuration and its '
               'provenance; rerun one with `python -m push_learning.evaluation.reproduce --split SPLIT --trials T '
-              '--cells KEY --out THIS_FOLDER --verify`, which compares every trial field by field.', '',
-              '| cell | trials | worker time, min | run(s) |', '| --- | --- | --- | --- |']
+              '--cells KEY --out THIS_FOLDER --verify`, which compares every trial field by field (bit for bit on '
+              'the CPU model that made the cell: another takes other paths, docs/evaluation.md).', '',
+              '| cell | trials | worker time, min | run(s): code, CPU, start |', '| --- | --- | --- | --- |']
     for key, cell in cells.items():
         if 'trials' in cell:
-            started = ', '.join(run['started'] for run in cell['provenance']['runs'])
+            started = ', '.join(f'`{run["code"]["commit"][:7]}`, {run["machine"]["cpu_model"]}, {run["started"]}'
+                                for run in cell['provenance']['runs'])
             lines.append(f'| `{key}` | {len(cell["trials"])} | {cell["provenance"]["worker_seconds"] / 60:.1f} | '
                          f'{started} |')
     return lines + ['']
