@@ -207,7 +207,13 @@ def test_topic_pub_once_waits_for_a_subscriber_and_publishes_the_values(graph):
     assert process.returncode == 0, err
     (message,) = received
     assert (message.header.frame_id, message.point.x, message.point.y) == ('table', 0.5, -1.0)
-    assert out.startswith('Waiting for at least 1 matching subscription(s)...\n')
+    # The wait is announced while no subscription has matched yet (once a second, as
+    # ros2cli does); a publisher that discovers ours at once has nothing to announce.
+    waiting = 'Waiting for at least 1 matching subscription(s)...\n'
+    rest = out
+    while rest.startswith(waiting):
+        rest = rest[len(waiting):]
+    assert rest.startswith('publisher: beginning loop\n') and waiting not in rest
     assert out.endswith("publisher: beginning loop\npublishing #1: geometry_msgs.msg.PointStamped(header=std_msgs.msg."
                         "Header(stamp=builtin_interfaces.msg.Time(sec=0, nanosec=0), frame_id='table'), "
                         "point=geometry_msgs.msg.Point(x=0.5, y=-1.0, z=0.0))\n\n")

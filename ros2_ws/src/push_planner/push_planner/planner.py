@@ -87,7 +87,7 @@ class PlannerConfig:
     # stage1_max_travel. (A long push through a PCOM estimate that is off spins the
     # object; one that went straight says the line through PCOM holds.)
     stage1_straight_turn_deg: float | None = None
-    stage1_travel_step: float = 0.02
+    stage1_travel_step: float = 0.02                # m: see stage1_straight_turn_deg
     # m: the executor's longest push (push_sim WorldConfig.max_push_length, the
     # ExecutePush limit); a long greedy push is capped to it (the episode's back-offs of
     # a refused push then move its end back too).
