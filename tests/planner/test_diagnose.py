@@ -8,6 +8,7 @@ import pytest
 
 from push_planner.planner import PlannerConfig
 from push_learning.evaluation import diagnose
+from push_learning.evaluation.variants import parse_overrides
 
 
 def test_diagnose_records_every_push_by_ground_truth(weights_dir, tmp_path, capsys):
@@ -40,6 +41,6 @@ def test_diagnose_records_every_push_by_ground_truth(weights_dir, tmp_path, caps
 
 def test_bad_overrides_are_refused():
     with pytest.raises(ValueError, match='NAME=VALUE'):
-        diagnose.parse_overrides(['no_such_field=1'])
-    assert diagnose.parse_overrides(['candidate_gap=null', 'proposal=uniform']) == {'candidate_gap': None,
-                                                                                  'proposal': 'uniform'}
+        parse_overrides(['no_such_field=1'])
+    assert parse_overrides(['candidate_gap=null', 'proposal=uniform']) == {'candidate_gap': None,
+                                                                         'proposal': 'uniform'}

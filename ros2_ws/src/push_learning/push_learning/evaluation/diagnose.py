@@ -35,7 +35,7 @@ from push_learning.evaluation import closed_loop
 from push_common.dataclass_parameters import plain_config
 from push_learning.evaluation.provenance import run_record
 from push_learning.evaluation.trials import SPLITS, check_seed, split_with_shape_set, task_for
-from push_learning.evaluation.variants import Variant
+from push_learning.evaluation.variants import Variant, parse_overrides
 from push_planner.models.inputs import fde_inputs
 from push_learning.parallel import add_backend_arguments, backend_from_args
 from push_planner.planner import Configuration, PlannerConfig
@@ -178,21 +178,6 @@ def summary(episodes):
         f'{lo:.1f}-{hi:.1f} m {np.mean([e["success"] for e in group]):.2f} (n={len(group)})'
         for lo, hi in bins for group in [[e for e in episodes if lo <= e['start_distance'] < hi]] if group))
     return lines
-
-
-def parse_overrides(pairs):
-    """['name=value', ...] -> PlannerConfig keyword arguments (values as JSON, or strings)."""
-    fields = {f.name for f in dataclasses.fields(PlannerConfig)}
-    overrides = {}
-    for pair in pairs or []:
-        name, _, text = pair.partition('=')
-        if name not in fields or not text:
-            raise ValueError(f'--set {pair!r}: expected NAME=VALUE with NAME one of {sorted(fields)}')
-        try:
-            overrides[name] = json.loads(text)
-        except json.JSONDecodeError:
-            overrides[name] = text
-    return overrides
 
 
 def main(argv=None):

@@ -32,11 +32,10 @@ from tqdm import tqdm
 
 from push_common.dataclass_parameters import plain_config
 from push_learning.evaluation import closed_loop
-from push_learning.evaluation.diagnose import parse_overrides
 from push_learning.evaluation.provenance import run_record
 from push_learning.evaluation.shifts import SensingShift, shifted_trial
 from push_learning.evaluation.trials import ALL_SHIPPED, SPLITS, check_seed
-from push_learning.evaluation.variants import Variant
+from push_learning.evaluation.variants import Variant, parse_overrides
 from push_learning.parallel import add_backend_arguments, backend_from_args
 from push_learning.run_configuration import PerceptionSettings, RunConfiguration
 from push_planner.models.bundle import default_weights_dir

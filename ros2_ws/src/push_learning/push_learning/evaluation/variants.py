@@ -8,6 +8,7 @@ its rows and result files.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 
 from push_planner.episode import Goal, Mode
@@ -72,3 +73,18 @@ class Variant:
                 'proposal': self.proposal.value, 'stage2': self.stage2.value,
                 'component_means': self.component_means, 'snapped_candidates': self.snapped_candidates,
                 'long_stage1': self.long_stage1}
+
+
+def parse_overrides(pairs):
+    """['name=value', ...] -> PlannerConfig keyword arguments (values as JSON, or strings)."""
+    fields = {f.name for f in dataclasses.fields(PlannerConfig)}
+    overrides = {}
+    for pair in pairs or []:
+        name, _, text = pair.partition('=')
+        if name not in fields or not text:
+            raise ValueError(f'--set {pair!r}: expected NAME=VALUE with NAME one of {sorted(fields)}')
+        try:
+            overrides[name] = json.loads(text)
+        except json.JSONDecodeError:
+            overrides[name] = text
+    return overrides
