@@ -158,6 +158,11 @@ class PlannerConfig:
         object.__setattr__(self, 'proposal', Proposal(self.proposal))
         object.__setattr__(self, 'stage2', Stage2(self.stage2))
 
+    @property
+    def pusher_reach(self) -> float:
+        """m: how far from the table centre, along x and along y, the pusher may go."""
+        return self.table_half_size + self.pusher_reach_beyond_table
+
     def validate(self):
         """Raise ValueError naming the first field outside its range (RANGES; None, an
         optional length switched off, is in range)."""
@@ -223,7 +228,7 @@ def candidate_checks(contour, starts, ends, contact, config, clearance=None):
     zero length, it leaves the pusher's reach. `clearance`: the starts' clearances, when
     already known."""
     lengths = np.linalg.norm(ends - starts, axis=1)
-    reach = config.table_half_size + config.pusher_reach_beyond_table
+    reach = config.pusher_reach
     if clearance is None:
         clearance = start_clearance(contour, starts, config.pusher_radius)
     return {'misses': ~contact.in_contact,
@@ -332,13 +337,13 @@ class TwoStagePlanner:
 
     # ------------------------------------------------------------ stage 1
     def within_reach(self, points):
-        reach = self.config.table_half_size + self.config.pusher_reach_beyond_table
+        reach = self.config.pusher_reach
         return bool(np.all(np.abs(np.asarray(points)) <= reach))
 
     def reach_along(self, point, direction):
         """How far `point` can move along unit `direction` and stay within the pusher's
         reach (0 if it is already outside)."""
-        reach = self.config.table_half_size + self.config.pusher_reach_beyond_table
+        reach = self.config.pusher_reach
         point, direction = np.asarray(point, dtype=float), np.asarray(direction, dtype=float)
         if np.any(np.abs(point) > reach):
             return 0.0
