@@ -44,3 +44,32 @@ def test_update_before_reset_raises():
     cam = synthetic.camera(64)
     with pytest.raises(RuntimeError, match="reset"):
         PoseTracker(cam).update(np.ones((64, 64), bool))
+
+
+def test_update_registers_against_the_reference_mask_exactly_as_register_masks_does():
+    # The tracker outlines its reference mask once (at reset) instead of every frame:
+    # the poses must be the very numbers registering the two masks afresh gives.
+    from push_perception.registration import register_masks
+    cam = synthetic.camera(128)
+    rng = np.random.default_rng(3)
+    shape = synthetic.random_shape(rng, min_area=25e-4)
+    reference = polygon_mask(shape, cam)
+    tracker = PoseTracker(cam)
+    x0, y0, _ = tracker.reset(reference)
+    for step in range(1, 4):
+        previous_yaw = tracker.pose[2]
+        mask = polygon_mask(synthetic.rotate(shape, 0.2 * step) + rng.uniform(-0.02, 0.02, 2), cam)
+        dx, dy, dtheta = register_masks(reference, mask, cam, initial=(0.0, 0.0, previous_yaw),
+                                        max_rotation=tracker.max_step_rotation)
+        assert tracker.update(mask) == (x0 + dx, y0 + dy, dtheta)
+
+
+def test_reset_refuses_a_bad_mask_by_name():
+    cam = synthetic.camera(64)
+    with pytest.raises(ValueError, match="mask is empty"):
+        PoseTracker(cam).reset(np.zeros((64, 64), bool))
+
+
+def test_the_benchmark_times_tracker_updates():
+    from push_perception.benchmark import time_tracking
+    assert 0.0 < time_tracking(image_size=96, repeats=3) < 10_000.0

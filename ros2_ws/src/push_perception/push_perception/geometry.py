@@ -90,9 +90,36 @@ def closest_points_on_segments(points: np.ndarray, starts: np.ndarray, vectors: 
     return best.reshape(shape), closest.reshape(points.shape), index.reshape(shape)
 
 
-def squared_distance_to_segments(points: np.ndarray, starts: np.ndarray, vectors: np.ndarray) -> np.ndarray:
-    """Squared distance from every point (..., 2) to the nearest of K segments."""
-    return closest_points_on_segments(points, starts, vectors)[0]
+def squared_distance_to_segments(points: np.ndarray, starts: np.ndarray, vectors: np.ndarray,
+                                 max_elements: int = 1 << 20) -> np.ndarray:
+    """Squared distance from every point (..., 2) to the nearest of K segments.
+
+    The same numbers as `closest_points_on_segments(...)[0]` (the same operations in the
+    same order), at about half its cost: no closest points or indices, and the chunk's
+    temporaries are reused. Registration evaluates it for thousands of points at tens
+    of angles per image, most of perception's time per frame.
+    """
+    flat = points.reshape(-1, 2)
+    best = np.full(len(flat), np.inf)
+    lengths_sq = np.maximum(np.einsum("ij,ij->i", vectors, vectors), 1e-30)
+    chunk = max(1, max_elements // max(len(flat), 1))
+    x, y = flat[:, 0:1], flat[:, 1:2]
+    for first in range(0, len(starts), chunk):
+        start, vector = starts[first:first + chunk], vectors[first:first + chunk]
+        rel_x = x - start[:, 0]
+        rel_y = y - start[:, 1]
+        t = rel_x * vector[:, 0]
+        scratch = np.multiply(rel_y, vector[:, 1])
+        t += scratch
+        t /= lengths_sq[first:first + chunk]
+        np.clip(t, 0.0, 1.0, out=t)
+        rel_x -= np.multiply(t, vector[:, 0], out=scratch)
+        rel_y -= np.multiply(t, vector[:, 1], out=scratch)
+        rel_x *= rel_x
+        rel_y *= rel_y
+        rel_x += rel_y
+        np.minimum(best, rel_x.min(axis=1), out=best)
+    return best.reshape(points.shape[:-1])
 
 
 def points_in_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:

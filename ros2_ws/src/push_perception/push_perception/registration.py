@@ -56,11 +56,12 @@ class _CentredShape:
 
 
 @dataclass(frozen=True)
-class _MaskShape:
+class MaskShape:
     """A mask reduced to what registration compares, at a coarse and a fine level.
 
     The coarse level (sparser samples, simplified polygon) makes the search over tens
-    of angles ~10x cheaper; the fine level decides the final angle.
+    of angles ~10x cheaper; the fine level decides the final angle. A tracker keeps
+    its reference mask's shape (`register_shapes`) instead of outlining it every frame.
     """
 
     vcom: np.ndarray
@@ -69,7 +70,7 @@ class _MaskShape:
     fine: _CentredShape
 
     @classmethod
-    def from_mask(cls, mask, camera: CameraModel, plane_z: float) -> "_MaskShape":
+    def from_mask(cls, mask, camera: CameraModel, plane_z: float = DEFAULT_PLANE_Z) -> "MaskShape":
         vcom, area = mask_vcom_and_area(mask, camera, plane_z)
         pixel_m = float(np.sqrt(area / np.count_nonzero(mask)))
         contour = mask_contour(mask, camera, plane_z, simplify_px=_FINE_SIMPLIFY_PX) - vcom
@@ -146,11 +147,17 @@ def register_masks(mask_from, mask_to, camera: CameraModel, initial=(0.0, 0.0, 0
     (relative) of the best are treated as equivalent and the one closest to
     initial_dtheta wins, so symmetric shapes do not flip between equivalent answers.
     """
+    _check_arguments(initial, max_rotation, coarse_step)
+    return register_shapes(MaskShape.from_mask(mask_from, camera, plane_z), MaskShape.from_mask(mask_to, camera, plane_z),
+                           initial, max_rotation, coarse_step, symmetry_tolerance)
+
+
+def register_shapes(source: MaskShape, target: MaskShape, initial=(0.0, 0.0, 0.0), max_rotation: float = np.pi / 4,
+                    coarse_step: float = np.deg2rad(2.0), symmetry_tolerance: float = 0.1):
+    """`register_masks` of two masks already reduced to their `MaskShape`s."""
     centre = _check_arguments(initial, max_rotation, coarse_step)
     if not symmetry_tolerance >= 0:
         raise ValueError(f"symmetry_tolerance must be >= 0, got {symmetry_tolerance}")
-    source = _MaskShape.from_mask(mask_from, camera, plane_z)
-    target = _MaskShape.from_mask(mask_to, camera, plane_z)
     cap = _ROBUST_CAP_PX * source.pixel_m
     coarse_cost = _AlignmentCost(source.coarse, target.coarse, cap)
     cost = _AlignmentCost(source.fine, target.fine, cap)

@@ -18,8 +18,7 @@ from typing import Optional, Tuple
 import numpy as np
 
 from .camera import DEFAULT_PLANE_Z, CameraModel
-from .features import check_mask, mask_vcom_and_area
-from .registration import register_masks
+from .registration import MaskShape, register_shapes
 
 Pose = Tuple[float, float, float]
 
@@ -40,7 +39,7 @@ class PoseTracker:
         self.camera = camera
         self.plane_z = plane_z
         self.max_step_rotation = max_step_rotation
-        self._reference: Optional[np.ndarray] = None
+        self._reference: Optional[MaskShape] = None   # the reference mask, outlined once
         self._reference_yaw = 0.0
         self._reference_position = (0.0, 0.0)
         self._pose: Optional[Pose] = None
@@ -54,9 +53,8 @@ class PoseTracker:
         """Start an episode: `mask` becomes the reference, with yaw `initial_yaw` (rad)."""
         if not np.isfinite(initial_yaw):
             raise ValueError(f"initial_yaw must be finite radians, got {initial_yaw}")
-        mask = check_mask("mask", mask, self.camera)
-        vcom, _ = mask_vcom_and_area(mask, self.camera, self.plane_z)
-        self._reference = mask.copy()
+        self._reference = MaskShape.from_mask(mask, self.camera, self.plane_z)   # checks the mask
+        vcom = self._reference.vcom
         self._reference_yaw = float(initial_yaw)
         self._reference_position = (float(vcom[0]), float(vcom[1]))
         self._pose = (*self._reference_position, self._reference_yaw)
@@ -67,9 +65,9 @@ class PoseTracker:
         if self._reference is None:
             raise RuntimeError("PoseTracker.update called before reset(mask)")
         previous_rotation = self._pose[2] - self._reference_yaw
-        dx, dy, dtheta = register_masks(self._reference, mask, self.camera,
-                                        initial=(0.0, 0.0, previous_rotation),
-                                        max_rotation=self.max_step_rotation, plane_z=self.plane_z)
+        dx, dy, dtheta = register_shapes(self._reference, MaskShape.from_mask(mask, self.camera, self.plane_z),
+                                         initial=(0.0, 0.0, previous_rotation),
+                                         max_rotation=self.max_step_rotation)
         x0, y0 = self._reference_position
         self._pose = (x0 + dx, y0 + dy, self._reference_yaw + dtheta)
         return self._pose

@@ -25,7 +25,7 @@ from push_common.dataclass_parameters import check_ranges, config_from_file
 from push_perception.contacts import ContactFeatures, contact_features
 from push_perception.crops import polygon_mask, transform_mask
 from push_perception.features import compute_features
-from push_perception.geometry import closest_points_on_segments, points_in_polygon, polygon_edges, wrap_angle
+from push_perception.geometry import points_in_polygon, polygon_edges, squared_distance_to_segments, wrap_angle
 from push_planner.model_crops import crop_fn_for_camera
 from push_planner.models.inputs import as_tensor, crops_tensor, fde_inputs
 from push_planner.proposals import contour_pushes
@@ -205,7 +205,7 @@ def start_clearance(contour, starts, pusher_radius):
     contact: a glancing push travels further than its gap before it touches."""
     contour, starts = np.asarray(contour, dtype=float), np.asarray(starts, dtype=float)
     vertices, edges = polygon_edges(contour)
-    distance = np.sqrt(closest_points_on_segments(starts, vertices, edges)[0])
+    distance = np.sqrt(squared_distance_to_segments(starts, vertices, edges))
     return np.where(points_in_polygon(starts, contour), -distance, distance) - pusher_radius
 
 
