@@ -17,7 +17,6 @@ from __future__ import annotations
 import hashlib
 import math
 import os
-import tempfile
 from dataclasses import dataclass, field
 from typing import ClassVar, Optional, Sequence, Tuple, Union
 
@@ -30,6 +29,7 @@ from push_common import workspace
 from push_common.dataclass_parameters import check_ranges, config_from_file
 
 from . import shapes as shp
+from .mesh_folders import make_mesh_folder
 
 PolygonLike = Union[str, np.ndarray, Sequence[Sequence[float]]]
 
@@ -174,7 +174,7 @@ class PushWorld:
         self.config = config or WorldConfig()
         self.seed = seed  # reserved: the physics is deterministic, nothing is random
         self._client = bullet_client.BulletClient(connection_mode=pb.DIRECT)
-        self._mesh_dir = tempfile.TemporaryDirectory(prefix="push_sim_meshes_")
+        self._mesh_dir = make_mesh_folder()
         self._spawn: Optional[SpawnResult] = None
         self._object = self._pusher = self._constraint = None
         self._inertial_offset = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
