@@ -14,22 +14,25 @@ def _pid_of_a_finished_process():
 
 
 def test_folders_of_finished_processes_are_removed_and_the_others_kept(tmp_path):
-    gone = tmp_path / f"{mesh_folders.PREFIX}{_pid_of_a_finished_process()}_abc"
-    running = tmp_path / f"{mesh_folders.PREFIX}{os.getpid()}_def"
-    older = tmp_path / f"{mesh_folders.PREFIX}xyz123"      # an older version's name: no process id
+    dead = _pid_of_a_finished_process()
+    gone = tmp_path / f"{mesh_folders.PREFIX}{dead}-abc_1234"
+    running = tmp_path / f"{mesh_folders.PREFIX}{os.getpid()}-def_5678"
+    # An older version's name (no process id), even when its random part begins with digits.
+    older = tmp_path / f"push_sim_meshes_{dead}_vj55"
+    unfinished = tmp_path / f"{mesh_folders.PREFIX}{dead}"     # not a name make_mesh_folder gives
     other = tmp_path / "something_else_1"
-    for folder in (gone, running, older, other):
+    for folder in (gone, running, older, unfinished, other):
         folder.mkdir()
         (folder / "mesh.obj").write_text("v 0 0 0\n")
     assert mesh_folders.remove_orphaned_mesh_folders(str(tmp_path)) == 1
     assert not gone.exists()
-    assert running.exists() and older.exists() and other.exists()
+    assert running.exists() and older.exists() and unfinished.exists() and other.exists()
 
 
 def test_a_world_keeps_its_meshes_in_a_folder_named_after_its_process_and_removes_it_on_close():
     world = PushWorld()
     folder = world._mesh_dir.name
-    assert os.path.basename(folder).startswith(f"{mesh_folders.PREFIX}{os.getpid()}_")
+    assert os.path.basename(folder).startswith(f"{mesh_folders.PREFIX}{os.getpid()}-")
     world.reset("object1")
     assert any(name.endswith(".obj") for name in os.listdir(folder))
     world.close()

@@ -5,8 +5,10 @@ Bullet loads a collision mesh only from a file. A world removes its folder when 
 closed or collected, but not when its process is SIGKILLed (the graph tests kill the sim
 node) or ends without running finalizers (a worker of a process pool): such folders
 stayed in the temporary directory, one per process (263 of them on a development
-machine after a few sessions). So each folder's name carries its process id, and making
-one removes this user's folders whose process no longer runs.
+machine after a few sessions). So each folder's name carries its process id
+(`push_sim_meshes-<pid>-<random>`: tempfile's random part never holds a "-", so no
+other name reads as one), and making one removes this user's folders whose process no
+longer runs.
 
 A process id is only meaningful in one PID namespace: two containers that share a
 temporary directory but not their processes should each set TMPDIR of their own.
@@ -17,7 +19,7 @@ import os
 import shutil
 import tempfile
 
-PREFIX = "push_sim_meshes_"
+PREFIX = "push_sim_meshes-"
 
 
 def _process_runs(pid: int) -> bool:
@@ -37,8 +39,8 @@ def remove_orphaned_mesh_folders(root: str | None = None) -> int:
     root = tempfile.gettempdir() if root is None else root
     removed = 0
     for entry in os.scandir(root):
-        pid = entry.name[len(PREFIX):].split("_", 1)[0]
-        if not entry.name.startswith(PREFIX) or not pid.isdigit():
+        pid, dash, _ = entry.name[len(PREFIX):].partition("-")
+        if not entry.name.startswith(PREFIX) or not dash or not pid.isdigit():
             continue
         try:
             if not entry.is_dir(follow_symlinks=False) or entry.stat(follow_symlinks=False).st_uid != os.getuid():
@@ -55,4 +57,4 @@ def make_mesh_folder() -> tempfile.TemporaryDirectory:
     """A new folder for one world's meshes (removed by its `cleanup()`), after removing
     the folders of processes that are gone."""
     remove_orphaned_mesh_folders()
-    return tempfile.TemporaryDirectory(prefix=f"{PREFIX}{os.getpid()}_")
+    return tempfile.TemporaryDirectory(prefix=f"{PREFIX}{os.getpid()}-")
