@@ -1,8 +1,10 @@
 """Fixtures for the recording, replay and ros2-command tests.
 
-One sim node (`push_sim sim`, 10 Hz images) serves the session; two recorders run
+One sim node (`push_sim sim`, 10 Hz images) serves the session; three recorders run
 beside each other while a reset and a push happen: one stopped with SIGTERM (a
-finalised bag), one killed with SIGKILL (a file without summary).
+finalised bag), one recording in its own process (`--no-supervisor`) killed with
+SIGKILL (a file without summary), and one whose supervisor is killed with SIGKILL (its
+recording process finalises the bag and leaves).
 """
 import os
 import signal
@@ -45,10 +47,28 @@ def sim(bringup_logs):
 class Recordings:
     """The two recordings of the session and what happened while they ran."""
 
-    def __init__(self, finalised, killed, killed_log):
+    def __init__(self, finalised, killed, killed_log, supervised, supervised_log, supervised_child):
         self.finalised = finalised          # bag directory, stopped with SIGTERM
         self.killed = killed                # .mcap file, recorder killed with SIGKILL
         self.killed_log = killed_log
+        self.supervised = supervised        # .mcap file, its supervisor killed with SIGKILL
+        self.supervised_log = supervised_log
+        self.supervised_child = supervised_child    # pid of its recording process
+
+
+def child_pids(pid):
+    """Process ids whose parent is `pid` (from /proc)."""
+    children = []
+    for entry in Path('/proc').iterdir():
+        if entry.name.isdigit():
+            try:
+                # The command name (field 2) is in parentheses and may hold spaces.
+                fields = (entry / 'stat').read_text().rsplit(')', 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                children.append(int(entry.name))
+    return children
 
 
 @pytest.fixture(scope='session')
@@ -60,12 +80,16 @@ def recordings(sim, tmp_path_factory, bringup_logs):
     # --flush-period is the project recorder's (rosbag2 has no such flag).
     killed = python_process(recorder_module.__file__, '/camera/image_raw', '/camera/camera_info',
                             '--flush-period', '0.3', '-o', str(out / 'killed.mcap'),
-                            '--node-name', 'killed_recorder', log_dir=bringup_logs)
+                            '--node-name', 'killed_recorder', '--no-supervisor', log_dir=bringup_logs)
+    supervised = python_process(recorder_module.__file__, '/camera/image_raw', '/camera/camera_info',
+                                '-o', str(out / 'supervised.mcap'), '--node-name', 'supervised_recorder',
+                                log_dir=bringup_logs)
     client = SimClient('bringup_test_client')
     try:
         # Volatile topics published before a recorder subscribed would be lost: start once
-        # the graph shows both recorders subscribed to what the tests read back.
-        for name, topics in (('finalised_recorder', SIM_TOPICS), ('killed_recorder', SIM_TOPICS[:2])):
+        # the graph shows the recorders subscribed to what the tests read back.
+        for name, topics in (('finalised_recorder', SIM_TOPICS), ('killed_recorder', SIM_TOPICS[:2]),
+                             ('supervised_recorder', SIM_TOPICS[:2])):
             assert spin_until(client.node, subscribed(client.node, topics, name), 30), finalised.log() + killed.log()
         assert client.wait_ready(), sim.log()
         assert client.reset(shape='object3', x=0.0, y=0.0, yaw=0.0).success
@@ -79,12 +103,17 @@ def recordings(sim, tmp_path_factory, bringup_logs):
         client.close()
     killed.process.send_signal(signal.SIGKILL)
     killed.process.wait(10)
+    [supervised_child] = child_pids(supervised.process.pid)
+    supervised.process.send_signal(signal.SIGKILL)
+    supervised.process.wait(10)
     finalised.process.send_signal(signal.SIGTERM)
     assert finalised.process.wait(20) == 0, finalised.log()
-    log = killed.log()
+    log, supervised_log = killed.log(), supervised.log()
     finalised.close()
     killed.close()
-    return Recordings(out / 'run', out / 'killed.mcap', log)
+    supervised.close()
+    return Recordings(out / 'run', out / 'killed.mcap', log, out / 'supervised.mcap', supervised_log,
+                      supervised_child)
 
 
 @pytest.fixture

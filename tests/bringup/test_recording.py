@@ -1,5 +1,9 @@
 """A real sim node recorded to MCAP: the file has the form rosbag2 writes and mcap reads."""
 
+import os
+import time
+from pathlib import Path
+
 import yaml
 from geometry_msgs.msg import PointStamped
 from mcap.exceptions import EndOfFile
@@ -146,6 +150,34 @@ def test_a_killed_recorder_leaves_a_file_readable_up_to_its_last_chunk(recording
         assert sum(1 for _ in reader.messages()) == len(decoded)
     with pytest.raises(TruncatedBag, match=str(path)):
         BagReader(path, allow_truncated=False)
+
+
+def _exited(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    # A zombie (its parent, the killed supervisor, is gone and init has not reaped it yet)
+    # has exited too.
+    return Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0] == 'Z'
+
+
+def test_a_killed_supervisor_leaves_a_finalised_bag_and_no_recorder_in_the_graph(recordings, ros_node):
+    # The recording process gets SIGTERM from the kernel when its supervisor dies
+    # (recorder_supervisor): it finalises the bag and leaves the graph, as on Ctrl-C.
+    deadline = time.monotonic() + 30
+    while not _exited(recordings.supervised_child) and time.monotonic() < deadline:
+        time.sleep(0.05)   # waiting on a process exit: nothing to subscribe to
+    assert _exited(recordings.supervised_child), recordings.supervised_log
+    with open(recordings.supervised, 'rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        assert summary is not None, recordings.supervised_log      # finalised: summary and footer
+        images = [value for _, channel, _, value in reader.iter_decoded_messages(topics=['/camera/image_raw'])]
+    assert len(images) >= 10 and all(len(image.data) == 64 * 64 * 3 for image in images)
+    with BagReader(recordings.supervised) as bag:
+        assert not bag.truncated
+    assert spin_until(ros_node, lambda: 'supervised_recorder' not in ros_node.get_node_names(), 30)
 
 
 def test_ctrl_c_finalises_the_bag_too(ros_node, tmp_path, bringup_logs):

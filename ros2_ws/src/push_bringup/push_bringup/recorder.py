@@ -17,9 +17,12 @@ subscribes to each selected one with `raw=True` (the CDR bytes, never deserialis
   bag, so this recorder leaves it out).
 
 Crash safety: the chunk in progress is closed and the file flushed every
-`flush_period` seconds (and whenever a chunk reaches `chunk_size`), so a recorder killed
-with SIGKILL leaves a file that `bag_reader.BagReader` (or mcap's stream reader, see
-there) reads up to the last flush. SIGINT and SIGTERM finalise the file (summary, footer).
+`flush_period` seconds (and whenever a chunk reaches `chunk_size`), so a recording
+process killed with SIGKILL leaves a file that `bag_reader.BagReader` (or mcap's stream
+reader, see there) reads up to the last flush. SIGINT and SIGTERM finalise the file
+(summary, footer). The CLI records in a child process (`recorder_supervisor`): a SIGKILL
+of the process a user started makes the child finalise the bag and leave the graph
+cleanly, where a participant that vanished would stall the graph's other readers.
 
 Output: a path ending in `.mcap` is written as that single file (which `ros2 bag info`
 and `ros2 bag play` accept); any other path becomes a rosbag2 bag directory,
@@ -35,6 +38,7 @@ flushes, the most a crash can lose), which rosbag2 does not have:
     ros2 bag record --topics /camera/image_raw /push/executed -o run.mcap --storage-preset-profile zstd_fast
     ros2 bag record -e '^/sim/' -o sim_only
     python -m push_bringup.recorder -a -o run.mcap --flush-period 0.3
+    python -m push_bringup.recorder -a -o run.mcap --no-supervisor   # record in this process
 """
 import argparse
 import re
@@ -45,7 +49,7 @@ from pathlib import Path
 
 from mcap.writer import LIBRARY_IDENTIFIER, Writer
 
-from push_bringup import bag_metadata, qos_yaml, storage_options
+from push_bringup import bag_metadata, qos_yaml, recorder_supervisor, storage_options
 from push_bringup.bag_metadata import TopicSummary
 from push_bringup.cli_graph import absolute as full_name
 from push_bringup.cli_graph import is_hidden, signal_stopped_node, spin_until_set
@@ -308,7 +312,10 @@ def add_arguments(parser, project_options=True):
                         help='compression algorithm; needs a compression mode')
     if project_options:
         parser.add_argument('--flush-period', type=float, default=DEFAULT_FLUSH_PERIOD,
-                            help='seconds between flushes: what a crash can lose at most (default 1; not a rosbag2 option)')
+                            help='seconds between flushes: what a crash can lose at most (default 0.1; not a rosbag2 option)')
+        parser.add_argument('--no-supervisor', action='store_true',
+                            help='record in this process, not in a child that finalises the bag and leaves the graph '
+                                 'cleanly when this one is SIGKILLed (not a rosbag2 option)')
 
 
 def _validate(args):
@@ -347,6 +354,8 @@ def run(args):
     if problem is not None:
         print(f'error: {problem}', file=sys.stderr)
         return 2
+    if not (recorder_supervisor.supervised() or getattr(args, 'no_supervisor', False)):
+        return recorder_supervisor.supervise(args)
     everything = args.all or args.all_topics
     topics = None if everything else ((args.topics or args.topics_positional) or None)
     output = args.output or time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
@@ -372,6 +381,8 @@ def run(args):
 
 
 def main(argv=None):
+    if recorder_supervisor.supervised():        # the recording process of a supervisor
+        return run(recorder_supervisor.follow_supervisor())
     parser = argparse.ArgumentParser(prog='recorder', description='Record topics to an MCAP bag (rosbag2 form).')
     add_arguments(parser)
     return run(parser.parse_args(argv))
