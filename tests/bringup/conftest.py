@@ -19,6 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
 
 from ros_helpers import NodeProcess, flushed_messages, python_process, spin_until, subscribed  # noqa: E402
 from push_bringup import recorder as recorder_module  # noqa: E402
+from push_bringup.recorder_supervisor import child_pids  # noqa: E402
 
 SIM_PARAMS = {'world.image_size': 64, 'publish_rate': 10.0}
 # What the sim publishes (the recordings' tests read each back).
@@ -55,20 +56,6 @@ class Recordings:
         self.supervised_log = supervised_log
         self.supervised_child = supervised_child    # pid of its recording process
 
-
-def child_pids(pid):
-    """Process ids whose parent is `pid` (from /proc)."""
-    children = []
-    for entry in Path('/proc').iterdir():
-        if entry.name.isdigit():
-            try:
-                # The command name (field 2) is in parentheses and may hold spaces.
-                fields = (entry / 'stat').read_text().rsplit(')', 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[1]) == pid:
-                children.append(int(entry.name))
-    return children
 
 
 @pytest.fixture(scope='session')

@@ -1,9 +1,5 @@
 """A real sim node recorded to MCAP: the file has the form rosbag2 writes and mcap reads."""
 
-import os
-import time
-from pathlib import Path
-
 import yaml
 from geometry_msgs.msg import PointStamped
 from mcap.exceptions import EndOfFile
@@ -19,6 +15,7 @@ from push_bringup.bag_metadata import parse_metadata_yaml
 from push_bringup.bag_reader import BagReader, TruncatedBag
 from push_bringup.message_definitions import message_definition
 from push_bringup.qos_yaml import profiles_from_yaml
+from push_bringup.recorder_supervisor import wait_for_exit
 
 SIM_TOPICS = {
     '/camera/image_raw': 'sensor_msgs/msg/Image',
@@ -152,23 +149,10 @@ def test_a_killed_recorder_leaves_a_file_readable_up_to_its_last_chunk(recording
         BagReader(path, allow_truncated=False)
 
 
-def _exited(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return True
-    # A zombie (its parent, the killed supervisor, is gone and init has not reaped it yet)
-    # has exited too.
-    return Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0] == 'Z'
-
-
 def test_a_killed_supervisor_leaves_a_finalised_bag_and_no_recorder_in_the_graph(recordings, ros_node):
     # The recording process gets SIGTERM from the kernel when its supervisor dies
     # (recorder_supervisor): it finalises the bag and leaves the graph, as on Ctrl-C.
-    deadline = time.monotonic() + 30
-    while not _exited(recordings.supervised_child) and time.monotonic() < deadline:
-        time.sleep(0.05)   # waiting on a process exit: nothing to subscribe to
-    assert _exited(recordings.supervised_child), recordings.supervised_log
+    assert wait_for_exit([recordings.supervised_child], 30), recordings.supervised_log
     with open(recordings.supervised, 'rb') as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         summary = reader.get_summary()

@@ -23,6 +23,8 @@ def test_soak_reports_memory_latency_and_what_a_killed_recorder_kept(tmp_path):
     # (the >= 99 % figure is the soak's to report: a loaded machine delays the flushes).
     for episode in result['episodes']:
         assert 0.0 <= episode['recoverable_bag_reader'] == episode['recoverable_mcap_stream'] <= 1.0, episode
+        # The SIGKILL hit the supervisor: its recording process finished the file and ended.
+        assert episode['recording_finished'] and episode['killed_at_ns'] > episode['killed_ready_ns'], episode
     # Each push's stage is kept, for the first stage-2 push against the later ones.
     assert all(len(e['push_stages']) == len(e['push_latencies_s']) and set(e['push_stages']) <= {1, 2}
                for e in result['episodes']), result
@@ -55,3 +57,12 @@ def test_the_readme_soak_block_is_generated_from_the_committed_results():
     assert results, 'docs/results/soak.json is the README\'s source'
     assert soak.publish(results, repo / 'README.md', check=True) == 0, \
         'README out of date: python -m push_bringup.soak --publish ' + ' '.join(results)
+
+
+def test_the_killed_recorder_options_need_kill_recorder(capsys):
+    import pytest
+    from push_bringup import soak
+    with pytest.raises(SystemExit) as stop:
+        soak.main(['--episodes', '1', '--killed-unsupervised'])
+    assert stop.value.code == 2
+    assert '--killed-unsupervised: only with --kill-recorder' in capsys.readouterr().err

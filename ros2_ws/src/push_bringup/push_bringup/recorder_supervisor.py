@@ -25,6 +25,8 @@ import os
 import signal
 import subprocess
 import sys
+import time
+from pathlib import Path
 
 #: Set in the recording process: the supervisor's process id.
 SUPERVISOR_PID_ENV = 'PUSH_RECORDER_SUPERVISOR_PID'
@@ -77,3 +79,37 @@ def follow_supervisor() -> argparse.Namespace:
         print('[recorder] the supervisor is gone before recording started', file=sys.stderr, flush=True)
         raise SystemExit(1)
     return argparse.Namespace(**json.loads(os.environ[ARGUMENTS_ENV]))
+
+
+def child_pids(pid: int) -> list:
+    """Process ids whose parent is `pid` (Linux /proc): a supervisor's recording process."""
+    children = []
+    for entry in Path('/proc').iterdir():
+        if entry.name.isdigit():
+            try:
+                # The command name (field 2) is in parentheses and may hold spaces.
+                fields = (entry / 'stat').read_text().rsplit(')', 1)[1].split()
+            except OSError:     # it ended meanwhile
+                continue
+            if int(fields[1]) == pid:
+                children.append(int(entry.name))
+    return children
+
+
+def has_exited(pid: int) -> bool:
+    """Whether process `pid` has ended, a zombie included (the orphaned recording
+    process of a killed supervisor is reaped by init, if at all)."""
+    try:
+        return (Path('/proc') / str(pid) / 'stat').read_text().rsplit(')', 1)[1].split()[0] == 'Z'
+    except OSError:
+        return True
+
+
+def wait_for_exit(pids, timeout: float) -> bool:
+    """Wait until every process of `pids` has ended (True) or `timeout` seconds pass."""
+    deadline = time.monotonic() + timeout
+    while not all(has_exited(pid) for pid in pids):
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.05)    # not our children: there is no wait() to block in
+    return True

@@ -19,10 +19,12 @@ time of each loop, and the graph's time over the in-process one.
 
 With --kill-recorder a recorder (flush period `--flush-period`) records every topic
 and is SIGKILLed at the second push of each episode, then started again; a reference
-recorder that is never killed records beside it. Each killed file is read with the
-project's BagReader and with mcap's NonSeekingReader: per episode, the fraction of
-the reference's messages up to 0.2 s before the kill that the killed file holds.
-Episodes that abort are counted.
+recorder that is never killed records beside it. The SIGKILL goes to the process the
+soak started, the recorder's supervisor (push_bringup.recorder_supervisor), as a user's
+`kill -9 PID` would. Once its recording process has ended (at most 20 s), each killed
+file is read with the project's BagReader and with mcap's NonSeekingReader: per
+episode, the fraction of the reference's messages up to 0.2 s before the kill that the
+killed file holds. Episodes that abort are counted.
 
 With --breakdown a recorder records /push/executed, /perception/observation and /pcom;
 each push's latency is then split by the recorder's receive times of the messages of
@@ -50,6 +52,7 @@ from push_bringup.bag_reader import BagReader
 from push_bringup.commander import PushCommander, pose_goal
 from push_bringup.graph import graph_configuration, graph_nodes
 from push_bringup.launcher import Launcher
+from push_bringup.recorder_supervisor import child_pids, wait_for_exit
 from push_msgs.action import PushToPose
 from push_sim import shapes
 
@@ -79,14 +82,23 @@ def percentile(values, q):
     return ordered[index]
 
 
-def start_recorder(path, node_name, flush_period, env, topics=None, qos_overrides=None):
+def start_recorder(path, node_name, flush_period, env, topics=None, qos_overrides=None, supervised=True):
     """A recorder process of every topic (or of `topics`), with rosbag2's QoS-override
-    file `qos_overrides` if given."""
+    file `qos_overrides` if given; `supervised=False` records in that process itself
+    (`--no-supervisor`)."""
     selection = list(topics) if topics else ['-a']
     overrides = ['--qos-profile-overrides-path', str(qos_overrides)] if qos_overrides else []
+    own = [] if supervised else ['--no-supervisor']
     return subprocess.Popen([sys.executable, '-m', 'push_bringup.recorder', *selection, '-o', str(path),
-                             '--node-name', node_name, '--flush-period', str(flush_period), *overrides],
+                             '--node-name', node_name, '--flush-period', str(flush_period), *overrides, *own],
                             stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT, env=env)
+
+
+def kill_recorder(recorder):
+    """SIGKILL a recorder started by start_recorder, noting its recording process first
+    (`recording_pids`: the supervisor's child, which then finalises the file)."""
+    recorder.recording_pids = child_pids(recorder.pid)
+    recorder.send_signal(signal.SIGKILL)
 
 
 def log_times(path, topics, streaming=False):
@@ -216,7 +228,7 @@ def run(args, argv):
                 # A name of its own: a killed recorder stays in the graph until its lease ends.
                 name = f'soak_killed_recorder_{k}'
                 killed = start_recorder(killed_path, name, args.flush_period, {**env, **killed_env},
-                                        qos_overrides=args.killed_qos)
+                                        qos_overrides=args.killed_qos, supervised=not args.killed_unsupervised)
                 for recorder_name in ('soak_reference_recorder', name):
                     if not commander.spin_until(lambda: commander.subscribed(recorder_name, RECORDED_TOPICS), 60):
                         raise RuntimeError(f'{recorder_name} did not subscribe within 60 s')
@@ -233,7 +245,7 @@ def run(args, argv):
                 walls.append(time.time_ns())
                 stages.append(int(feedback.stage))
                 if killed is not None and len(stamps) == 2 and killed_at is None:
-                    killed.send_signal(signal.SIGKILL)
+                    kill_recorder(killed)
                     killed_at = time.time_ns()
 
             started = time.perf_counter()
@@ -251,12 +263,15 @@ def run(args, argv):
                 record['feedback_wall_ns'] = [accepted_wall] + walls
             if killed is not None:
                 if killed_at is None:       # ended before its second push
-                    killed.send_signal(signal.SIGKILL)
+                    kill_recorder(killed)
                     killed_at = time.time_ns()
                 killed.wait(10)
+                # What the file holds once the recording process has finished with it.
+                finished = wait_for_exit(killed.recording_pids, 20)
                 killed = None
                 ours, theirs = recoverable(killed_path, out / 'reference.mcap', killed_ready, killed_at)
-                record.update(recoverable_bag_reader=ours, recoverable_mcap_stream=theirs)
+                record.update(recoverable_bag_reader=ours, recoverable_mcap_stream=theirs,
+                              killed_ready_ns=killed_ready, killed_at_ns=killed_at, recording_finished=finished)
             records.append(record)
             print(f'[soak] episode {k + 1:3d}/{len(trials)} {trial.shape}: '
                   f'{"success" if result.success else "failure"} in {record["pushes"]} pushes, '
@@ -429,6 +444,9 @@ def main(argv=None):
     parser.add_argument('--killed-qos', default=None, metavar='FILE',
                         help='with --kill-recorder: a QoS-override file (--qos-profile-overrides-path) for the '
                              'killed recorders')
+    parser.add_argument('--killed-unsupervised', action='store_true',
+                        help='with --kill-recorder: the killed recorders record in the killed process itself '
+                             '(--no-supervisor), as before the supervisor: their participant vanishes')
     parser.add_argument('--in-process', action='store_true', help='also run the same trials in-process, for the ratio')
     parser.add_argument('--breakdown', action='store_true',
                         help="record the graph's messages and split each push's latency by stage")
@@ -446,6 +464,10 @@ def main(argv=None):
     bad = [item for item in args.killed_env if '=' not in item or not item.split('=', 1)[0]]
     if bad:
         parser.error(f'--killed-env: expected NAME=VALUE, got {bad}')
+    killed_options = [name for name, value in (('--killed-env', args.killed_env), ('--killed-qos', args.killed_qos),
+                                               ('--killed-unsupervised', args.killed_unsupervised)) if value]
+    if killed_options and not args.kill_recorder:
+        parser.error(f'{", ".join(killed_options)}: only with --kill-recorder')
     return run(args, argv)
 
 
