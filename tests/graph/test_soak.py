@@ -66,3 +66,12 @@ def test_the_killed_recorder_options_need_kill_recorder(capsys):
         soak.main(['--episodes', '1', '--killed-unsupervised'])
     assert stop.value.code == 2
     assert '--killed-unsupervised: only with --kill-recorder' in capsys.readouterr().err
+
+
+def test_an_abort_for_want_of_a_message_is_told_from_the_episodes_own():
+    from push_bringup.soak import waited_out
+    assert waited_out(dict(aborted=True, message='aborted: no observation of the image 1.2 after the push within 10 s '
+                                                 '(is perception running?)'))
+    assert waited_out(dict(aborted=True, message='goal rejected: no good observation of the object to start from'))
+    assert not waited_out(dict(aborted=True, message='aborted: the object fell off the table'))
+    assert not waited_out(dict(aborted=False, message='reached the goal in 4 + 12 pushes'))

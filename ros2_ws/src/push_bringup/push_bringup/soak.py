@@ -338,6 +338,7 @@ def summarise(records, memory):
     if kills:
         summary['recorder_kills'] = len(kills)
         summary['aborted_with_kill'] = sum(r['aborted'] for r in kills)
+        summary['stalled_with_kill'] = sum(waited_out(r) for r in kills)
         for key in ('recoverable_bag_reader', 'recoverable_mcap_stream'):
             values = [r[key] for r in kills]
             summary[key] = dict(median=statistics.median(values), min=min(values))
@@ -367,7 +368,7 @@ def print_summary(summary):
                           for part in BREAKDOWN_PARTS))
     if 'recorder_kills' in summary:
         print(f"[soak] recorder SIGKILLed in {summary['recorder_kills']} episodes: {summary['aborted_with_kill']} "
-              f"aborted; messages up to 0.2 s before the kill readable: BagReader median "
+              f"aborted ({summary['stalled_with_kill']} waiting out a message); messages up to 0.2 s before the kill readable: BagReader median "
               f"{summary['recoverable_bag_reader']['median']:.1%} (worst {summary['recoverable_bag_reader']['min']:.1%}), "
               f"mcap stream reader median {summary['recoverable_mcap_stream']['median']:.1%} "
               f"(worst {summary['recoverable_mcap_stream']['min']:.1%})")
@@ -376,6 +377,14 @@ def print_summary(summary):
 README_BEGIN, README_END = '<!-- graph-soak:begin -->', '<!-- graph-soak:end -->'
 # The goals of the graph's latency and memory budget (issue: the graph under faults and load).
 GOALS = dict(p50_ms=40, p99_ms=150, stall_ms=300, growth_mib=5.0, ratio=2.0)
+
+
+def waited_out(record):
+    """Whether an episode ended for want of a message (an observation, a /pcom, a reply):
+    the planner's and the commander's timeouts all say 'no ... within' or 'no good
+    observation'; the other aborts (the object fell off, a rejected push) are the
+    episode's own."""
+    return record['aborted'] and record['message'].startswith(('aborted: no ', 'goal rejected: no '))
 
 
 def readme_lines(document):
@@ -411,8 +420,9 @@ def readme_lines(document):
             f"{BREAKDOWN_LABELS[part]} {parts[part]['p50']:.0f} ({parts[part]['p90']:.0f}) ms" for part in BREAKDOWN_PARTS)
             + ' | - |')
     if 'recorder_kills' in summary:
-        lines.append(f"| episodes aborted when the recorder was SIGKILLed | {summary['aborted_with_kill']} of "
-                     f"{summary['recorder_kills']} | 0 |")
+        stalled = sum(waited_out(r) for r in document['episodes'] if 'recoverable_bag_reader' in r)
+        lines.append(f"| episodes aborted when the recorder was SIGKILLed (of them waiting out a message) | "
+                     f"{summary['aborted_with_kill']} of {summary['recorder_kills']} ({stalled}) | 0 |")
         lines.append(f"| messages up to 0.2 s before a kill readable (worst) | "
                      f"{summary['recoverable_bag_reader']['min']:.1%} (BagReader), "
                      f"{summary['recoverable_mcap_stream']['min']:.1%} (mcap stream reader) | >= 99% |")
