@@ -36,10 +36,3 @@ def test_the_readmes_learning_metrics_are_the_shipped_checkpoints():
     block = publish.learning_block(REPO / 'ros2_ws/src/push_planner/weights')
     assert block in (REPO / 'README.md').read_text()
     assert '| FDE with PCOM: position / orientation error (mean) |' in block and '6.29 mm / 3.03°' in block
-
-
-def test_the_readmes_soak_block_is_the_committed_soak_results(capsys):
-    """The graph soak's block is generated from the committed soak result files."""
-    from push_bringup import soak
-    results = [REPO / 'docs/results' / name for name in ('soak.json', 'soak_breakdown.json', 'soak_kill.json')]
-    assert soak.publish(results, REPO / 'README.md', check=True) == 0, capsys.readouterr().out

@@ -10,10 +10,16 @@ import time
 import numpy as np
 import torch
 
+from push_perception.camera import overhead_camera
 from push_perception.crops import polygon_mask
 
 from push_planner.model_crops import crop_fn_for_camera
 from push_planner.models.inputs import as_tensor, crops_tensor, ppe_lowdim
+
+
+#: A camera to warm models up on before the real one is known (the PPE and planner
+#: nodes do so at start): the models' input sizes do not depend on the camera.
+WARM_UP_CAMERA = overhead_camera(128)
 
 
 class PcomEstimator:

@@ -34,6 +34,7 @@ from push_perception.messages import mask_from_image
 from push_planner.episode import EpisodeAborted, Goal, Mode, Stage, run_episode
 from push_planner.graph_environment import GraphEnvironment
 from push_planner.models.bundle import load_bundle
+from push_planner.pcom_estimator import WARM_UP_CAMERA
 from push_planner.planner import Configuration, PlannerConfig, TwoStagePlanner
 
 
@@ -63,6 +64,13 @@ class PlannerNode(Node):
         self.config = declare_config(self, PlannerConfig, 'planner')
         self.bundle = load_bundle(self.get_parameter('weights_dir').value or None)
         self.plane_z = float(self.bundle.crop_config['plane_z'])
+        # A process's first torch calls (kernel choice, allocations) take 15-50 ms on a
+        # quiet machine and once took 7 s under the test suite's load, after a restart,
+        # inside the camera callback, while a goal waited for the camera and gave up. Paid
+        # here, before the node has any endpoint, with a nominal camera (the models' input
+        # sizes do not depend on it), they never count against a goal's wait.
+        seconds = TwoStagePlanner(self.bundle, WARM_UP_CAMERA, self.config).warm_up()
+        self.get_logger().info(f'models warmed up in {seconds * 1e3:.0f} ms')
         self.camera = None
         self.planner = None
         self.goals_served = 0
@@ -86,10 +94,10 @@ class PlannerNode(Node):
 
     # -------------------------------------------------------------- camera
     def on_camera(self, camera):
-        planner = TwoStagePlanner(self.bundle, camera, self.config)
-        seconds = planner.warm_up()
-        self.get_logger().info(f'camera model in; models warmed up in {seconds * 1e3:.0f} ms')
-        self.camera, self.planner = camera, planner
+        # No second warm-up here: the constructor's covered torch's first calls, and a goal
+        # may already be waiting for the camera.
+        self.camera, self.planner = camera, TwoStagePlanner(self.bundle, camera, self.config)
+        self.get_logger().info('camera model in')
 
     # --------------------------------------------------------------- goals
     def on_goal(self, goal):

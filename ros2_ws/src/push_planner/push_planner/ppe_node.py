@@ -31,7 +31,7 @@ from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectObservat
 from push_perception.camera_listener import CameraListener
 from push_perception.messages import mask_from_image, stamp_key
 from push_planner.models.bundle import load_bundle
-from push_planner.pcom_estimator import PcomEstimator
+from push_planner.pcom_estimator import WARM_UP_CAMERA, PcomEstimator
 
 
 class PpeNode(Node):
@@ -51,6 +51,10 @@ class PpeNode(Node):
         bundle = load_bundle(cap=self.get_parameter('cap_checkpoint').value or None,
                              ppe=self.get_parameter('checkpoint').value or None)
         self.ppe, self.crop_config = bundle.ppe, bundle.crop_config
+        # torch's first calls before the node has any endpoint, as the planner node does
+        # (planner_node: a restarted node once took 7 s for them under load).
+        seconds = PcomEstimator(self.ppe, WARM_UP_CAMERA, self.crop_config).warm_up()
+        self.get_logger().info(f'PPE warmed up in {seconds * 1e3:.0f} ms')
         self.estimator = None
         self.episode = None
         self.episode_start = None           # stamp key of the episode's first image
@@ -73,9 +77,8 @@ class PpeNode(Node):
         self.get_logger().info(f'PPE node up ({bundle.ppe.info["path"]})')
 
     def on_camera(self, camera):
-        self.estimator = PcomEstimator(self.ppe, camera, self.crop_config)
-        seconds = self.estimator.warm_up()
-        self.get_logger().info(f'camera model in; PPE warmed up in {seconds * 1e3:.0f} ms')
+        self.estimator = PcomEstimator(self.ppe, camera, self.crop_config)   # warmed up at start
+        self.get_logger().info('camera model in')
         self.start_key = None
         self.step_ready_pushes()
 
