@@ -420,9 +420,9 @@ def readme_lines(document):
             f"{BREAKDOWN_LABELS[part]} {parts[part]['p50']:.0f} ({parts[part]['p90']:.0f}) ms" for part in BREAKDOWN_PARTS)
             + ' | - |')
     if 'recorder_kills' in summary:
-        stalled = sum(waited_out(r) for r in document['episodes'] if 'recoverable_bag_reader' in r)
         lines.append(f"| episodes aborted when the recorder was SIGKILLed (of them waiting out a message) | "
-                     f"{summary['aborted_with_kill']} of {summary['recorder_kills']} ({stalled}) | 0 |")
+                     f"{summary['aborted_with_kill']} of {summary['recorder_kills']} "
+                     f"({summary['stalled_with_kill']}) | 0 |")
         lines.append(f"| messages up to 0.2 s before a kill readable (worst) | "
                      f"{summary['recoverable_bag_reader']['min']:.1%} (BagReader), "
                      f"{summary['recoverable_mcap_stream']['min']:.1%} (mcap stream reader) | >= 99% |")

@@ -147,7 +147,6 @@ def register_masks(mask_from, mask_to, camera: CameraModel, initial=(0.0, 0.0, 0
     (relative) of the best are treated as equivalent and the one closest to
     initial_dtheta wins, so symmetric shapes do not flip between equivalent answers.
     """
-    _check_arguments(initial, max_rotation, coarse_step)
     return register_shapes(MaskShape.from_mask(mask_from, camera, plane_z), MaskShape.from_mask(mask_to, camera, plane_z),
                            initial, max_rotation, coarse_step, symmetry_tolerance)
 
