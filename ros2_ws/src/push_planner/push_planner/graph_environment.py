@@ -3,8 +3,8 @@ observations from perception, PCOM from the PPE node.
 
 Every wait is bounded: a push, the post-push observation and the post-push /pcom must
 arrive within their timeouts, else the episode is aborted with a message naming what
-did not come. The node must spin in another thread (a MultiThreadedExecutor) while
-run_episode blocks in the action's execute callback.
+did not come. The node must spin in another thread while run_episode blocks (the
+planner node runs each goal in a thread of its own).
 """
 from __future__ import annotations
 

@@ -21,8 +21,8 @@ from geometry_msgs.msg import Point
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
+from rclpy.task import Future
 from visualization_msgs.msg import Marker, MarkerArray
 
 from push_common.dataclass_parameters import declare_config
@@ -86,6 +86,8 @@ class PlannerNode(Node):
         # One robot, one goal at a time: a goal that arrives while one runs is rejected
         # (the client's send_goal sees accepted = False); cancel the running one first.
         self.busy = threading.Lock()
+        # A goal runs in a thread of its own (execute); its end wakes the executor.
+        self.goal_finished = self.create_guard_condition(lambda: None, callback_group=group)
         self.server = ActionServer(
             self, PushToPose, '/push_to_pose', execute_callback=self.execute,
             goal_callback=self.on_goal, cancel_callback=lambda goal: CancelResponse.ACCEPT,
@@ -107,11 +109,30 @@ class PlannerNode(Node):
             return GoalResponse.REJECT
         return GoalResponse.ACCEPT
 
-    def execute(self, goal_handle):
-        try:
-            return self.run_goal(goal_handle)
-        finally:
-            self.busy.release()
+    async def execute(self, goal_handle):
+        # The goal blocks for its whole episode (pushes, waits for observations), so it
+        # runs in a thread of its own while the node's single-threaded executor goes on
+        # serving its observations, /pcom, cancels and goals to reject. Not rclpy's
+        # MultiThreadedExecutor: it re-submits a callback that is ready but not yet
+        # started on every turn of its loop, and while the goal held one of its threads
+        # that loop ran hundreds of turns a second and queued thousands of copies of one
+        # callback, delaying the planner's messages by up to seconds
+        # (docs/results/experiments/latency_stalls.md).
+        result = Future()
+
+        def run():
+            try:
+                result.set_result(self.run_goal(goal_handle))
+            except BaseException as error:   # the executor re-raises it, as from a callback
+                result.set_exception(error)
+            finally:
+                self.busy.release()
+                self.goal_finished.trigger()
+
+        threading.Thread(target=run, name='push_to_pose goal', daemon=True).start()
+        # rclpy resumes this coroutine each time its executor wakes; the guard makes sure
+        # it wakes once the goal's thread is done.
+        return await result
 
     def resolve_target(self, request, observation):
         """(target_xy, target_rotation) of a pose goal, or of a mask goal by registration."""
@@ -210,11 +231,8 @@ class PlannerNode(Node):
 
 
 def main(args=None):
-    # Two threads: the running goal's, and one for everything else (its observations,
-    # /pcom, a second goal to reject, a cancel). Each thread more is one more to wake
-    # and schedule per message; on two cores the graph's per-push p50 was 81-85 ms with
-    # four, 76-87 with two (and fewer long stalls, with gc.freeze: push_common.node_main).
-    run_node(PlannerNode, args, make_executor=lambda: MultiThreadedExecutor(num_threads=2))
+    # The default single-threaded executor; a goal runs in its own thread (execute).
+    run_node(PlannerNode, args)
 
 
 if __name__ == '__main__':
