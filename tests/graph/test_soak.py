@@ -75,3 +75,30 @@ def test_an_abort_for_want_of_a_message_is_told_from_the_episodes_own():
     assert waited_out(dict(aborted=True, message='goal rejected: no good observation of the object to start from'))
     assert not waited_out(dict(aborted=True, message='aborted: the object fell off the table'))
     assert not waited_out(dict(aborted=False, message='reached the goal in 4 + 12 pushes'))
+
+
+def test_a_recorder_stalled_with_sigstop_mid_episode_aborts_no_episode(tmp_path):
+    from push_bringup.bag_reader import BagReader
+    out = tmp_path / 'soak'
+    run = subprocess.run([sys.executable, '-m', 'push_bringup.soak', '--episodes', '2', '--report-every', '2',
+                          '--stop-recorder', '--out', str(out)], capture_output=True, text=True, timeout=400)
+    assert run.returncode == 0, run.stdout + run.stderr
+    result = json.loads((out / 'soak.json').read_text())
+    summary = result['summary']
+    # Both trials take more than two pushes: the stop fell inside each episode.
+    assert summary['recorder_stops'] == 2 and summary['stalled_with_stop'] == 0, result
+    assert 'recorder stopped (SIGSTOP) mid-episode in 2 episodes' in run.stdout, run.stdout
+    for episode in result['episodes']:
+        assert episode['recorder_stopped'] and episode['recording_finished'], episode
+        # Continued and stopped with SIGINT, the recorder finalised its file.
+        with BagReader(out / f"stopped_{episode['episode']:03d}.mcap") as reader:
+            assert sum(1 for _ in reader.messages(topics=['/pcom'])) > 0
+
+
+def test_kill_and_stop_recorder_are_one_at_a_time(capsys):
+    import pytest
+    from push_bringup import soak
+    with pytest.raises(SystemExit) as stop:
+        soak.main(['--episodes', '1', '--kill-recorder', '--stop-recorder'])
+    assert stop.value.code == 2
+    assert '--kill-recorder and --stop-recorder: one at a time' in capsys.readouterr().err

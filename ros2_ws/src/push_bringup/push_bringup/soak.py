@@ -3,6 +3,7 @@ a recorder that is killed mid-episode.
 
     python -m push_bringup.soak --episodes 100                 # memory and latency
     python -m push_bringup.soak --episodes 25 --kill-recorder  # recording never disturbs
+    python -m push_bringup.soak --episodes 25 --stop-recorder  # nor does a stalled recorder
     python -m push_bringup.soak --episodes 14 --breakdown      # where a push's time goes
 
 Brings the four nodes up once (push_bringup.launcher), then runs episodes through
@@ -25,6 +26,11 @@ soak started, the recorder's supervisor (push_bringup.recorder_supervisor), as a
 file is read with the project's BagReader and with mcap's NonSeekingReader: per
 episode, the fraction of the reference's messages up to 0.2 s before the kill that the
 killed file holds. Episodes that abort are counted.
+
+With --stop-recorder the recorder's recording process (the one that holds its DDS
+participant) is stopped with SIGSTOP at the second push instead, as a recorder that
+hangs would be, and continued (SIGCONT) and stopped cleanly after the episode: the
+episodes that abort while it is stalled are counted.
 
 With --breakdown a recorder records /push/executed, /perception/observation and /pcom;
 each push's latency is then split by the recorder's receive times of the messages of
@@ -52,7 +58,7 @@ from push_bringup.bag_reader import BagReader
 from push_bringup.commander import PushCommander, pose_goal
 from push_bringup.graph import graph_configuration, graph_nodes
 from push_bringup.launcher import Launcher
-from push_bringup.recorder_supervisor import child_pids, wait_for_exit
+from push_bringup.recorder_supervisor import child_pids, has_exited, wait_for_exit
 from push_msgs.action import PushToPose
 from push_sim import shapes
 
@@ -99,6 +105,28 @@ def kill_recorder(recorder):
     (`recording_pids`: the supervisor's child, which then finalises the file)."""
     recorder.recording_pids = child_pids(recorder.pid)
     recorder.send_signal(signal.SIGKILL)
+
+
+def stop_recorder(recorder):
+    """SIGSTOP the process of a recorder started by start_recorder that holds its DDS
+    participant (the supervisor's child, or the recorder itself without one)."""
+    recorder.recording_pids = child_pids(recorder.pid) or [recorder.pid]
+    for pid in recorder.recording_pids:
+        os.kill(pid, signal.SIGSTOP)
+
+
+def resume_and_end_recorder(recorder, timeout=20):
+    """SIGCONT a recorder stopped by stop_recorder, then stop it with SIGINT (its file
+    is finalised); whether every process of it has ended within `timeout` seconds."""
+    for pid in recorder.recording_pids:
+        if not has_exited(pid):
+            os.kill(pid, signal.SIGCONT)
+    recorder.send_signal(signal.SIGINT)
+    try:
+        recorder.wait(timeout)
+    except subprocess.TimeoutExpired:
+        return False
+    return wait_for_exit(recorder.recording_pids, timeout)
 
 
 def log_times(path, topics, streaming=False):
@@ -223,13 +251,14 @@ def run(args, argv):
                 raise RuntimeError('soak_breakdown_recorder did not subscribe within 60 s')
         for k, (trial, seed) in enumerate(trials):
             killed_path, killed_at = None, None
-            if args.kill_recorder:
-                killed_path = out / f'killed_{k:03d}.mcap'
+            if args.kill_recorder or args.stop_recorder:
+                fault = 'killed' if args.kill_recorder else 'stopped'
+                killed_path = out / f'{fault}_{k:03d}.mcap'
                 # A name of its own: a killed recorder stays in the graph until its lease ends.
-                name = f'soak_killed_recorder_{k}'
+                name = f'soak_{fault}_recorder_{k}'
                 killed = start_recorder(killed_path, name, args.flush_period, {**env, **killed_env},
                                         qos_overrides=args.killed_qos, supervised=not args.killed_unsupervised)
-                for recorder_name in ('soak_reference_recorder', name):
+                for recorder_name in ('soak_reference_recorder', name) if args.kill_recorder else (name,):
                     if not commander.spin_until(lambda: commander.subscribed(recorder_name, RECORDED_TOPICS), 60):
                         raise RuntimeError(f'{recorder_name} did not subscribe within 60 s')
                 killed_ready = time.time_ns()
@@ -245,7 +274,7 @@ def run(args, argv):
                 walls.append(time.time_ns())
                 stages.append(int(feedback.stage))
                 if killed is not None and len(stamps) == 2 and killed_at is None:
-                    kill_recorder(killed)
+                    (kill_recorder if args.kill_recorder else stop_recorder)(killed)
                     killed_at = time.time_ns()
 
             started = time.perf_counter()
@@ -261,6 +290,13 @@ def run(args, argv):
                           push_latencies_s=latencies, push_stages=stages[:len(latencies)])
             if args.breakdown:
                 record['feedback_wall_ns'] = [accepted_wall] + walls
+            if killed is not None and args.stop_recorder:
+                stopped = killed_at is not None     # else the episode ended before its second push
+                if not stopped:
+                    killed.recording_pids = child_pids(killed.pid) or [killed.pid]
+                finished = resume_and_end_recorder(killed)
+                killed = None
+                record.update(recorder_stopped=stopped, stopped_at_ns=killed_at, recording_finished=finished)
             if killed is not None:
                 if killed_at is None:       # ended before its second push
                     kill_recorder(killed)
@@ -285,6 +321,9 @@ def run(args, argv):
                     k + 1, ', '.join(f'{name} {mib:.1f} MiB' for name, mib in sample.items())), flush=True)
     finally:
         for recorder in (killed, reference, breakdown_recorder):
+            for pid in getattr(recorder, 'recording_pids', []):    # a stopped one must run to stop
+                if not has_exited(pid):
+                    os.kill(pid, signal.SIGCONT)
             if recorder is not None and recorder.poll() is None:
                 recorder.send_signal(signal.SIGINT)
                 recorder.wait(20)
@@ -334,6 +373,11 @@ def summarise(records, memory):
         first = next((m for m in memory if m['episodes'] >= 10), memory[0])
         summary['rss_growth_mib_after_first_10'] = {name: memory[-1]['rss_mib'][name] - first['rss_mib'][name]
                                                     for name in memory[-1]['rss_mib']}
+    stops = [r for r in records if r.get('recorder_stopped')]
+    if any('recorder_stopped' in r for r in records):
+        summary['recorder_stops'] = len(stops)
+        summary['aborted_with_stop'] = sum(r['aborted'] for r in stops)
+        summary['stalled_with_stop'] = sum(waited_out(r) for r in stops)
     kills = [r for r in records if 'recoverable_bag_reader' in r]
     if kills:
         summary['recorder_kills'] = len(kills)
@@ -366,6 +410,9 @@ def print_summary(summary):
         print(f"[soak] where a push's time goes ({summary['latency_breakdown_pushes']} pushes, p50 / p90): "
               + ', '.join(f"{BREAKDOWN_LABELS[part]} {parts[part]['p50']:.0f} / {parts[part]['p90']:.0f} ms"
                           for part in BREAKDOWN_PARTS))
+    if 'recorder_stops' in summary:
+        print(f"[soak] recorder stopped (SIGSTOP) mid-episode in {summary['recorder_stops']} episodes: "
+              f"{summary['aborted_with_stop']} aborted ({summary['stalled_with_stop']} waiting out a message)")
     if 'recorder_kills' in summary:
         print(f"[soak] recorder SIGKILLed in {summary['recorder_kills']} episodes: {summary['aborted_with_kill']} "
               f"aborted ({summary['stalled_with_kill']} waiting out a message); messages up to 0.2 s before the kill readable: BagReader median "
@@ -419,6 +466,10 @@ def readme_lines(document):
         lines.append("| where a push's time goes, p50 (p90) | " + ', '.join(
             f"{BREAKDOWN_LABELS[part]} {parts[part]['p50']:.0f} ({parts[part]['p90']:.0f}) ms" for part in BREAKDOWN_PARTS)
             + ' | - |')
+    if 'recorder_stops' in summary:
+        lines.append(f"| episodes aborted while the recorder was stopped with SIGSTOP (of them waiting out a message) | "
+                     f"{summary['aborted_with_stop']} of {summary['recorder_stops']} "
+                     f"({summary['stalled_with_stop']}) | 0 |")
     if 'recorder_kills' in summary:
         lines.append(f"| episodes aborted when the recorder was SIGKILLed (of them waiting out a message) | "
                      f"{summary['aborted_with_kill']} of {summary['recorder_kills']} "
@@ -447,16 +498,20 @@ def main(argv=None):
     parser.add_argument('--report-every', type=int, default=10, help='print RSS per node every this many episodes')
     parser.add_argument('--samples', type=int, default=50, help='CAP samples per stage-2 step')
     parser.add_argument('--kill-recorder', action='store_true', help='SIGKILL a recorder at the 2nd push of each episode')
+    parser.add_argument('--stop-recorder', action='store_true',
+                        help="SIGSTOP a recorder's recording process at the 2nd push of each episode, SIGCONT it "
+                             'after the episode')
     parser.add_argument('--flush-period', type=float, default=0.1, help='[s] flush period of the soak recorders')
     parser.add_argument('--killed-env', nargs='+', default=[], metavar='NAME=VALUE',
-                        help='with --kill-recorder: environment of the killed recorders only (e.g. '
+                        help='with --kill-recorder or --stop-recorder: environment of the killed recorders only (e.g. '
                              'FASTDDS_BUILTIN_TRANSPORTS=UDPv4, FASTRTPS_DEFAULT_PROFILES_FILE=...)')
     parser.add_argument('--killed-qos', default=None, metavar='FILE',
-                        help='with --kill-recorder: a QoS-override file (--qos-profile-overrides-path) for the '
+                        help='with --kill-recorder or --stop-recorder: a QoS-override file (--qos-profile-overrides-path) for the '
                              'killed recorders')
     parser.add_argument('--killed-unsupervised', action='store_true',
-                        help='with --kill-recorder: the killed recorders record in the killed process itself '
-                             '(--no-supervisor), as before the supervisor: their participant vanishes')
+                        help='with --kill-recorder or --stop-recorder: the recorders record in the killed (or '
+                             'stopped) process itself (--no-supervisor), as before the supervisor: a killed one\'s '
+                             'participant vanishes')
     parser.add_argument('--in-process', action='store_true', help='also run the same trials in-process, for the ratio')
     parser.add_argument('--breakdown', action='store_true',
                         help="record the graph's messages and split each push's latency by stage")
@@ -476,8 +531,10 @@ def main(argv=None):
         parser.error(f'--killed-env: expected NAME=VALUE, got {bad}')
     killed_options = [name for name, value in (('--killed-env', args.killed_env), ('--killed-qos', args.killed_qos),
                                                ('--killed-unsupervised', args.killed_unsupervised)) if value]
-    if killed_options and not args.kill_recorder:
-        parser.error(f'{", ".join(killed_options)}: only with --kill-recorder')
+    if args.kill_recorder and args.stop_recorder:
+        parser.error('--kill-recorder and --stop-recorder: one at a time')
+    if killed_options and not (args.kill_recorder or args.stop_recorder):
+        parser.error(f'{", ".join(killed_options)}: only with --kill-recorder or --stop-recorder')
     return run(args, argv)
 
 
