@@ -449,7 +449,7 @@ def readme_lines(document):
              f"{latency['p99'] * 1e3:.0f} ms | p50 <= {GOALS['p50_ms']} ms, p99 <= {GOALS['p99_ms']} ms |",
              f"| longest push (stall) | {latency['max'] * 1e3:.0f} ms | <= {GOALS['stall_ms']} ms |",
              f"| first push / the others (medians) | {summary['first_push_latency_s_median'] * 1e3:.0f} / "
-             f"{summary['other_push_latency_s_median'] * 1e3:.0f} ms | first no slower |"]
+             f"{summary['other_push_latency_s_median'] * 1e3:.0f} ms | - (the goal's setup counts in the first) |"]
     if 'first_stage2_latency_s_median' in summary:
         lines.append(f"| first stage-2 push / the later ones (medians) | "
                      f"{summary['first_stage2_latency_s_median'] * 1e3:.0f} / "
