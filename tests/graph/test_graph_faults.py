@@ -9,6 +9,7 @@ endpoint appearing or going, a message arriving.
 """
 import math
 import re
+import signal
 import time
 import sys
 from pathlib import Path
@@ -161,6 +162,31 @@ def test_mask_goals_are_checked(graph):
     # The object's own mask is a valid goal: reached where it stands.
     result = client.run(mask_goal(current), timeout=120)
     assert result.success and result.stage1_steps + result.stage2_steps == 0, result.message
+
+
+def test_a_planner_stopped_with_ctrl_c_mid_goal_exits_cleanly(graph):
+    """SIGINT while a goal runs in its own thread: the node stops, the process exits 0
+    with no traceback, and the commander is told the goal's server left; then the
+    planner is started again."""
+    launcher, client, log_path = graph
+    from push_bringup.commander import PushCommander, ServerLost, pose_goal as commander_goal
+    with PushCommander('faults_ctrl_c_commander', lost_after=2.0) as commander:
+        commander.wait_until_ready(60)
+        response = commander.reset(shape='object4', x=0.0, y=0.0, yaw=0.0)
+        assert response.success, response.message
+        steps = []
+        handle = commander.send_goal(commander_goal((0.08, 0.05), max_steps=20), feedback=steps.append)
+        assert commander.spin_until(lambda: steps, 60), 'no feedback from the running goal'
+        logged_before = len(log_path.read_text())
+        planner = launcher.process('planner')
+        planner.send_signal(signal.SIGINT)
+        assert planner.wait(30) == 0, log_path.read_text()[logged_before:]
+        with pytest.raises(ServerLost):
+            commander.wait_for_result(handle, timeout=120)
+    said = [line for line in log_path.read_text()[logged_before:].splitlines() if line.startswith('[planner')]
+    assert not any('Traceback' in line or 'Error' in line for line in said), '\n'.join(said)
+    launcher.restart('planner')
+    assert client.spin_until(client.goal_client.server_is_ready, 60), log_path.read_text()[-2000:]
 
 
 def test_a_killed_planner_is_noticed_by_the_commander_within_its_lease(graph):
