@@ -92,6 +92,7 @@ def test_a_bare_node_remap_renames_only_the_planner_node(tmp_path):
     (('push_perception', 'perception'), 'segmentation.min_saturation:=300', 'min_saturation must be in [0, 255]'),
     (('push_sim', 'sim'), 'world.table_friction:=5.0', 'world.table_friction out of range Min: 0.01, Max: 2.0'),
     (('push_sim', 'sim'), 'world.image_size:=10', 'world.image_size'),
+    (('push_planner', 'ppe'), 'torch_threads:=0', 'torch_threads: '),
 ])
 def test_a_node_refuses_a_bad_tuned_constant_at_start_naming_it(tmp_path, executable, argument, message):
     node = NodeProcess(*executable, args=['--ros-args', '-p', argument], log_dir=tmp_path)

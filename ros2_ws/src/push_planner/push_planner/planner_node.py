@@ -36,6 +36,7 @@ from push_planner.graph_environment import GraphEnvironment
 from push_planner.models.bundle import load_bundle
 from push_planner.pcom_estimator import WARM_UP_CAMERA
 from push_planner.planner import Configuration, PlannerConfig, TwoStagePlanner
+from push_planner.torch_threads import declare_torch_threads
 
 
 
@@ -62,6 +63,7 @@ class PlannerNode(Node):
             description='seed of CAP sampling; goal k of this node uses seed + k'))
         # Every tuned constant of the planner, as read-only parameters planner.<field>.
         self.config = declare_config(self, PlannerConfig, 'planner')
+        declare_torch_threads(self)
         self.bundle = load_bundle(self.get_parameter('weights_dir').value or None)
         self.plane_z = float(self.bundle.crop_config['plane_z'])
         # A process's first torch calls (kernel choice, allocations) take 15-50 ms on a

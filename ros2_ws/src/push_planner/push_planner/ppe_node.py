@@ -32,6 +32,7 @@ from push_perception.camera_listener import CameraListener
 from push_perception.messages import mask_from_image, stamp_key
 from push_planner.models.bundle import load_bundle
 from push_planner.pcom_estimator import WARM_UP_CAMERA, PcomEstimator
+from push_planner.torch_threads import declare_torch_threads
 
 
 class PpeNode(Node):
@@ -48,6 +49,7 @@ class PpeNode(Node):
             description='number of recent observations kept to match executed pushes', read_only=True,
             integer_range=[IntegerRange(from_value=2, to_value=10000, step=1)]))
         self.history = self.get_parameter('history').value
+        declare_torch_threads(self)
         bundle = load_bundle(cap=self.get_parameter('cap_checkpoint').value or None,
                              ppe=self.get_parameter('checkpoint').value or None)
         self.ppe, self.crop_config = bundle.ppe, bundle.crop_config
