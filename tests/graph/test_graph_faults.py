@@ -164,19 +164,27 @@ def test_mask_goals_are_checked(graph):
     assert result.success and result.stage1_steps + result.stage2_steps == 0, result.message
 
 
+def a_running_goal(commander):
+    """Reset to object4, send the commander a 20-step goal and wait until it has pushed
+    once; returns its handle."""
+    from push_bringup.commander import pose_goal as commander_goal
+    commander.wait_until_ready(60)
+    response = commander.reset(shape='object4', x=0.0, y=0.0, yaw=0.0)
+    assert response.success, response.message
+    steps = []
+    handle = commander.send_goal(commander_goal((0.08, 0.05), max_steps=20), feedback=steps.append)
+    assert commander.spin_until(lambda: steps, 60), 'no feedback from the running goal'
+    return handle
+
+
 def test_a_planner_stopped_with_ctrl_c_mid_goal_exits_cleanly(graph):
     """SIGINT while a goal runs in its own thread: the node stops, the process exits 0
     with no traceback, and the commander is told the goal's server left; then the
     planner is started again."""
     launcher, client, log_path = graph
-    from push_bringup.commander import PushCommander, ServerLost, pose_goal as commander_goal
+    from push_bringup.commander import PushCommander, ServerLost
     with PushCommander('faults_ctrl_c_commander', lost_after=2.0) as commander:
-        commander.wait_until_ready(60)
-        response = commander.reset(shape='object4', x=0.0, y=0.0, yaw=0.0)
-        assert response.success, response.message
-        steps = []
-        handle = commander.send_goal(commander_goal((0.08, 0.05), max_steps=20), feedback=steps.append)
-        assert commander.spin_until(lambda: steps, 60), 'no feedback from the running goal'
+        handle = a_running_goal(commander)
         logged_before = len(log_path.read_text())
         planner = launcher.process('planner')
         planner.send_signal(signal.SIGINT)
@@ -193,14 +201,9 @@ def test_a_killed_planner_is_noticed_by_the_commander_within_its_lease(graph):
     """PushCommander (the main job's client) raises ServerLost instead of waiting for a
     result that cannot come; then the planner is started again for the fixture's stop."""
     launcher, client, log_path = graph
-    from push_bringup.commander import PushCommander, ServerLost, pose_goal as commander_goal
+    from push_bringup.commander import PushCommander, ServerLost
     with PushCommander('faults_commander', lost_after=2.0) as commander:
-        commander.wait_until_ready(60)
-        response = commander.reset(shape='object4', x=0.0, y=0.0, yaw=0.0)
-        assert response.success, response.message
-        steps = []
-        handle = commander.send_goal(commander_goal((0.08, 0.05), max_steps=20), feedback=steps.append)
-        assert commander.spin_until(lambda: steps, 60), 'no feedback from the running goal'
+        handle = a_running_goal(commander)
         launcher.process('planner').kill()
         started = time.monotonic()
         with pytest.raises(ServerLost, match='left the graph'):

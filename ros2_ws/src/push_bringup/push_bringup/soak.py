@@ -107,10 +107,15 @@ def kill_recorder(recorder):
     recorder.send_signal(signal.SIGKILL)
 
 
+def participant_pids(recorder):
+    """The process of a recorder started by start_recorder that holds its DDS
+    participant: the supervisor's child, or the recorder itself without one."""
+    return child_pids(recorder.pid) or [recorder.pid]
+
+
 def stop_recorder(recorder):
-    """SIGSTOP the process of a recorder started by start_recorder that holds its DDS
-    participant (the supervisor's child, or the recorder itself without one)."""
-    recorder.recording_pids = child_pids(recorder.pid) or [recorder.pid]
+    """SIGSTOP a recorder's participant_pids (noted as `recording_pids`)."""
+    recorder.recording_pids = participant_pids(recorder)
     for pid in recorder.recording_pids:
         os.kill(pid, signal.SIGSTOP)
 
@@ -293,7 +298,7 @@ def run(args, argv):
             if killed is not None and args.stop_recorder:
                 stopped = killed_at is not None     # else the episode ended before its second push
                 if not stopped:
-                    killed.recording_pids = child_pids(killed.pid) or [killed.pid]
+                    killed.recording_pids = participant_pids(killed)
                 finished = resume_and_end_recorder(killed)
                 killed = None
                 record.update(recorder_stopped=stopped, stopped_at_ns=killed_at, recording_finished=finished)
