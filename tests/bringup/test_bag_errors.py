@@ -59,3 +59,26 @@ def test_a_type_that_is_not_installed(tmp_path):
         writer.finish()
     line = one_line_error(ros2('bag', 'play', path))
     assert str(path) in line and "'nonexistent_msgs/msg/Thing'" in line and 'not installed' in line
+
+
+@pytest.mark.parametrize('kept', [1, 4, 8])
+def test_a_cut_inside_a_record_header_reads_as_truncated(tmp_path, kept):
+    """A killed recording can end within the 1 + 8 bytes that open a record (opcode,
+    length): the messages before it are read, as for any other cut."""
+    from push_bringup.bag_reader import BagReader
+    path = tmp_path / 'cut.mcap'
+    with open(path, 'wb') as stream:
+        writer = Writer(stream, use_chunking=False)
+        writer.start(profile='ros2')
+        schema = writer.register_schema('std_msgs/msg/Int32', 'ros2msg', b'int32 data\n')
+        channel = writer.register_channel('/count', 'cdr', schema, {'offered_qos_profiles': '[]'})
+        starts = []
+        for k in range(3):
+            starts.append(stream.tell())
+            writer.add_message(channel, log_time=k + 1, data=b'\x00\x01\x00\x00' + bytes([k, 0, 0, 0]),
+                               publish_time=k + 1)
+        writer.finish()
+    path.write_bytes(path.read_bytes()[:starts[2] + kept])
+    with BagReader(path) as reader:
+        assert reader.truncated
+        assert [message.log_time for _, message in reader.messages()] == [1, 2]

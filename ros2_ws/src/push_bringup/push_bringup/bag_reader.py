@@ -160,7 +160,13 @@ class BagReader:
                     return
         except EndOfFile:
             return      # the cut-off record of a killed recording
-        except (InvalidMagic, McapError, struct.error, ValueError) as error:
+        except struct.error as error:
+            # A cut that leaves under 8 bytes of a record's length field: mcap's stream
+            # reader unpacks the short read instead of raising EndOfFile.
+            if self.truncated and self._stream.tell() >= self.path.stat().st_size:
+                return
+            raise BagError(f'{self.path}: corrupt MCAP data ({error})') from None
+        except (InvalidMagic, McapError, ValueError) as error:
             raise BagError(f'{self.path}: corrupt MCAP data ({error})') from None
 
     @property
