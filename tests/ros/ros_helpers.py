@@ -94,8 +94,7 @@ class Endpoints:
 
 
 # What says each node executable is up: every node creates these at the end of its
-# constructor (the planner after loading its models), so once they are discovered the
-# node has finished starting and serves.
+# constructor, so once they are discovered the node has finished starting.
 UP_WHEN = {
     'push_sim/sim': Endpoints('sim', publishers=['/push/executed', '/push/episode'], services=['/sim/reset'],
                               action_servers=['/execute_push']),
@@ -105,7 +104,10 @@ UP_WHEN = {
     'push_planner/ppe': Endpoints(
         'ppe', publishers=['/pcom'],
         subscriptions=['/push/episode', '/perception/observation', '/perception/contact', '/push/executed']),
-    'push_planner/planner': Endpoints('planner', publishers=['/planner/markers'], action_servers=['/push_to_pose']),
+    # The planner's action comes only with the camera model (tests/ros/test_planner_readiness.py):
+    # who needs it waits for the action server as well.
+    'push_planner/planner': Endpoints('planner', publishers=['/planner/markers'],
+                                      subscriptions=['/camera/camera_info', '/camera/pose']),
 }
 
 

@@ -31,8 +31,11 @@ def test_unknown_package_and_executable_are_named_in_the_error():
 @pytest.mark.parametrize('package,executable', NODES)
 def test_starts_and_exits_0_on_sigint(tmp_path, package, executable):
     node = NodeProcess(package, executable, log_dir=tmp_path)
-    node.wait_until_up()
-    assert node.interrupt() == 0, node.log()
+    try:
+        node.wait_until_up()
+        assert node.interrupt() == 0, node.log()
+    finally:
+        node.close()   # a node that never came up must not stay in the tests' domain
 
 
 def ignoring_sigint():

@@ -13,7 +13,12 @@ from push_perception.messages import camera_from_messages
 
 
 class CameraListener:
-    """Calls `on_camera(CameraModel)` whenever camera info or pose (re)arrives."""
+    """Calls `on_camera(CameraModel)` whenever camera info or pose arrives changed.
+
+    The sim re-sends both with every reset and stream tick (a late joiner may otherwise
+    wait seconds for the latched copy); an unchanged repeat is ignored, so the nodes do
+    not rebuild their planners and perceivers on each one.
+    """
 
     def __init__(self, node, on_camera, callback_group=None):
         self.node = node
@@ -25,12 +30,14 @@ class CameraListener:
                                  callback_group=callback_group)
 
     def _on_info(self, msg):
-        self.info = msg
-        self._rebuild()
+        if msg != self.info:
+            self.info = msg
+            self._rebuild()
 
     def _on_pose(self, msg):
-        self.pose = msg
-        self._rebuild()
+        if msg != self.pose:
+            self.pose = msg
+            self._rebuild()
 
     def _rebuild(self):
         if self.info is None or self.pose is None:

@@ -1,7 +1,7 @@
 """Planner node: serves the push_to_pose action with the 2-stage planner.
 
 Serves
-  /push_to_pose      push_msgs/action/PushToPose
+  /push_to_pose      push_msgs/action/PushToPose, from the moment the camera model is in
 Uses
   /execute_push      push_msgs/action/ExecutePush (the sim, or a robot driver)
   /perception/observation, /pcom (and /sim/pcom for the known-PCOM test configuration)
@@ -15,7 +15,6 @@ evaluation runs; this node only maps it onto actions and topics.
 """
 import math
 import threading
-import time
 
 from geometry_msgs.msg import Point
 from rcl_interfaces.msg import ParameterDescriptor
@@ -90,18 +89,27 @@ class PlannerNode(Node):
         self.busy = threading.Lock()
         # A goal runs in a thread of its own (execute); its end wakes the executor.
         self.goal_finished = self.create_guard_condition(lambda: None, callback_group=group)
-        self.server = ActionServer(
-            self, PushToPose, '/push_to_pose', execute_callback=self.execute,
-            goal_callback=self.on_goal, cancel_callback=lambda goal: CancelResponse.ACCEPT,
-            callback_group=group, result_timeout=120)   # results kept 2 min, not rclpy's 15
-        self.get_logger().info('planner node up')
+        self.callback_group = group
+        # The action is served once the camera model is in (on_camera), so that a client
+        # that waits for the server (wait_for_server, PushCommander) also waits for the
+        # model: in a fresh graph DDS discovery alone brought the sim's camera info to
+        # the planner 1.1-2.4 s after it was up in 3 of 8 starts, and a first goal sent
+        # then had waited for it inside its first push (docs/contracts.md).
+        self.server = None
+        self.get_logger().info('waiting for the camera model (/camera/camera_info, /camera/pose) '
+                               'before serving /push_to_pose')
 
     # -------------------------------------------------------------- camera
     def on_camera(self, camera):
-        # No second warm-up here: the constructor's covered torch's first calls, and a goal
-        # may already be waiting for the camera.
+        # No second warm-up here: the constructor's covered torch's first calls.
         self.camera, self.planner = camera, TwoStagePlanner(self.bundle, camera, self.config)
         self.get_logger().info('camera model in')
+        if self.server is None:
+            self.server = ActionServer(
+                self, PushToPose, '/push_to_pose', execute_callback=self.execute,
+                goal_callback=self.on_goal, cancel_callback=lambda goal: CancelResponse.ACCEPT,
+                callback_group=self.callback_group, result_timeout=120)   # results kept 2 min, not rclpy's 15
+            self.get_logger().info('planner node up')
 
     # --------------------------------------------------------------- goals
     def on_goal(self, goal):
@@ -159,11 +167,6 @@ class PlannerNode(Node):
             if request.goal_type == PushToPose.Goal.GOAL_POSE:   # check what can be checked at once
                 goal_from_request(request, (request.target_position.x, request.target_position.y),
                                   request.target_rotation).validate(self.table_half_size)
-            deadline = time.monotonic() + self.get_parameter('observation_timeout').value
-            while self.planner is None and time.monotonic() < deadline:
-                time.sleep(0.05)   # the latched camera info may still be on its way
-            if self.planner is None:
-                raise EpisodeAborted('no camera info and camera pose received')
             start = self.environment.start()
             target_xy, rotation = self.resolve_target(request, start)
             goal = goal_from_request(request, target_xy, rotation)

@@ -4,9 +4,10 @@ Publishes
   /camera/image_raw    sensor_msgs/Image (rgb8), after every reset and push, and at
                        `publish_rate` and to each new subscriber (re-sent with the
                        stamp of the scene it shows)
-  /camera/camera_info  sensor_msgs/CameraInfo, transient local
+  /camera/camera_info  sensor_msgs/CameraInfo, transient local; re-sent with every
+                       reset and at `publish_rate` (below)
   /camera/pose         geometry_msgs/PoseStamped of the optical frame in `table`,
-                       transient local (the wheel install has no tf2)
+                       transient local (the wheel install has no tf2); re-sent likewise
   /sim/object_pose     geometry_msgs/PoseStamped, ground truth (evaluation and recording only), transient local
   /sim/pcom            geometry_msgs/PointStamped, ground truth PCOM in `table` (idem), transient local
   /push/episode         push_msgs/Episode, transient local
@@ -106,7 +107,7 @@ class SimNode(Node):
             goal_callback=lambda goal: GoalResponse.ACCEPT, result_timeout=3)
         rate = float(self.get_parameter('publish_rate').value)
         if rate > 0:
-            self.create_timer(1.0 / rate, self.republish_image)
+            self.create_timer(1.0 / rate, self.on_stream_tick)
 
         self.publish_camera_model()
         initial = self.get_parameter('initial_shape').value
@@ -122,6 +123,14 @@ class SimNode(Node):
 
     # ---------------------------------------------------------------- topics
     def publish_camera_model(self):
+        """Publish camera info and pose (latched), again with each reset and stream tick.
+
+        The latched copy alone can reach a late joiner seconds late: Fast DDS sends it
+        after the writer's heartbeat, and a reader that had not yet matched the writer
+        when the first heartbeat came drops it and waits for the next (up to 3 s; a
+        restarted planner's first goal waited 1.1-1.9 s for its camera in 2 of 4 fresh
+        graphs). A new sample goes to every matched reader at once, and readers ignore an
+        unchanged model (CameraListener)."""
         intrinsics = self.world.camera_intrinsics()
         info = CameraInfo()
         info.header.frame_id = CAMERA_FRAME
@@ -164,6 +173,10 @@ class SimNode(Node):
         if self.last_image is not None:
             self.image_pub.publish(self.last_image)
 
+    def on_stream_tick(self):
+        self.publish_camera_model()
+        self.republish_image()
+
     def publish_ground_truth(self):
         if self.world.spawn is None:
             return
@@ -199,6 +212,7 @@ class SimNode(Node):
         self.episode += 1
         self.episode_active = True
         self.publish_episode()
+        self.publish_camera_model()   # before the scene's first image, which needs it
         self.publish_image()
         self.publish_ground_truth()
         return spawn

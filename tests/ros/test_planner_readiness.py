@@ -1,0 +1,43 @@
+"""The planner serves /push_to_pose only once it has the camera model.
+
+A client that waits for the action server (wait_for_server, PushCommander) then also
+waits for the camera model, which DDS discovery can bring seconds after the planner
+started (docs/contracts.md); before, a first goal waited for it inside its first push.
+"""
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rclpy.action import ActionClient
+from sensor_msgs.msg import CameraInfo
+
+from push_common.qos import LATCHED
+from push_msgs.action import PushToPose
+from ros_helpers import Endpoints, NodeProcess, spin_until, wait_for_endpoints
+
+
+def test_the_action_appears_once_a_camera_model_is_published(tmp_path):
+    planner = NodeProcess('push_planner', 'planner', log_dir=tmp_path)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node('planner_readiness_probe', context=context)
+    client = ActionClient(node, PushToPose, '/push_to_pose')
+    try:
+        # Its constructor has made its endpoints (the markers publisher is among the last;
+        # the action server once came right after it), and with no camera model in the
+        # graph it offers no action.
+        assert wait_for_endpoints(Endpoints('planner', publishers=['/planner/markers']), 120,
+                                  alive=lambda: planner.process.poll() is None), planner.log()
+        assert not client.server_is_ready(), planner.log()
+        info = CameraInfo(width=184, height=184, distortion_model='plumb_bob')
+        info.k = [200.0, 0.0, 92.0, 0.0, 200.0, 92.0, 0.0, 0.0, 1.0]
+        pose = PoseStamped()
+        pose.header.frame_id = 'table'
+        pose.pose.position.z = 0.8
+        pose.pose.orientation.x, pose.pose.orientation.w = 1.0, 0.0   # looking straight down
+        node.create_publisher(CameraInfo, '/camera/camera_info', LATCHED).publish(info)
+        node.create_publisher(PoseStamped, '/camera/pose', LATCHED).publish(pose)
+        assert spin_until(node, client.server_is_ready, 60), planner.log()
+    finally:
+        client.destroy()
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+        assert planner.interrupt() == 0, planner.log()
