@@ -1,20 +1,22 @@
-"""The planner serves /push_to_pose only once it has the camera model.
+"""The planner serves /push_to_pose only once it can run a goal at once: its camera
+model in, an /execute_push server and a /perception/observation publisher discovered.
 
 A client that waits for the action server (wait_for_server, PushCommander) then also
-waits for the camera model, which DDS discovery can bring seconds after the planner
-started (docs/contracts.md); before, a first goal waited for it inside its first push.
+waits for those, which DDS discovery can bring seconds after the planner started
+(docs/contracts.md); before, a first goal waited for them inside its first push.
 """
 import rclpy
 from geometry_msgs.msg import PoseStamped
-from rclpy.action import ActionClient
+from rclpy.action import ActionClient, ActionServer
 from sensor_msgs.msg import CameraInfo
 
-from push_common.qos import LATCHED
-from push_msgs.action import PushToPose
+from push_common.qos import LATCHED, STATE
+from push_msgs.action import ExecutePush, PushToPose
+from push_msgs.msg import ObjectObservation
 from ros_helpers import Endpoints, NodeProcess, spin_until, wait_for_endpoints
 
 
-def test_the_action_appears_once_a_camera_model_is_published(tmp_path):
+def test_the_action_appears_once_camera_model_executor_and_perception_are_there(tmp_path):
     planner = NodeProcess('push_planner', 'planner', log_dir=tmp_path)
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -23,7 +25,7 @@ def test_the_action_appears_once_a_camera_model_is_published(tmp_path):
     try:
         # Its constructor has made its endpoints (the markers publisher is among the last;
         # the action server once came right after it), and with no camera model in the
-        # graph it offers no action.
+        # graph (nor executor, nor perception) it offers no action.
         assert wait_for_endpoints(Endpoints('planner', publishers=['/planner/markers']), 120,
                                   alive=lambda: planner.process.poll() is None), planner.log()
         assert not client.server_is_ready(), planner.log()
@@ -35,7 +37,10 @@ def test_the_action_appears_once_a_camera_model_is_published(tmp_path):
         pose.pose.orientation.x, pose.pose.orientation.w = 1.0, 0.0   # looking straight down
         node.create_publisher(CameraInfo, '/camera/camera_info', LATCHED).publish(info)
         node.create_publisher(PoseStamped, '/camera/pose', LATCHED).publish(pose)
+        node.create_publisher(ObjectObservation, '/perception/observation', STATE)
+        executor = ActionServer(node, ExecutePush, '/execute_push', execute_callback=lambda handle: None)
         assert spin_until(node, client.server_is_ready, 60), planner.log()
+        executor.destroy()
     finally:
         client.destroy()
         node.destroy_node()

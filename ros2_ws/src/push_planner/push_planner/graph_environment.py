@@ -130,6 +130,17 @@ class GraphEnvironment(Environment):
     def on_episode(self, msg):
         self.episode = msg
 
+    def missing_endpoints(self):
+        """What a goal needs at once that this process has not discovered yet: the
+        /execute_push server and a /perception/observation publisher (the PPE's /pcom is
+        not among them: the known-PCOM and VCOM configurations run without it)."""
+        missing = []
+        if not self.push_client.server_is_ready():
+            missing.append('the /execute_push server')
+        if self.node.count_publishers('/perception/observation') == 0:
+            missing.append('a /perception/observation publisher')
+        return missing
+
     # ------------------------------------------------------------ helpers
     def _wait_future(self, future, timeout, what):
         # Not executor.spin_until_future_complete: in rclpy 7.1 (jazzy) each of its spins

@@ -2,6 +2,7 @@
 
 Serves
   /push_to_pose      push_msgs/action/PushToPose, from the moment the camera model is in
+                     and /execute_push and /perception/observation are discovered
 Uses
   /execute_push      push_msgs/action/ExecutePush (the sim, or a robot driver)
   /perception/observation, /pcom (and /sim/pcom for the known-PCOM test configuration)
@@ -90,26 +91,32 @@ class PlannerNode(Node):
         # A goal runs in a thread of its own (execute); its end wakes the executor.
         self.goal_finished = self.create_guard_condition(lambda: None, callback_group=group)
         self.callback_group = group
-        # The action is served once the camera model is in (on_camera), so that a client
-        # that waits for the server (wait_for_server, PushCommander) also waits for the
-        # model: in a fresh graph DDS discovery alone brought the sim's camera info to
-        # the planner 1.1-2.4 s after it was up in 3 of 8 starts, and a first goal sent
-        # then had waited for it inside its first push (docs/contracts.md).
+        # The action is served once the camera model is in and the executor's server and
+        # perception's observations are discovered (serve_when_ready), so that a client
+        # that waits for the server (wait_for_server, PushCommander) also waits for them:
+        # in a fresh graph DDS discovery alone can take seconds, and a first goal sent
+        # before had waited for it inside its first push (docs/contracts.md).
         self.server = None
-        self.get_logger().info('waiting for the camera model (/camera/camera_info, /camera/pose) '
-                               'before serving /push_to_pose')
+        self.readiness_timer = self.create_timer(0.05, self.serve_when_ready, callback_group=group)
+        self.get_logger().info('waiting for the camera model (/camera/camera_info, /camera/pose), '
+                               '/execute_push and /perception/observation before serving /push_to_pose')
 
     # -------------------------------------------------------------- camera
     def on_camera(self, camera):
         # No second warm-up here: the constructor's covered torch's first calls.
         self.camera, self.planner = camera, TwoStagePlanner(self.bundle, camera, self.config)
         self.get_logger().info('camera model in')
-        if self.server is None:
-            self.server = ActionServer(
-                self, PushToPose, '/push_to_pose', execute_callback=self.execute,
-                goal_callback=self.on_goal, cancel_callback=lambda goal: CancelResponse.ACCEPT,
-                callback_group=self.callback_group, result_timeout=120)   # results kept 2 min, not rclpy's 15
-            self.get_logger().info('planner node up')
+        self.serve_when_ready()
+
+    def serve_when_ready(self):
+        if self.server is not None or self.camera is None or self.environment.missing_endpoints():
+            return
+        self.readiness_timer.cancel()
+        self.server = ActionServer(
+            self, PushToPose, '/push_to_pose', execute_callback=self.execute,
+            goal_callback=self.on_goal, cancel_callback=lambda goal: CancelResponse.ACCEPT,
+            callback_group=self.callback_group, result_timeout=120)   # results kept 2 min, not rclpy's 15
+        self.get_logger().info('planner node up')
 
     # --------------------------------------------------------------- goals
     def on_goal(self, goal):
