@@ -142,7 +142,7 @@ class PushCommander:
         """Send a goal and return its handle once accepted (GoalRejected otherwise)."""
         if not self.spin_until(self.goal_client.server_is_ready, timeout):
             raise CommanderError(f'/push_to_pose: no action server within {timeout:g} s (is the planner running? '
-                                 'it serves once it has the camera model)')
+                                 'it serves once it has the camera model and sees /execute_push and /perception/observation)')
         from rclpy.action.client import ClientGoalHandle
         from unique_identifier_msgs.msg import UUID
         callback = (lambda message: feedback(message.feedback)) if feedback else None

@@ -16,6 +16,7 @@ evaluation runs; this node only maps it onto actions and topics.
 """
 import math
 import threading
+import time
 
 from geometry_msgs.msg import Point
 from rcl_interfaces.msg import ParameterDescriptor
@@ -97,6 +98,7 @@ class PlannerNode(Node):
         # in a fresh graph DDS discovery alone can take seconds, and a first goal sent
         # before had waited for it inside its first push (docs/contracts.md).
         self.server = None
+        self.next_waiting_log = time.monotonic() + 10.0   # the first say after 10 s
         self.readiness_timer = self.create_timer(0.05, self.serve_when_ready, callback_group=group)
         self.get_logger().info('waiting for the camera model (/camera/camera_info, /camera/pose), '
                                '/execute_push and /perception/observation before serving /push_to_pose')
@@ -109,7 +111,13 @@ class PlannerNode(Node):
         self.serve_when_ready()
 
     def serve_when_ready(self):
-        if self.server is not None or self.camera is None or self.environment.missing_endpoints():
+        if self.server is not None:
+            return
+        missing = (['the camera model'] if self.camera is None else []) + self.environment.missing_endpoints()
+        if missing:
+            if time.monotonic() >= self.next_waiting_log:   # say it now and then, not at 20 Hz
+                self.next_waiting_log = time.monotonic() + 10.0
+                self.get_logger().info(f'not serving /push_to_pose yet: waiting for {", ".join(missing)}')
             return
         self.readiness_timer.cancel()
         self.server = ActionServer(

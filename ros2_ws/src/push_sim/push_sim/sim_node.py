@@ -125,12 +125,10 @@ class SimNode(Node):
     def publish_camera_model(self):
         """Publish camera info and pose (latched), again with each reset and stream tick.
 
-        The latched copy alone can reach a late joiner seconds late: Fast DDS sends it
-        after the writer's heartbeat, and a reader that had not yet matched the writer
-        when the first heartbeat came drops it and waits for the next (up to 3 s; a
-        restarted planner's first goal waited 1.1-1.9 s for its camera in 2 of 4 fresh
-        graphs). A new sample goes to every matched reader at once, and readers ignore an
-        unchanged model (CameraListener)."""
+        A late joiner gets the latched copy only once DDS discovery has matched it with
+        this writer, which took up to 2.3 s for a fresh subscriber here, and then not
+        always at once (docs/contracts.md); a re-sent sample reaches every matched reader
+        at once, and readers ignore an unchanged model (CameraListener)."""
         intrinsics = self.world.camera_intrinsics()
         info = CameraInfo()
         info.header.frame_id = CAMERA_FRAME
