@@ -1,5 +1,6 @@
 """A recorded bag played back: original timing, rate factor, topic filter, remap, latching."""
 import statistics
+import time
 
 import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -28,7 +29,7 @@ def recorded(recordings):
 def play(bag, node, bringup_logs, images, *options, late_latched=False):
     """Play `bag` (the images and camera info, remapped) and collect what arrives, until
     `images` images have (or the player has exited and 5 s more passed)."""
-    arrived, poses, late = [], [], []
+    arrived, poses, late = [], [], []   # late: (camera info, its source timestamp) after joining
     node.create_subscription(Image, '/replay/image',
                              lambda m, info: arrived.append(info['received_timestamp']), RELIABLE)
     node.create_subscription(PoseStamped, '/replay/pose', poses.append, LATCHED)
@@ -38,9 +39,13 @@ def play(bag, node, bringup_logs, images, *options, late_latched=False):
                    *REMAP, '--delay', '4', *options, log_dir=bringup_logs)
     try:
         if late_latched:
-            # Join once the camera info of the bag is long published: it must latch.
+            # Join once the camera info of the bag is long published: it must latch. (The
+            # sim re-sends it at its stream rate, so later copies follow; the first must
+            # be one published before the join.)
             assert spin_until(node, lambda: len(arrived) >= 10, 20), process.log()
-            node.create_subscription(CameraInfo, '/replay/camera_info', late.append, LATCHED)
+            late.append(time.time_ns())
+            node.create_subscription(CameraInfo, '/replay/camera_info',
+                                     lambda m, info: late.append((m, info['source_timestamp'])), LATCHED)
         assert spin_until(node, lambda: process.process.poll() is not None, 40), process.log()
         assert process.process.returncode == 0, process.log()
         # The player exits once its messages are acknowledged; the last callbacks here
@@ -65,7 +70,9 @@ def test_replay_keeps_the_timing_filters_remaps_and_latches(recorded, ros_node, 
     span, recorded_span = (arrived[-1] - arrived[0]) / 1e9, (images[-1] - images[0]) / 1e9
     assert span == pytest.approx(recorded_span, abs=0.1)
     assert poses == [], 'a topic left out by --topics was played'
-    assert len(late) == 1 and late[0].width == 64, 'camera info did not latch for a late subscriber'
+    joined_ns, first = late[0], late[1] if len(late) > 1 else None
+    assert first is not None and first[0].width == 64, 'no camera info for a late subscriber'
+    assert first[1] < joined_ns, 'camera info did not latch: the first one came after the late subscriber joined'
 
 
 def test_rate_two_plays_twice_as_fast(recorded, ros_node, bringup_logs):

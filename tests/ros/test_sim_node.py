@@ -32,12 +32,12 @@ def test_reset_then_an_rgb8_image_of_the_configured_size(sim):
     assert client.infos[-1].width == 160 and client.infos[-1].k[0] > 0
 
 
-def test_the_camera_model_is_sent_again_at_the_stream_rate(sim):
+def test_the_camera_model_is_sent_again_with_the_stream(sim):
     # What reaches a reader that missed the latched copy (sim_node.publish_camera_model).
     _, client = sim
     assert spin_until(client.node, lambda: client.infos, 10)
     seen = len(client.infos)
-    assert spin_until(client.node, lambda: len(client.infos) >= seen + 2, 10)   # 5 Hz
+    assert spin_until(client.node, lambda: len(client.infos) >= seen + 2, 10)   # once a second
     assert all(info == client.infos[0] for info in client.infos)
 
 

@@ -15,7 +15,7 @@ from push_perception.messages import camera_from_messages
 class CameraListener:
     """Calls `on_camera(CameraModel)` whenever camera info or pose arrives changed.
 
-    The sim re-sends both with every reset and stream tick (a late joiner may otherwise
+    The sim re-sends both with every reset and with its stream (a late joiner may otherwise
     wait seconds for the latched copy); an unchanged repeat is ignored, so the nodes do
     not rebuild their planners and perceivers on each one.
     """

@@ -5,7 +5,7 @@ Publishes
                        `publish_rate` and to each new subscriber (re-sent with the
                        stamp of the scene it shows)
   /camera/camera_info  sensor_msgs/CameraInfo, transient local; re-sent with every
-                       reset and at `publish_rate` (below)
+                       reset and with the stream, at most once a second (below)
   /camera/pose         geometry_msgs/PoseStamped of the optical frame in `table`,
                        transient local (the wheel install has no tf2); re-sent likewise
   /sim/object_pose     geometry_msgs/PoseStamped, ground truth (evaluation and recording only), transient local
@@ -47,6 +47,7 @@ from push_sim.world import PushWorld, WorldConfig
 
 TABLE_FRAME = 'table'
 CAMERA_FRAME = 'overhead_camera_optical'
+CAMERA_MODEL_RESEND_PERIOD = 1.0   # [s] shortest gap between two stream-tick re-sends
 
 
 
@@ -123,7 +124,7 @@ class SimNode(Node):
 
     # ---------------------------------------------------------------- topics
     def publish_camera_model(self):
-        """Publish camera info and pose (latched), again with each reset and stream tick.
+        """Publish camera info and pose (latched), again with each reset and with the stream.
 
         A late joiner gets the latched copy only once DDS discovery has matched it with
         this writer, which took up to 2.3 s for a fresh subscriber here, and then not
@@ -147,6 +148,7 @@ class SimNode(Node):
         (pose.pose.orientation.x, pose.pose.orientation.y,
          pose.pose.orientation.z, pose.pose.orientation.w) = quaternion
         self.camera_pose_pub.publish(pose)
+        self.camera_model_sent = time.monotonic()
 
     def publish_image(self, rgb=None):
         """Publish a freshly rendered image (or `rgb`) with the current sim stamp."""
@@ -172,7 +174,10 @@ class SimNode(Node):
             self.image_pub.publish(self.last_image)
 
     def on_stream_tick(self):
-        self.publish_camera_model()
+        # The camera model at most once a second: enough for a late joiner, and a 10 Hz
+        # stream's recording is not half camera models.
+        if time.monotonic() - self.camera_model_sent >= CAMERA_MODEL_RESEND_PERIOD:
+            self.publish_camera_model()
         self.republish_image()
 
     def publish_ground_truth(self):
