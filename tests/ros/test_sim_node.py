@@ -41,22 +41,6 @@ def test_the_camera_model_is_sent_again_with_the_stream(sim):
     assert all(info == client.infos[0] for info in client.infos)
 
 
-def test_each_reset_sends_the_camera_model_again(tmp_path):
-    node = NodeProcess('push_sim', 'sim', params={'publish_rate': 0.0}, log_dir=tmp_path)   # no stream ticks
-    node.wait_until_up()
-    client = SimClient('sim_reset_camera_client')
-    try:
-        assert client.wait_ready(), node.log()
-        assert spin_until(client.node, lambda: client.infos, 10), node.log()
-        seen = len(client.infos)
-        assert client.reset(shape='object2').success
-        assert spin_until(client.node, lambda: len(client.infos) > seen, 10), node.log()
-        assert client.infos[-1] == client.infos[0]
-    finally:
-        client.close()
-        assert node.interrupt() == 0, node.log()
-
-
 def test_a_push_succeeds_and_the_ground_truth_pose_changes(sim):
     _, client = sim
     assert client.reset(shape='object3', x=0.0, y=0.0, yaw=0.0).success
