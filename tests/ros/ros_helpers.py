@@ -43,7 +43,9 @@ class NodeProcess:
         up = endpoints or UP_WHEN[self.name]
         if not wait_for_endpoints(up, timeout, alive=lambda: self.process.poll() is None):
             state = 'exited' if self.process.poll() is not None else f'not up in {timeout} s'
-            raise AssertionError(f'{self.name} {state} (the graph shows no {up}); log:\n{self.log()}')
+            log = self.log()
+            self.close()   # a node that never came up must not stay in the tests' domain
+            raise AssertionError(f'{self.name} {state} (the graph shows no {up}); log:\n{log}')
 
     def interrupt(self, timeout=10.0):
         """Send SIGINT (Ctrl-C) and return the exit code; a process still running after

@@ -31,11 +31,16 @@ def test_unknown_package_and_executable_are_named_in_the_error():
 @pytest.mark.parametrize('package,executable', NODES)
 def test_starts_and_exits_0_on_sigint(tmp_path, package, executable):
     node = NodeProcess(package, executable, log_dir=tmp_path)
-    try:
-        node.wait_until_up()
-        assert node.interrupt() == 0, node.log()
-    finally:
-        node.close()   # a node that never came up must not stay in the tests' domain
+    node.wait_until_up()
+    assert node.interrupt() == 0, node.log()
+
+
+def test_a_node_that_never_comes_up_is_stopped_by_the_failed_wait(tmp_path):
+    from ros_helpers import Endpoints
+    node = NodeProcess('push_sim', 'sim', params={'publish_rate': 0.0}, log_dir=tmp_path)
+    with pytest.raises(AssertionError, match='not up in 3'):
+        node.wait_until_up(timeout=3, endpoints=Endpoints('sim', publishers=['/no_such_topic']))
+    assert node.process.poll() is not None, 'the node was left running in the tests\' domain'
 
 
 def ignoring_sigint():
