@@ -205,6 +205,7 @@ def test_topic_pub_once_waits_for_a_subscriber_and_publishes_the_values(graph):
     assert graph.spin_until(lambda: received, 60)
     out, err = process.communicate(timeout=30)
     assert process.returncode == 0, err
+    assert 'acknowledged' not in err        # ours did, before --ack-timeout
     (message,) = received
     assert (message.header.frame_id, message.point.x, message.point.y) == ('table', 0.5, -1.0)
     # The wait is announced while no subscription has matched yet (once a second, as
@@ -217,6 +218,46 @@ def test_topic_pub_once_waits_for_a_subscriber_and_publishes_the_values(graph):
     assert out.endswith("publisher: beginning loop\npublishing #1: geometry_msgs.msg.PointStamped(header=std_msgs.msg."
                         "Header(stamp=builtin_interfaces.msg.Time(sec=0, nanosec=0), frame_id='table'), "
                         "point=geometry_msgs.msg.Point(x=0.5, y=-1.0, z=0.0))\n\n")
+
+
+# A subscriber process that says when each message arrives.
+ANNOUNCING_SUBSCRIBER = """
+import rclpy
+from geometry_msgs.msg import PointStamped
+rclpy.init()
+node = rclpy.create_node('ack_test_subscriber')
+node.create_subscription(PointStamped, '/verbs_test/acked', lambda message: print('received', flush=True), 10)
+rclpy.spin(node)
+"""
+
+
+def test_topic_pub_waits_for_acknowledgements_and_warns_when_one_never_comes():
+    """`--times` with reliable QoS waits until every matched subscription acknowledged
+    the messages: a subscriber stopped (SIGSTOP) after the first of two cannot, so the
+    publisher says so after --ack-timeout (8 s: a live one answers the writer's next
+    heartbeat, within Fast DDS's 3 s period) and still exits 0."""
+    import select
+    import signal
+    subscriber = subprocess.Popen([sys.executable, '-c', ANNOUNCING_SUBSCRIBER], stdout=subprocess.PIPE, text=True)
+    publisher = None
+    try:
+        publisher = subprocess.Popen([str(find_executable('push_bringup', 'ros2')), 'topic', 'pub', '/verbs_test/acked',
+                                      'geometry_msgs/msg/PointStamped', '{}', '--times', '2', '--rate', '0.5',
+                                      '--ack-timeout', '8'], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        assert select.select([subscriber.stdout], [], [], 90)[0], 'the first message never arrived'
+        assert subscriber.stdout.readline() == 'received\n'
+        subscriber.send_signal(signal.SIGSTOP)     # 2 s before the second message
+        out, err = publisher.communicate(timeout=60)
+        assert publisher.returncode == 0, err
+        assert out.count('publishing #') == 2
+        assert err == ('[WARN] not every matched subscription acknowledged the message within 8 s (--ack-timeout)\n')
+    finally:
+        subscriber.send_signal(signal.SIGCONT)
+        subscriber.kill()
+        subscriber.wait(10)
+        if publisher is not None and publisher.poll() is None:
+            publisher.kill()
+            publisher.wait(10)
 
 
 @pytest.mark.parametrize('verb, args, message', [

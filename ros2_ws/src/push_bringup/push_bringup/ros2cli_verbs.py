@@ -40,7 +40,7 @@ import time
 
 from push_bringup import message_yaml
 from push_bringup.cli_graph import ANNOUNCEMENT_PERIOD, CliGraph, absolute, is_hidden, print_names_and_types, split_node_name
-from push_bringup.cli_types import non_negative_int, positive_float
+from push_bringup.cli_types import non_negative_float, non_negative_int, positive_float
 from push_bringup.interfaces import UnknownInterface, import_interface, installed_interfaces, show_lines
 from push_bringup.message_definitions import UnknownMessageType, import_message_type
 from push_bringup.message_fill import MessageFieldError, fill_message, parse_values
@@ -461,6 +461,7 @@ def _qos_from_args(args):
 
 
 def cmd_topic_pub(args):
+    from rclpy.duration import Duration
     try:
         message_class = import_message_type(args.message_type)
     except UnknownMessageType as error:
@@ -497,6 +498,16 @@ def cmd_topic_pub(args):
             if times and count >= times:
                 break
             graph.spin_for(1.0 / args.rate)
+        if times and args.ack_timeout > 0:
+            # Matching is seen from each side on its own: our publisher may count a
+            # subscription whose reader has not yet matched us and so drops the sample;
+            # it takes the writer's resend, so a reliable publisher waits for every
+            # matched reader's acknowledgement (ros2cli only keeps alive, and lost the
+            # message under load). Acknowledgements answer the writer's periodic heartbeat,
+            # so this adds up to Fast DDS's 3 s period. A best-effort one returns at once.
+            if not publisher.wait_for_all_acked(Duration(seconds=args.ack_timeout)):
+                print(f'[WARN] not every matched subscription acknowledged the message within '
+                      f'{args.ack_timeout:g} s (--ack-timeout)', file=sys.stderr, flush=True)
         # Some time for the last message to reach the wire (ros2cli's --keep-alive).
         graph.spin_for(args.keep_alive)
     return 0
@@ -641,6 +652,10 @@ def add_topic_parsers(topic):
     pub.add_argument('--max-wait-time-secs', type=positive_float, default=None)
     pub.add_argument('--keep-alive', metavar='N', type=positive_float, default=0.1,
                      help='keep the node alive N seconds after the last message (default 0.1)')
+    pub.add_argument('--ack-timeout', metavar='N', type=non_negative_float, default=5.0,
+                     help='with --once/--times and reliable QoS, wait at most N seconds for every matched '
+                          'subscription to acknowledge the messages before exiting (default 5, 0: do not wait; '
+                          'not in ros2cli)')
     pub.add_argument('-n', '--node-name', help='name of the publishing node')
     pub.add_argument('--qos-profile', default='default',
                      choices=['default', 'system_default', 'sensor_data', 'services_default', 'parameters',
