@@ -43,6 +43,17 @@ def test_a_node_that_never_comes_up_is_stopped_by_the_failed_wait(tmp_path):
     assert node.process.poll() is not None, 'the node was left running in the tests\' domain'
 
 
+def test_sigusr1_prints_every_threads_stack_and_the_node_runs_on(tmp_path):
+    """What the launcher sends a node that has not stopped in time, before it escalates."""
+    import signal
+    node = NodeProcess('push_sim', 'sim', params={'publish_rate': 0.0}, log_dir=tmp_path)
+    node.wait_until_up()
+    node.process.send_signal(signal.SIGUSR1)
+    assert node.interrupt() == 0, node.log()     # it ran on, and stops as usual
+    log = node.log()
+    assert 'Current thread 0x' in log and ', line ' in log and ' in run_node' in log, log
+
+
 def ignoring_sigint():
     """What `nohup cmd &` or a script's background job hands a child: SIGINT ignored."""
     import signal

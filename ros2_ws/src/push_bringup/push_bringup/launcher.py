@@ -19,6 +19,12 @@ from push_bringup.executables import find_executable
 from push_bringup.graph import graph_nodes
 
 
+#: [s] how long a node that did not stop is given to print its stacks before the next signal
+STACK_DUMP_WAIT = 0.5
+#: [s] at most this long for a stopped node's last output lines to be relayed
+RELAY_DRAIN_TIMEOUT = 5.0
+
+
 def parameter_arguments(parameters):
     return [a for name, value in parameters.items() for a in ('-p', f'{name}:={value}')]
 
@@ -44,6 +50,7 @@ class Launcher:
         self.env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
         self.env['PYTHONUNBUFFERED'] = '1'
         self.processes = []
+        self._relays = []
         self._lock = threading.Lock()
 
     def start(self):
@@ -56,7 +63,9 @@ class Launcher:
                    '-r', node_name_remap(spec), *parameter_arguments(spec.parameters)]
         process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=self.env,
                                    text=True, bufsize=1)
-        threading.Thread(target=self._relay, args=(f'[{spec.name:<{width}}] ', process), daemon=True).start()
+        relay = threading.Thread(target=self._relay, args=(f'[{spec.name:<{width}}] ', process), daemon=True)
+        relay.start()
+        self._relays.append(relay)
         return process
 
     def process(self, name):
@@ -77,6 +86,11 @@ class Launcher:
         self.processes[index] = (spec, self._spawn(spec))
         return code
 
+    def _say(self, text):
+        with self._lock:
+            self.output.write(f'[launcher] {text}\n')
+            self.output.flush()
+
     def _relay(self, prefix, process):
         for line in process.stdout:
             with self._lock:
@@ -91,19 +105,35 @@ class Launcher:
         return None
 
     def stop(self, timeout=10.0):
-        """SIGINT all, then SIGTERM, then SIGKILL; returns {node name: exit code}."""
+        """SIGINT all, then SIGTERM, then SIGKILL; returns {node name: exit code}.
+
+        A node still running when the launcher escalates is first sent SIGUSR1, on
+        which every node (push_common.node_main) prints its threads' Python stacks into
+        this output: the log then shows where it hung."""
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-            alive = [p for _, p in self.processes if p.poll() is None]
+            alive = [(spec, p) for spec, p in self.processes if p.poll() is None]
             if not alive:
                 break
-            for process in alive:
-                process.send_signal(sig)
+            for spec, process in alive:
+                if sig != signal.SIGINT:
+                    self._say(f'{spec.name} has not stopped {timeout:g} s after the last signal: '
+                              f'its stacks (SIGUSR1) follow, then {signal.Signals(sig).name}')
+                    process.send_signal(signal.SIGUSR1)
+                    try:    # a SIGKILL sent at once would overtake the dump
+                        process.wait(STACK_DUMP_WAIT)
+                    except subprocess.TimeoutExpired:
+                        pass
+                if process.poll() is None:
+                    process.send_signal(sig)
+            alive = [process for _, process in alive]
             deadline = time.monotonic() + timeout
             for process in alive:
                 try:
                     process.wait(max(0.0, deadline - time.monotonic()))
                 except subprocess.TimeoutExpired:
                     pass
+        for relay in self._relays:     # the last lines (a stack dump) reach the output first
+            relay.join(RELAY_DRAIN_TIMEOUT)
         return {spec.name: process.returncode for spec, process in self.processes}
 
     def __enter__(self):

@@ -11,7 +11,11 @@ our own signal handlers, not rclpy's:
   at a time, so the node notices within that, leaves the spin loop and destroys its
   entities before the context is shut down: `ros2 launch`, the project's launcher and
   the tests stop nodes with SIGINT and expect exit code 0.
+- SIGUSR1 prints every thread's Python stack to stderr (faulthandler, from C, so it
+  works while the main thread is stuck in rcl or Fast DDS): the launcher sends it to a
+  node that has not stopped in time, before escalating, so its log says where it hung.
 """
+import faulthandler
 import gc
 import signal
 import sys
@@ -30,6 +34,7 @@ def run_node(make_node, args=None, make_executor=None):
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
