@@ -58,7 +58,8 @@ def graph(tmp_path_factory):
     client.close()
     codes = launcher.stop()
     log.close()
-    assert all(code == 0 for code in codes.values()), codes
+    # The log's tail holds the stacks of a node that did not stop (Launcher.stop).
+    assert all(code == 0 for code in codes.values()), (codes, open(log.name).read()[-20000:])
 
 
 def test_node_list_names_each_node_once(graph):

@@ -42,7 +42,8 @@ def graph(tmp_path_factory):
     client.close()
     codes = launcher.stop()
     log.close()
-    assert all(code == 0 for name, code in codes.items() if name != 'ppe'), codes
+    # The log's tail holds the stacks of a node that did not stop (Launcher.stop).
+    assert all(code == 0 for name, code in codes.items() if name != 'ppe'), (codes, open(log.name).read()[-20000:])
 
 
 def reset_for(client, trial):
