@@ -95,9 +95,28 @@ def start_recorder(path, node_name, flush_period, env, topics=None, qos_override
     selection = list(topics) if topics else ['-a']
     overrides = ['--qos-profile-overrides-path', str(qos_overrides)] if qos_overrides else []
     own = [] if supervised else ['--no-supervisor']
-    return subprocess.Popen([sys.executable, '-m', 'push_bringup.recorder', *selection, '-o', str(path),
-                             '--node-name', node_name, '--flush-period', str(flush_period), *overrides, *own],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT, env=env)
+    with open(recorder_log_path(path), 'w') as log:     # the child keeps its own descriptor
+        return subprocess.Popen([sys.executable, '-m', 'push_bringup.recorder', *selection, '-o', str(path),
+                                 '--node-name', node_name, '--flush-period', str(flush_period), *overrides, *own],
+                                stdout=log, stderr=subprocess.STDOUT, env=env)
+
+
+def recorder_log_path(bag_path):
+    """Where start_recorder writes the recorder's output: beside its bag."""
+    return Path(bag_path).with_suffix('.log')
+
+
+def wait_until_subscribed(commander, recorder, bag_path, node_name, topics, timeout=60.0):
+    """Wait until the graph shows `node_name` subscribed to every topic of `topics`;
+    else fail saying what the graph shows on them and what the recorder printed."""
+    if commander.spin_until(lambda: commander.subscribed(node_name, topics), timeout):
+        return
+    seen = {topic: sorted(info.node_name for info in commander.node.get_subscriptions_info_by_topic(topic))
+            for topic in topics}
+    state = 'running' if recorder.poll() is None else f'exited with {recorder.returncode}'
+    output = recorder_log_path(bag_path).read_text()[-2000:]
+    raise RuntimeError(f'{node_name} did not subscribe within {timeout:g} s (its process {state}); '
+                       f'subscribers seen: {seen}; its output: {output!r}')
 
 
 def kill_recorder(recorder):
@@ -252,8 +271,8 @@ def run(args, argv):
         if args.breakdown:
             breakdown_recorder = start_recorder(out / 'breakdown.mcap', 'soak_breakdown_recorder', args.flush_period,
                                                 env, BREAKDOWN_TOPICS)
-            if not commander.spin_until(lambda: commander.subscribed('soak_breakdown_recorder', BREAKDOWN_TOPICS), 60):
-                raise RuntimeError('soak_breakdown_recorder did not subscribe within 60 s')
+            wait_until_subscribed(commander, breakdown_recorder, out / 'breakdown.mcap', 'soak_breakdown_recorder',
+                                  BREAKDOWN_TOPICS)
         for k, (trial, seed) in enumerate(trials):
             killed_path, killed_at = None, None
             if args.kill_recorder or args.stop_recorder:
@@ -263,9 +282,10 @@ def run(args, argv):
                 name = f'soak_{fault}_recorder_{k}'
                 killed = start_recorder(killed_path, name, args.flush_period, {**env, **killed_env},
                                         qos_overrides=args.killed_qos, supervised=not args.killed_unsupervised)
-                for recorder_name in ('soak_reference_recorder', name) if args.kill_recorder else (name,):
-                    if not commander.spin_until(lambda: commander.subscribed(recorder_name, RECORDED_TOPICS), 60):
-                        raise RuntimeError(f'{recorder_name} did not subscribe within 60 s')
+                if args.kill_recorder:
+                    wait_until_subscribed(commander, reference, out / 'reference.mcap', 'soak_reference_recorder',
+                                          RECORDED_TOPICS)
+                wait_until_subscribed(commander, killed, killed_path, name, RECORDED_TOPICS)
                 killed_ready = time.time_ns()
             response = commander.reset(shape=trial.shape, x=trial.pose[0], y=trial.pose[1], yaw=trial.pose[2],
                                        pcom_x=trial.pcom_offset[0], pcom_y=trial.pcom_offset[1])
