@@ -33,6 +33,7 @@ from push_perception.camera_listener import CameraListener
 from push_perception.goal_mask import target_of_goal_mask
 from push_perception.messages import mask_from_image
 from push_planner.episode import EpisodeAborted, Goal, Mode, Stage, run_episode
+from push_planner.goal_thread import GoalThread
 from push_planner.graph_environment import GraphEnvironment
 from push_planner.models.bundle import load_bundle
 from push_planner.pcom_estimator import WARM_UP_CAMERA
@@ -72,7 +73,9 @@ class PlannerNode(Node):
         # inside the camera callback, while a goal waited for the camera and gave up. Paid
         # here, before the node has any endpoint, with a nominal camera (the models' input
         # sizes do not depend on it), they never count against a goal's wait.
-        seconds = TwoStagePlanner(self.bundle, WARM_UP_CAMERA, self.config).warm_up()
+        # In the thread that will run the goals: torch's first calls are per thread too.
+        self.goal_thread = GoalThread('push_to_pose goals')
+        seconds = self.goal_thread.submit(TwoStagePlanner(self.bundle, WARM_UP_CAMERA, self.config).warm_up).result()
         self.get_logger().info(f'models warmed up in {seconds * 1e3:.0f} ms')
         self.camera = None
         self.planner = None
@@ -89,7 +92,7 @@ class PlannerNode(Node):
         # One robot, one goal at a time: a goal that arrives while one runs is rejected
         # (the client's send_goal sees accepted = False); cancel the running one first.
         self.busy = threading.Lock()
-        # A goal runs in a thread of its own (execute); its end wakes the executor.
+        # A goal runs in the goal thread (execute); its end wakes the executor.
         self.goal_finished = self.create_guard_condition(lambda: None, callback_group=group)
         self.callback_group = group
         # The action is served once the camera model is in and the executor's server and
@@ -136,7 +139,7 @@ class PlannerNode(Node):
 
     async def execute(self, goal_handle):
         # The goal blocks for its whole episode (pushes, waits for observations), so it
-        # runs in a thread of its own while the node's single-threaded executor goes on
+        # runs in the goal thread (GoalThread) while the node's single-threaded executor goes on
         # serving its observations, /pcom, cancels and goals to reject. Not rclpy's
         # MultiThreadedExecutor: it re-submits a callback that is ready but not yet
         # started on every turn of its loop, and while the goal held one of its threads
@@ -154,7 +157,7 @@ class PlannerNode(Node):
                 self.busy.release()
                 self.goal_finished.trigger()
 
-        threading.Thread(target=run, name='push_to_pose goal', daemon=True).start()
+        self.goal_thread.submit(run)
         # rclpy resumes this coroutine each time its executor wakes; the guard makes sure
         # it wakes once the goal's thread is done.
         return await result
@@ -251,7 +254,7 @@ class PlannerNode(Node):
 
 
 def main(args=None):
-    # The default single-threaded executor; a goal runs in its own thread (execute).
+    # The default single-threaded executor; goals run in the node's goal thread (execute).
     run_node(PlannerNode, args)
 
 
