@@ -4,10 +4,11 @@ The planner node's executor is single-threaded (see PlannerNode.execute), so a g
 which blocks for its whole episode, runs in a thread beside it. Not a fresh thread per
 goal: torch pays a set-up on a thread's first model call, which each goal's first
 stage-2 decision paid. How much depends on the machine's load: on two cores beside the
-test suite, medians over 150-200 interleaved calls (N = 50) of +0.7 to +0.9 ms and p90s
-of +4 to +5 ms in docs/results/experiments/first_decision_thread_probe_*.json, and
-+3 and +24 ms medians in two earlier, uncommitted runs of the same comparison. The node
-warms its models up in this thread instead, before it serves.
+test suite, over 200 interleaved calls (N = 50), 8.06 ms median against 6.66 in a
+warmed thread and 7.16 in the main one (p90 17.2 against 12.4 and 15.1;
+docs/results/experiments/first_decision_thread_probe_200a.json); two earlier,
+uncommitted runs of the same comparison gave +3 and +24 ms medians. The node warms its
+models up in this thread instead, before it serves.
 """
 import queue
 import threading
