@@ -1,6 +1,7 @@
 """The launcher's stop of a node that does not stop: its stacks in the log, then the
 next signal. The node is a stand-in that ignores SIGINT as a hung node would (no DDS)."""
 import io
+import re
 import subprocess
 import sys
 import textwrap
@@ -46,4 +47,5 @@ def test_a_node_that_ignores_sigint_gets_its_stacks_logged_then_sigterm(tmp_path
     said = lines.index('[launcher] stubborn has not stopped 1 s after the last signal: its stacks (SIGUSR1) follow, '
                        'then SIGTERM')
     dump = '\n'.join(lines[said + 1:])
-    assert '[stubborn] Current thread 0x' in dump and 'in hang_here' in dump, output.getvalue()
+    assert re.search(r'\[stubborn\] (Current thread|Thread) 0x[0-9a-f]+ \(most recent call first\):', dump)
+    assert 'in hang_here' in dump, output.getvalue()

@@ -1,5 +1,6 @@
 """Every node executable is found by the rules of `ros2 run`, starts, and stops on Ctrl-C."""
 import os
+import re
 from pathlib import Path
 
 import pytest
@@ -51,7 +52,10 @@ def test_sigusr1_prints_every_threads_stack_and_the_node_runs_on(tmp_path):
     node.process.send_signal(signal.SIGUSR1)
     assert node.interrupt() == 0, node.log()     # it ran on, and stops as usual
     log = node.log()
-    assert 'Current thread 0x' in log and ', line ' in log and ' in run_node' in log, log
+    # faulthandler heads the thread that took the signal 'Current thread 0x...', or each
+    # thread 'Thread 0x...' when a DDS thread took it.
+    assert re.search(r'(Current thread|Thread) 0x[0-9a-f]+ \(most recent call first\):', log), log
+    assert ', line ' in log and ' in run_node' in log, log
 
 
 def ignoring_sigint():
