@@ -27,3 +27,26 @@ def test_squared_distance_matches_shapely():
     lines = [LineString([s, s + v]) for s, v in zip(starts, vectors)]
     expected = [min(line.distance(Point(p)) for line in lines) ** 2 for p in points]
     assert squared_distance_to_segments(points, starts, vectors) == pytest.approx(expected, rel=1e-9, abs=1e-15)
+
+
+@pytest.mark.parametrize("distance", [0.004, -0.004, 0.0076, -0.0076])
+def test_offset_polygon_matches_shapely_mitre_buffer(distance):
+    """Every edge moves `distance` outward (inward if negative); corners as a mitre join
+    limited to 4 x |distance| (shapely's mitre_limit), on an object-sized outline with
+    a concave corner, in either orientation."""
+    from shapely.geometry import Polygon
+    from push_perception.geometry import offset_polygon
+    outline = np.array([[0.0, 0.0], [0.06, 0.0], [0.06, 0.04], [0.03, 0.03], [0.0, 0.04]])
+    expected = Polygon(outline).buffer(distance, join_style=2, mitre_limit=4.0)
+    for polygon in (outline, outline[::-1]):
+        got = Polygon(offset_polygon(polygon, distance))
+        assert got.is_valid
+        assert got.symmetric_difference(expected).area < 1e-3 * expected.area
+    assert np.array_equal(offset_polygon(outline, 0.0), outline)
+
+
+def test_offset_polygon_keeps_a_sharp_corner_within_the_mitre_limit():
+    from push_perception.geometry import offset_polygon
+    needle = np.array([[0.0, 0.0], [0.05, 0.0], [0.025, 0.002]])
+    moved = offset_polygon(needle, 0.001)
+    assert np.all(np.linalg.norm(moved - needle, axis=1) <= 4 * 0.001 + 1e-12)

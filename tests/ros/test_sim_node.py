@@ -49,6 +49,7 @@ def test_a_push_succeeds_and_the_ground_truth_pose_changes(sim):
     n_images = len(client.images)
     result = client.push((-0.08, 0.0), (-0.005, 0.0))
     assert result.success and result.touched, result.message
+    assert 0.0 < result.contact_travel < 0.075      # reported where the pusher met the object
     assert spin_until(client.node, lambda: client.poses[-1].pose.position.x > before.x + 1e-3, 10)
     assert spin_until(client.node, lambda: len(client.images) > n_images and client.executed, 10)
     # The post-push image and /push/executed carry the settled stamp of the result.

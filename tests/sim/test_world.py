@@ -123,10 +123,19 @@ def test_push_off_the_edge_reports_fell_off(world):
     assert result.fell_off
 
 
+@pytest.mark.parametrize("gap", [0.002, 0.005, 0.012])
+def test_contact_travel_is_the_travel_before_the_face_is_met(world, gap):
+    # l_shape's straight left face, met head on `gap` after the start (to the 0.2 mm a
+    # step travels at the default speed, and the contact solver's fraction of a mm).
+    world.reset("l_shape", pose=(0.0, 0.0, 0.0))
+    result = _left_edge_push(world, None, y=0.0, gap=gap)
+    assert result.touched and result.contact_travel == pytest.approx(gap, abs=0.0006)
+
+
 def test_miss_reports_not_touched(world):
     world.reset("object1", pose=(0.0, 0.0, 0.0))
     result = world.push((-0.1, 0.1), (-0.075, 0.1))
-    assert not result.touched
+    assert not result.touched and math.isnan(result.contact_travel)
     # Resting on a few corner contacts, an untouched object creeps by < 0.01 degree.
     np.testing.assert_allclose(result.pose, result.pose_before, atol=2e-4)
 

@@ -26,6 +26,7 @@ class WorldEnvironment(Environment):
         self._seen = image_shifter(self.shift, world.config, np.random.default_rng(0))
         self.estimator = PcomEstimator(bundle.ppe, self.perceiver.camera, bundle.crop_config)
         self._observation = None
+        self._contact_travel = None      # of the last executed push (PushResult.contact_travel)
 
     def start(self, seed=0):
         """Observe the freshly reset scene; call after world.reset. `seed`: of the image
@@ -48,6 +49,7 @@ class WorldEnvironment(Environment):
             outcome = self.world.push(start, end)
         except ValueError as error:
             raise PushRejected(f'push rejected: {error}') from error
+        self._contact_travel = outcome.contact_travel
         if outcome.fell_off:
             raise EpisodeAborted('the object fell off the table')
         after = self.perceiver.observe(self._seen(outcome.image))
@@ -58,6 +60,9 @@ class WorldEnvironment(Environment):
                               in_contact=bool(contact.in_contact[0]))
         self._observation = after
         return after
+
+    def contact_travel(self):
+        return self._contact_travel
 
     def estimated_pcom(self):
         return self.estimator.estimate

@@ -38,6 +38,27 @@ def polygon_edges(polygon: np.ndarray):
     return polygon, np.roll(polygon, -1, axis=0) - polygon
 
 
+def offset_polygon(polygon: np.ndarray, distance: float, max_miter: float = 4.0) -> np.ndarray:
+    """The (K, 2) simple polygon with every edge moved `distance` metres outward
+    (inward if negative), in the polygon's own orientation; each vertex is where its two
+    moved edges meet, at most `max_miter` x |distance| from where it was (a sharp
+    corner is cut short there, not sent far out). For offsets small against the
+    polygon's edges, as a segmentation's pixel or two against an object's outline."""
+    polygon = np.asarray(polygon, dtype=float)
+    if distance == 0:
+        return polygon.copy()
+    orientation = 1.0 if signed_area(polygon) > 0 else -1.0
+    _, edges = polygon_edges(polygon)
+    tangents = edges / np.linalg.norm(edges, axis=1)[:, None]
+    normals = orientation * np.column_stack([tangents[:, 1], -tangents[:, 0]])   # outward
+    before, after = np.roll(normals, 1, axis=0), normals      # the edges into and out of each vertex
+    # The corner moves along the bisector to where both moved edges pass: (n1 + n2) / (1 + n1.n2).
+    miter = (before + after) / np.maximum(1.0 + np.einsum("ij,ij->i", before, after), 1e-12)[:, None]
+    length = np.linalg.norm(miter, axis=1)
+    miter *= np.minimum(1.0, max_miter / np.maximum(length, 1e-12))[:, None]
+    return polygon + distance * miter
+
+
 def resample_closed_polyline(polygon: np.ndarray, spacing: float) -> np.ndarray:
     """Points spaced `spacing` apart (arc length) along a closed polygon's boundary.
 

@@ -18,6 +18,7 @@ import torch
 from push_common import protocol
 from push_common.workspace import TABLE_HALF_SIZE
 from push_perception.geometry import wrap_angle
+from push_planner.contour_calibration import ContourCalibration
 from push_planner.planner import PUSH_LENGTH_ROUNDING, Configuration, Decision, Stage2, TwoStagePlanner
 
 MAX_SAMPLES = 5000
@@ -88,6 +89,7 @@ class StepRecord:
     decision: Optional[Decision] = None
     decision_seconds: float = math.nan   # wall time of choosing this push (one planner call)
     fallback: bool = False       # stage 2 had no usable candidate and pushed greedily instead
+    contour_offset: float = 0.0  # m the perceived contour was moved outward to plan this push
 
 
 @dataclasses.dataclass
@@ -128,6 +130,12 @@ class Environment:
         """Ground-truth PCOM (only for Configuration.KNOWN_PCOM, in simulation)."""
         raise NotImplementedError
 
+    def contact_travel(self):
+        """Pusher travel (m) from the last executed push's start to its first contact
+        with the object, as the executor measured it: NaN if it never touched, None if
+        the executor does not tell (PlannerConfig.calibrate_contour needs it)."""
+        return None
+
 
 def pcom_for(configuration, environment, observation):
     if configuration == Configuration.KNOWN_PCOM:
@@ -167,6 +175,13 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
     target_yaw = observation.pose[2] + (0.0 if goal.mode == Mode.TRANSLATE else goal.target_rotation)
     target_xy = (tuple(observation.features.vcom) if goal.mode == Mode.ROTATE else tuple(goal.target_xy))
     steps, counts = [], {Stage.GREEDY: 0, Stage.CAP_FDE: 0}
+    cfg = planner.config
+    calibration = (ContourCalibration(cfg.contour_offset, max(abs(v) for v in cfg.RANGES['contour_offset']),
+                                      cfg.pusher_radius) if cfg.calibrate_contour else None)
+
+    def contour_offset():
+        """The offset pushes are planned with now (None: the configuration's)."""
+        return calibration.offset if calibration is not None else None
 
     def finish(success, message):
         position, orientation = errors(observation, target_xy, target_yaw, goal.mode)
@@ -175,6 +190,7 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
 
     def execute(stage, decision, pcom, decision_seconds, fallback=False):
         nonlocal observation
+        before, offset = observation, contour_offset()
         start, end = np.asarray(decision.start, dtype=float), np.asarray(decision.end, dtype=float)
         direction = (end - start) / max(float(np.linalg.norm(end - start)), 1e-9)
         back_off, max_back_offs = planner.config.refused_push_back_off, planner.config.refused_push_retries
@@ -193,10 +209,14 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
                 if float(np.linalg.norm(end - start)) > planner.config.max_push_length - PUSH_LENGTH_ROUNDING:
                     end = end - direction * step
         decision.start, decision.end = start, end
+        if calibration is not None:
+            calibration.update(planner.planning_contour(before.features.contour, offset), start, end,
+                               environment.contact_travel(), offset)
         counts[stage] += 1
         position, orientation = errors(observation, target_xy, target_yaw, goal.mode)
         record = StepRecord(stage, counts[stage], tuple(decision.start), tuple(decision.end),
-                            position, orientation, tuple(pcom), decision, decision_seconds, fallback)
+                            position, orientation, tuple(pcom), decision, decision_seconds, fallback,
+                            cfg.contour_offset if offset is None else offset)
         steps.append(record)
         if on_step is not None:
             on_step(record)
@@ -229,7 +249,8 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
                 pcom = pcom_for(goal.configuration, environment, observation)
                 started = time.perf_counter()
                 decision = planner.greedy_push(observation.features.contour, pcom, target_xy, remaining,
-                                               vcom=observation.features.vcom, max_travel=max_travel)
+                                               vcom=observation.features.vcom, max_travel=max_travel,
+                                               contour_offset=contour_offset())
                 if decision is None:
                     break       # no greedy push starts on the table: stage 2 takes over
                 yaw_before = observation.pose[2]
@@ -252,7 +273,8 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
                 for _ in range(planner.config.sample_rounds):
                     decision = planner.choose_push(
                         observation.mask, observation.features, observation.pose[2], pcom, target_xy, target_yaw,
-                        goal.num_samples, generator, use_fde=goal.configuration != Configuration.NO_FDE)
+                        goal.num_samples, generator, use_fde=goal.configuration != Configuration.NO_FDE,
+                        contour_offset=contour_offset())
                     if decision is not None:
                         break
             # No usable CAP sample (or the greedy baseline): translate greedily this step.
@@ -262,7 +284,8 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
                 # Stage 2 keeps to short pushes, even when it falls back to a greedy one.
                 decision = planner.greedy_push(observation.features.contour, pcom, target_xy,
                                                max(remaining, planner.config.stage1_travel / 2),
-                                               vcom=observation.features.vcom, long_pushes=False)
+                                               vcom=observation.features.vcom, long_pushes=False,
+                                               contour_offset=contour_offset())
             if decision is None:
                 return finish(False, f'none of {planner.config.sample_rounds} x {goal.num_samples} sampled '
                                      'pushes, nor a greedy push, can be executed')

@@ -9,6 +9,7 @@ planner node runs each goal in a thread of its own).
 from __future__ import annotations
 
 import collections
+import math
 import threading
 import time
 import uuid
@@ -125,6 +126,7 @@ class GraphEnvironment(Environment):
             lambda msg: self.listed_pushes.extend(bytes(s.goal_info.goal_id.uuid) for s in msg.status_list),
             qos_profile_action_status_default)
         self.current = None          # (ObjectObservation msg, library Observation)
+        self.last_contact_travel = None  # of the last executed push (ExecutePush.Result.contact_travel)
         self.state_key = None        # stamp of the /pcom and /sim/pcom that go with it
 
     def on_episode(self, msg):
@@ -240,12 +242,18 @@ class GraphEnvironment(Environment):
         result = self._wait_future(handle.get_result_async(), self.push_timeout, 'execute_push').result
         if not result.success:
             raise PushRejected(f'execute_push: {result.message}')
+        # ExecutePush: contact_travel -1 = the executor cannot tell.
+        self.last_contact_travel = (math.nan if not result.touched else
+                                    None if result.contact_travel < 0 else float(result.contact_travel))
         if result.fell_off:
             raise EpisodeAborted('the object fell off the table')
         key = stamp_key(result.settled_stamp)
         self.current = self._observation_at(key, 'after the push')
         self._pcom_at(key)
         return self.current[1]
+
+    def contact_travel(self):
+        return self.last_contact_travel
 
     def estimated_pcom(self):
         msg = self.pcoms.wait_for(self.state_key, self.pcom_timeout)

@@ -25,7 +25,8 @@ from push_common.dataclass_parameters import check_ranges, config_from_file
 from push_perception.contacts import ContactFeatures, contact_features
 from push_perception.crops import polygon_mask, transform_mask
 from push_perception.features import compute_features
-from push_perception.geometry import points_in_polygon, polygon_edges, squared_distance_to_segments, wrap_angle
+from push_perception.geometry import (offset_polygon, points_in_polygon, polygon_edges, squared_distance_to_segments,
+                                      wrap_angle)
 from push_planner.model_crops import crop_fn_for_camera
 from push_planner.models.inputs import as_tensor, crops_tensor, fde_inputs
 from push_planner.proposals import contour_pushes
@@ -140,6 +141,16 @@ class PlannerConfig:
     # to end on a refused push change (docs/evaluation.md).
     refused_push_back_off: float = 0.004
     refused_push_retries: int = 15                  # see refused_push_back_off
+    # m: pushes are planned on the perceived contour moved this far outward (inward if
+    # negative; push_perception.geometry.offset_polygon): for a segmentation known to
+    # lie inside (> 0) or outside (< 0) the object's true outline. 0 (the paper's) plans
+    # on the contour as perceived; the planner's models still see the masks as perceived.
+    contour_offset: float = 0.0
+    # Learn the contour offset from touch (push_planner.contour_calibration): after each
+    # push, where the executor reports the pusher's first contact, the episode's estimate
+    # (starting from contour_offset) moves to the median of what its pushes measured.
+    # Off (the paper's) by default; needs an executor that reports contact_travel.
+    calibrate_contour: bool = False
 
     # (low, high) of each number a user may set (a ROS parameter's range too).
     RANGES: typing.ClassVar[dict] = dict(
@@ -151,7 +162,7 @@ class PlannerConfig:
         stop_margin_orientation=(0.0, 0.5), sample_rounds=(1, 100), start_clearance=(0.0, 0.02),
         pusher_radius=(0.001, 0.05), table_half_size=(0.05, 5.0), pusher_reach_beyond_table=(0.0, 0.5),
         expected_edge_margin=(0.0, 0.2), candidate_gap=(0.0, 0.05), refused_push_back_off=(0.0, 0.05),
-        refused_push_retries=(0, 50))
+        refused_push_retries=(0, 50), contour_offset=(-0.02, 0.02))
 
     def __post_init__(self):
         # Accept the enums' values ('uniform', 'greedy') as well as their members.
@@ -335,6 +346,12 @@ class TwoStagePlanner:
                          torch.Generator().manual_seed(0))
         return time.perf_counter() - started
 
+    def planning_contour(self, contour, offset=None):
+        """The perceived contour pushes are planned on: moved outward by `offset` (m;
+        None: PlannerConfig.contour_offset)."""
+        offset = self.config.contour_offset if offset is None else offset
+        return contour if offset == 0 else offset_polygon(contour, offset)
+
     # ------------------------------------------------------------ stage 1
     def within_reach(self, points):
         reach = self.config.pusher_reach
@@ -350,14 +367,16 @@ class TwoStagePlanner:
         limits = [((reach if d > 0 else -reach) - p) / d for p, d in zip(point, direction) if abs(d) > 1e-12]
         return float(max(0.0, min(limits))) if limits else math.inf
 
-    def greedy_push(self, contour, pcom, target_xy, remaining, vcom=None, long_pushes=True, max_travel=None):
+    def greedy_push(self, contour, pcom, target_xy, remaining, vcom=None, long_pushes=True, max_travel=None,
+                    contour_offset=None):
         """Push through `pcom` toward `target_xy`: start just before the contour on the
         line through PCOM, travel at most the remaining distance (and at most
         stage1_max_travel, or `max_travel` if given, with `long_pushes`, shrunk until the
         object's expected centre stays expected_edge_margin inside the table;
         stage1_travel without). None if no such push starts on the table (then the
-        direction is turned by up to 40 degrees)."""
+        direction is turned by up to 40 degrees). `contour_offset`: see planning_contour."""
         cfg = self.config
+        contour = self.planning_contour(contour, contour_offset)
         heading = math.atan2(target_xy[1] - pcom[1], target_xy[0] - pcom[0])
         longest = (cfg.stage1_travel if cfg.stage1_max_travel is None or not long_pushes
                    else max(cfg.stage1_max_travel if max_travel is None else max_travel, cfg.stage1_travel))
@@ -392,20 +411,22 @@ class TwoStagePlanner:
     # ------------------------------------------------------------ stage 2
     @torch.no_grad()
     def choose_push(self, mask, features, yaw, pcom, target_xy, target_yaw, num_samples,
-                    generator, use_fde=True, timings=None):
+                    generator, use_fde=True, timings=None, contour_offset=None):
         """Stage-2 decision (see module docstring); None if no candidate is executable.
 
-        `timings`, a dict, receives the seconds spent in each stage (for the benchmark).
+        `timings`, a dict, receives the seconds spent in each stage (for the benchmark);
+        `contour_offset`: see planning_contour.
         """
         cfg = self.config
         clock = StageClock(timings)
         vcom = np.asarray(features.vcom, dtype=float)
+        contour = self.planning_contour(features.contour, contour_offset)
         subgoal = subgoal_change(vcom, yaw, target_xy, target_yaw, cfg)
         pcom_rel = (np.asarray(pcom, dtype=float) - vcom)[None]
         if cfg.proposal == Proposal.UNIFORM:
             # No masks needed. numpy draws, seeded from the episode's generator.
             rng = np.random.default_rng(int(torch.randint(2 ** 62, (1,), generator=generator)))
-            starts, ends = contour_pushes(features.contour, num_samples, rng, cfg.push_length,
+            starts, ends = contour_pushes(contour, num_samples, rng, cfg.push_length,
                                           pusher_radius=cfg.pusher_radius)
             action_rel = np.hstack([starts, ends]) - np.tile(vcom, 2)
         else:
@@ -421,16 +442,16 @@ class TwoStagePlanner:
         clock.lap('CAP forward + sampling')
         actions = action_rel + np.tile(vcom, 2)
         if cfg.candidate_gap is not None and cfg.proposal == Proposal.CAP:
-            snapped = snap_starts(features.contour, actions[:, :2], actions[:, 2:], cfg.candidate_gap,
+            snapped = snap_starts(contour, actions[:, :2], actions[:, 2:], cfg.candidate_gap,
                                   cfg.push_length, cfg.start_clearance, cfg.pusher_radius)
             actions = np.hstack([snapped.starts, snapped.ends])
             action_rel = actions - np.tile(vcom, 2)
             contact, clearance = snapped.contact, snapped.clearance
         else:
-            contact = contact_features(features.contour, actions[:, :2], actions[:, 2:], cfg.pusher_radius)
+            contact = contact_features(contour, actions[:, :2], actions[:, 2:], cfg.pusher_radius)
             clearance = None
         starts, ends = actions[:, :2], actions[:, 2:]
-        checks = candidate_checks(features.contour, starts, ends, contact, cfg, clearance)
+        checks = candidate_checks(contour, starts, ends, contact, cfg, clearance)
         valid = ~np.any(np.stack(list(checks.values())), axis=0)
         decision = Decision(None, None, subgoal, actions, valid,
                             rejected={reason: int(hit.sum()) for reason, hit in checks.items()})

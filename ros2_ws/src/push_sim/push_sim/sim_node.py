@@ -308,6 +308,8 @@ class SimNode(Node):
         result.success = True
         result.message = 'the object fell off the table; the episode is over' if outcome.fell_off else ''
         result.executed, result.touched, result.fell_off = executed.push, outcome.touched, outcome.fell_off
+        if outcome.touched:
+            result.contact_travel = outcome.contact_travel
         result.settled_stamp = self.last_image_stamp
         return result
 

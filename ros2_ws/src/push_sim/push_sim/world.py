@@ -137,6 +137,10 @@ class PushResult:
     sim_time: float                 # s of simulated time since reset
     settle_steps: int               # steps stepped after the pusher was lifted
     settled: bool                   # False only if max_settle_steps was reached
+    # m of pusher travel from the start to its first contact with the object (where the
+    # pusher was at the simulation step that first saw a normal force); NaN if it never
+    # touched. What a robot with a force sensor would report.
+    contact_travel: float = math.nan
 
 
 def _check_finite_pair(name: str, value) -> np.ndarray:
@@ -459,12 +463,13 @@ class PushWorld:
 
         # Place the pusher at the start (it is parked, so nothing is in the way).
         c.resetBasePositionAndOrientation(self._pusher, [s[0], s[1], z], [0, 0, 0, 1])
-        touched = False
+        touched, contact_travel = False, math.nan
+        length = float(np.linalg.norm(e - s))
         # Bound to this client once: BulletClient's per-call attribute lookup costs as
         # much as a short push's physics (profiled: ~0.7 ms of ~7 ms per push).
         cid = c._client
         step, change, contacts = pb.stepSimulation, pb.changeConstraint, pb.getContactPoints
-        for travelled in self._push_profile(float(np.linalg.norm(e - s)), speed):
+        for travelled in self._push_profile(length, speed):
             target = s + (e - s) * travelled
             change(self._constraint, [target[0], target[1], z], maxForce=cfg.pusher_max_force,
                    physicsClientId=cid)
@@ -473,7 +478,9 @@ class PushWorld:
             # Bullet also lists points that are merely close: require a normal force.
             if not touched and any(pt[9] > 0.0 for pt in
                                    contacts(self._pusher, self._object, physicsClientId=cid)):
-                touched = True
+                # Where the pusher is, not its target: the constraint drags it ~1 mm behind.
+                at = np.asarray(c.getBasePositionAndOrientation(self._pusher)[0][:2])
+                touched, contact_travel = True, float(np.dot(at - s, (e - s) / length))
 
         # Lift clear: park it far above the table, out of the camera's view.
         c.resetBasePositionAndOrientation(self._pusher, cfg.park_position, [0, 0, 0, 1])
@@ -485,7 +492,7 @@ class PushWorld:
             start=(float(s[0]), float(s[1])), end=(float(e[0]), float(e[1])),
             touched=touched, pose_before=pose_before, pose=self.object_pose(),
             image=self.render(), fell_off=fell_off, sim_time=self.sim_time,
-            settle_steps=settle_steps, settled=settled)
+            settle_steps=settle_steps, settled=settled, contact_travel=contact_travel)
 
     def _push_profile(self, length: float, speed: float):
         """Fractions of the push travelled at each step: constant ``speed``, then a

@@ -67,6 +67,9 @@ def run_trial(world, environment, planner, trial, goal, seed=None, on_step=None)
     stage2 = [s for s in result.steps if s.stage == Stage.CAP_FDE]
     valid = [float(np.mean(s.decision.valid)) for s in stage2
              if s.decision is not None and s.decision.valid is not None]
+    extra = {}
+    if planner.config.calibrate_contour:    # (a key only then: stored cells of the paper's planner verify as before)
+        extra['contour_offset_mm'] = [round(s.contour_offset * 1e3, 3) for s in result.steps]
     return {'shape': trial.shape, 'trial': trial.index, 'success': bool(success),
             'planner_success': result.success, 'stage1_steps': result.stage1_steps,
             'stage2_steps': result.stage2_steps, 'position_error': position,
@@ -77,7 +80,7 @@ def run_trial(world, environment, planner, trial, goal, seed=None, on_step=None)
             'timing': {'stage2_decision_ms': [round(s.decision_seconds * 1e3, 3) for s in stage2],
                        'stage1_decision_ms': [round(s.decision_seconds * 1e3, 3) for s in result.steps
                                               if s.stage == Stage.GREEDY],
-                       'episode_s': round(time.perf_counter() - started, 3)}}
+                       'episode_s': round(time.perf_counter() - started, 3)}, **extra}
 
 
 _worker = {}

@@ -301,6 +301,8 @@ def main(argv=None):
     parser.add_argument('--split', choices=sorted(SPLITS), default='dev',
                         help='dev: look here while developing; test: report (docs/evaluation.md)')
     parser.add_argument('--trials', type=int, default=20, help='trials per shape (paper: 100)')
+    parser.add_argument('--levels', nargs='+', type=float, default=None,
+                        help="only these levels of each factor (each must be one of the factor's levels)")
     parser.add_argument('--shapes', nargs='+', default=None, help="a subset of the split's shapes")
     parser.add_argument('--weights', default=None, help='default: shipped')
     parser.add_argument('--processes', type=int, default=None, help='workers (default: all cores)')
@@ -346,6 +348,10 @@ def main(argv=None):
         planner_config.validate()
     except (ValueError, TypeError) as error:
         parser.error(f'--config/--set: {error}')
+    for name in args.factors:
+        unknown_levels = set(args.levels or []) - set(FACTORS[name].levels)
+        if unknown_levels:
+            parser.error(f'--levels: {sorted(unknown_levels)} are not levels of {name} ({list(FACTORS[name].levels)})')
     trials = closed_loop.trials_for(EXPERIMENT, split.name, args.trials, args.shapes)
     goal = Variant().goal(closed_loop.EXPERIMENTS[EXPERIMENT])
     documents = []
@@ -353,7 +359,7 @@ def main(argv=None):
         run = run_record(MODULE, argv, backend.workers, args.weights, backend.record())
         for name in args.factors:
             factor = FACTORS[name]
-            for level in factor.levels:
+            for level in factor.levels if args.levels is None else [v for v in factor.levels if v in args.levels]:
                 document = run_level(args.out, factor, level, trials, goal, planner_config, args.weights, backend, run,
                                      base=base)
                 summary = document['summary']
