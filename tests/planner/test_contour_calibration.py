@@ -66,6 +66,17 @@ def test_the_estimate_is_the_median_and_stays_within_its_limit():
     assert calibration.offset == -0.006
 
 
+@pytest.mark.parametrize("prior", [0.0, -0.002])
+def test_an_early_contact_is_measured_but_never_moves_the_contour_outward(prior):
+    # A mask too tight (the true face 5 mm outside): the executor refuses starts on the
+    # object instead, and the episode backs off (module docstring).
+    calibration = ContourCalibration(prior=prior, limit=0.02, pusher_radius=RADIUS)
+    start, end = push_along_x(gap=0.008)
+    outside = offset_polygon(PERCEIVED, 0.005)
+    assert calibration.update(PERCEIVED, start, end, felt(start, end, outside), 0.0) == pytest.approx(0.005)
+    assert calibration.measured == [pytest.approx(0.005)] and calibration.offset == prior
+
+
 @pytest.mark.parametrize("travel", [None, math.nan])
 def test_no_contact_or_no_report_tells_nothing(travel):
     calibration = ContourCalibration(prior=0.001, limit=0.02, pusher_radius=RADIUS)

@@ -15,6 +15,13 @@ the executor reports, converted to a shift of the outline along the contacted fa
 normal. The estimate is the median of the shifts measured so far in the episode (a
 push that met a corner, or the object already turning, gives an outlier), added to
 the offset the pushes were planned with.
+
+It only ever moves the contour inward from the configured offset: for a segmentation
+too loose. One too tight (an eroded mask) puts starts on the object, which the executor
+refuses and the episode backs off from (refused_push_back_off); on the dev split the
+calibrated outward offsets were found well (+3.9 mm at 1 px, +8.5 mm at 2 px) but cost
+3-7 of 140 trials and 1-2.5 stage-2 pushes at the eroded levels, and the true offset
+(+7.6 mm at 2 px) had gained nothing there either (docs/evaluation.md).
 """
 from __future__ import annotations
 
@@ -32,9 +39,11 @@ MIN_FACING = 0.3
 
 class ContourCalibration:
     """The episode's estimate of the outward offset (m) that moves the perceived contour
-    onto the true outline; `offset` is the prior until a push has measured it."""
+    onto the true outline, at most `prior` (inward only: module docstring); `offset` is
+    the prior until a push has measured it."""
 
     def __init__(self, prior: float, limit: float, pusher_radius: float):
+        self.prior = prior          # the configured offset: the estimate never goes beyond it
         self.limit = limit          # |offset| never beyond this (PlannerConfig's range)
         self.pusher_radius = pusher_radius
         self.measured = []          # implied offset of each informative push
@@ -59,5 +68,5 @@ class ContourCalibration:
         # push reached it `contact_travel - predicted` later along its line.
         shift = -(contact_travel - float(predicted.distance[0])) * facing
         self.measured.append(offset_used + shift)
-        self.offset = float(np.clip(statistics.median(self.measured), -self.limit, self.limit))
+        self.offset = float(min(self.prior, np.clip(statistics.median(self.measured), -self.limit, self.limit)))
         return shift

@@ -148,7 +148,8 @@ class PlannerConfig:
     contour_offset: float = 0.0
     # Learn the contour offset from touch (push_planner.contour_calibration): after each
     # push, where the executor reports the pusher's first contact, the episode's estimate
-    # (starting from contour_offset) moves to the median of what its pushes measured.
+    # (starting from contour_offset) moves to the median of what its pushes measured,
+    # inward only (a loose segmentation; chosen on the dev split, docs/evaluation.md).
     # Off (the paper's) by default; needs an executor that reports contact_travel.
     calibrate_contour: bool = False
 
