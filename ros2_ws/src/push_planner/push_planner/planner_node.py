@@ -198,7 +198,8 @@ class PlannerNode(Node):
         def on_step(record):
             feedback = PushToPose.Feedback(stage=int(record.stage), step=record.step,
                                            position_error=record.position_error,
-                                           orientation_error=record.orientation_error)
+                                           orientation_error=record.orientation_error,
+                                           contour_offset=record.contour_offset)
             feedback.pcom.x, feedback.pcom.y = record.pcom
             feedback.push.start.x, feedback.push.start.y = record.start
             feedback.push.end.x, feedback.push.end.y = record.end
