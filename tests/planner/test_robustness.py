@@ -109,6 +109,20 @@ def test_config_and_set_reach_the_planner_and_bad_ones_are_refused(weights_dir, 
         assert '--config/--set' in capsys.readouterr().err
 
 
+def test_levels_runs_only_those_and_a_level_a_factor_lacks_is_refused(weights_dir, tmp_path, capsys):
+    args = ['--factors', 'mask_change', '--trials', '1', '--shapes', 'dev_wedge', '--weights', str(weights_dir),
+            '--processes', '1', '--out', str(tmp_path), '--set', 'calibrate_contour=true']
+    assert robustness.main([*args, '--levels', '2']) == 0
+    assert [p.name for p in (tmp_path / 'levels').glob('*.json')] == ['mask_change=2.json']
+    trial = json.loads((tmp_path / 'levels' / 'mask_change=2.json').read_text())['trials'][0]
+    # A calibrated run records the offset each push was planned with; the first has none yet.
+    assert len(trial['contour_offset_mm']) == trial['stage1_steps'] + trial['stage2_steps'] > 1
+    assert trial['contour_offset_mm'][0] == 0.0 and min(trial['contour_offset_mm']) < -3.0
+    with pytest.raises(SystemExit):
+        robustness.main([*args, '--levels', '3'])
+    assert '--levels: [3.0] are not levels of mask_change ([-2, -1, 0, 1, 2])' in capsys.readouterr().err
+
+
 def test_the_suite_runs_reports_and_resumes(weights_dir, tmp_path, capsys):
     args = ['--factors', 'image_noise', 'table_friction', '--trials', '1', '--shapes', 'dev_wedge',
             '--weights', str(weights_dir), '--processes', '1', '--out', str(tmp_path)]
