@@ -62,7 +62,11 @@ def main():
     finally:
         for process in background:
             process.terminate()
-            process.wait(20)
+            try:
+                process.wait(20)
+            except subprocess.TimeoutExpired:   # a bare rclpy.spin node can miss SIGTERM (node_main's docstring)
+                process.kill()
+                process.wait(20)
     version = subprocess.run(['git', 'describe', '--always', '--dirty'], capture_output=True, text=True).stdout.strip()
     Path(args.out).write_text(json.dumps(dict(command=' '.join(sys.argv), code=version, runs=runs), indent=1) + '\n')
 
