@@ -155,9 +155,12 @@ def test_the_planners_tuned_constants_are_described_read_only_parameters_set_fro
 
 
 def test_service_and_action_lists_and_info(graph):
-    every_node = [f'{node}/get_parameters [rcl_interfaces/srv/GetParameters]\n' for node in NODES]
+    # The planner's helper node has no parameters, and so no parameter services.
+    every_node = [f'{node}/get_parameters [rcl_interfaces/srv/GetParameters]\n' for node in NODES
+                  if node != '/planner_push_client']
     services = ros2_until(lambda out: all(line in out for line in every_node), 'service', 'list', '-t')
     assert all(line in services.stdout for line in every_node), services.stdout
+    assert '/planner_push_client/get_parameters' not in services.stdout, services.stdout
     assert '/sim/reset [push_msgs/srv/ResetScene]\n' in services.stdout
     assert all(re.fullmatch(r'/\S+ \[\w+/srv/\w+\]', line) for line in services.stdout.splitlines())
     total = len(services.stdout.splitlines())

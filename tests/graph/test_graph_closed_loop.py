@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 from action_msgs.msg import GoalStatus
+from visualization_msgs.msg import MarkerArray
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
 
@@ -106,6 +107,26 @@ def test_pcom_changes_as_pushes_happen(graph):
     client.run(pose_goal(trial.target_xy))
     values = {(round(m.point.x, 6), round(m.point.y, 6)) for m in client.pcoms[start:]}
     assert len(values) > 3, 'PCOM estimates should move with the object and the evidence'
+
+
+def test_markers_are_built_for_a_subscriber_with_the_candidates_of_stage_two(graph):
+    # The planner builds /planner/markers only while something subscribes to it.
+    _, client, _ = graph
+    markers = []
+    client.node.create_subscription(MarkerArray, '/planner/markers', markers.append, 50)
+    assert client.spin_until(lambda: client.node.count_publishers('/planner/markers') == 1, 30)
+    trial = make_trial('object3', 3, Mode.FULL)
+    reset_for(client, trial)
+    client.feedback.clear()
+    client.run(pose_goal(trial.target_xy))
+    assert any(f.stage == 2 for f in client.feedback), 'the episode had no stage-2 step'
+
+    def candidates():
+        return [m for array in markers for m in array.markers if m.ns == 'candidates' and m.points]
+
+    # A stage-2 step's markers carry its CAP candidates (the last ones may still be on their way).
+    assert client.spin_until(candidates, 10), f'{len(markers)} marker arrays, none with candidates'
+    assert {m.ns for array in markers for m in array.markers} == {'candidates', 'chosen_push', 'vcom', 'pcom'}
 
 
 def test_one_goal_at_a_time_and_a_goal_can_be_cancelled(graph):

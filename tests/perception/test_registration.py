@@ -66,3 +66,18 @@ def test_bad_arguments_name_the_field(kwargs, field):
     mask = polygon_mask(synthetic.disc((0, 0), 0.03, 5), cam)
     with pytest.raises(ValueError, match=field):
         register_masks(mask, mask, cam, **kwargs)
+
+
+def test_refining_several_candidates_in_one_call_gives_each_one_s_own_answer():
+    # register_shapes refines all coarse minima in one vectorised cost call: each angle's
+    # cost must not depend on the angles evaluated with it (bit for bit).
+    from push_perception.registration import MaskShape, _AlignmentCost, _refine_all
+    cam = synthetic.camera(184)
+    rng = np.random.default_rng(5)
+    before, after, _, _ = _random_case(rng, cam, 40.0)
+    source, target = MaskShape.from_mask(before, cam), MaskShape.from_mask(after, cam)
+    cost = _AlignmentCost(source.fine, target.fine, 3.0 * source.pixel_m)
+    intervals = [(-0.7, -0.6), (-0.05, 0.02), (0.3, 0.37), (2.0, 2.1)]
+    together = _refine_all(cost, intervals)
+    assert together == [_refine_all(cost, [interval])[0] for interval in intervals]
+    assert all(low <= angle <= high for (angle, _), (low, high) in zip(together, intervals))

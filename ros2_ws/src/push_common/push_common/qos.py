@@ -21,3 +21,15 @@ EVENTS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 #: discovery on a busy machine. The request was served; the clients recover
 #: (push_bringup.commander, push_planner.graph_environment).
 REPLY_LOST_AFTER = 2.0
+
+#: [s] The /execute_push server sends a push's accept reply before the status array that
+#: lists the push; a reply still missing this long after the listing is taken as lost
+#: (push_planner.graph_environment), and the push as accepted.
+ACCEPT_REPLY_GRACE = 0.25
+
+#: [s] How long the sim keeps a push's result for a client to ask for it. The planner asks
+#: at once, or ACCEPT_REPLY_GRACE after the listing when the accept reply was lost. Every
+#: status array lists each goal whose result is kept, and the server publishes one on each
+#: of a push's three state changes: at 3 s the planner decoded ~70 goals each time, its
+#: largest overhead per push (docs/results/experiments/status_array_cost.md).
+EXECUTE_PUSH_RESULT_KEPT = 1.0

@@ -118,28 +118,31 @@ def squared_distance_to_segments(points: np.ndarray, starts: np.ndarray, vectors
     The same numbers as `closest_points_on_segments(...)[0]` (the same operations in the
     same order), at about half its cost: no closest points or indices, and the chunk's
     temporaries are reused. Registration evaluates it for thousands of points at tens
-    of angles per image, most of perception's time per frame.
+    of angles per image, most of perception's time per frame. The temporaries are
+    (segments, points): the minimum over segments is then an element-wise minimum of
+    long rows, where numpy is fast, not a reduction along rows of a few tens.
     """
     flat = points.reshape(-1, 2)
     best = np.full(len(flat), np.inf)
     lengths_sq = np.maximum(np.einsum("ij,ij->i", vectors, vectors), 1e-30)
     chunk = max(1, max_elements // max(len(flat), 1))
-    x, y = flat[:, 0:1], flat[:, 1:2]
+    x, y = flat[:, 0], flat[:, 1]
     for first in range(0, len(starts), chunk):
         start, vector = starts[first:first + chunk], vectors[first:first + chunk]
-        rel_x = x - start[:, 0]
-        rel_y = y - start[:, 1]
-        t = rel_x * vector[:, 0]
-        scratch = np.multiply(rel_y, vector[:, 1])
+        vector_x, vector_y = vector[:, 0:1], vector[:, 1:2]
+        rel_x = x - start[:, 0:1]
+        rel_y = y - start[:, 1:2]
+        t = rel_x * vector_x
+        scratch = np.multiply(rel_y, vector_y)
         t += scratch
-        t /= lengths_sq[first:first + chunk]
+        t /= lengths_sq[first:first + chunk, None]
         np.clip(t, 0.0, 1.0, out=t)
-        rel_x -= np.multiply(t, vector[:, 0], out=scratch)
-        rel_y -= np.multiply(t, vector[:, 1], out=scratch)
+        rel_x -= np.multiply(t, vector_x, out=scratch)
+        rel_y -= np.multiply(t, vector_y, out=scratch)
         rel_x *= rel_x
         rel_y *= rel_y
         rel_x += rel_y
-        np.minimum(best, rel_x.min(axis=1), out=best)
+        np.minimum(best, rel_x.min(axis=0), out=best)
     return best.reshape(points.shape[:-1])
 
 

@@ -106,21 +106,30 @@ class _AlignmentCost:
                 + np.minimum(backward, self.cap_sq).mean(axis=1))
 
 
-def _refine(cost, low: float, high: float, samples: int = _REFINE_SAMPLES):
-    """Minimise a smooth 1-D cost on [low, high]: a dense grid (one vectorised cost
-    call instead of tens of sequential ones), then a parabola through the best sample
-    and its neighbours. Returns (argmin, min)."""
-    angles = np.linspace(low, high, samples)
-    values = cost(angles)
-    best = int(np.argmin(values))
-    if 0 < best < samples - 1:
-        v0, v1, v2 = values[best - 1:best + 2]
-        curvature = v0 - 2.0 * v1 + v2
-        if curvature > 0:
-            offset = 0.5 * (v0 - v2) / curvature  # in grid steps, within (-1, 1)
-            angle = angles[best] + offset * (angles[1] - angles[0])
-            return angle, float(cost(angle)[0])
-    return float(angles[best]), float(values[best])
+def _refine_all(cost, intervals, samples: int = _REFINE_SAMPLES):
+    """Minimise a smooth 1-D cost on each [low, high] of `intervals`: a dense grid on
+    each, then a parabola through the best sample and its neighbours. The grids of all
+    intervals are one vectorised cost call and their parabola vertices one more (each
+    angle's cost does not depend on the others evaluated with it): per call the numpy
+    overhead, not the arithmetic, is most of the time at these sizes. Returns
+    [(argmin, min)] in the order of `intervals`."""
+    grids = np.array([np.linspace(low, high, samples) for low, high in intervals])
+    values = cost(grids.reshape(-1)).reshape(grids.shape)
+    refined, vertices = [], []
+    for angles, row in zip(grids, values):
+        best = int(np.argmin(row))
+        refined.append((float(angles[best]), float(row[best])))
+        if 0 < best < samples - 1:
+            v0, v1, v2 = row[best - 1:best + 2]
+            curvature = v0 - 2.0 * v1 + v2
+            if curvature > 0:
+                offset = 0.5 * (v0 - v2) / curvature  # in grid steps, within (-1, 1)
+                vertices.append((len(refined) - 1, angles[best] + offset * (angles[1] - angles[0])))
+    if vertices:
+        at_vertices = cost(np.array([angle for _, angle in vertices]))
+        for (index, angle), value in zip(vertices, at_vertices):
+            refined[index] = (angle, float(value))
+    return refined
 
 
 def _check_arguments(initial, max_rotation: float, coarse_step: float) -> float:
@@ -180,11 +189,8 @@ def register_shapes(source: MaskShape, target: MaskShape, initial=(0.0, 0.0, 0.0
     minima = minima[costs[minima] <= _CANDIDATE_COST_RATIO * costs[minima[0]]]
 
     low_bound, high_bound = (-np.inf, np.inf) if full_circle else (centre - max_rotation, centre + max_rotation)
-    refined = []
-    for index in minima:
-        low = max(angles[index] - step, low_bound)
-        high = min(angles[index] + step, high_bound)
-        refined.append(_refine(cost, low, high))
+    refined = _refine_all(cost, [(max(angles[index] - step, low_bound), min(angles[index] + step, high_bound))
+                                 for index in minima])
     best_cost = min(value for _, value in refined)
     equivalent = [angle for angle, value in refined if value <= best_cost * (1.0 + symmetry_tolerance)]
     dtheta = min(equivalent, key=lambda angle: abs(wrap_angle(angle - centre)))

@@ -8,27 +8,22 @@ planner node runs each goal in a thread of its own).
 """
 from __future__ import annotations
 
-import collections
 import math
 import threading
 import time
-import uuid
 
 import rclpy
-from action_msgs.msg import GoalStatusArray
-from rclpy.action import ActionClient
-from rclpy.action.client import ClientGoalHandle
+from action_msgs.msg import GoalStatus
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import qos_profile_action_status_default
 from geometry_msgs.msg import PointStamped
 
-from push_common.qos import LATCHED, REPLY_LOST_AFTER, STATE
+from push_common.qos import LATCHED, STATE
 from push_msgs.action import ExecutePush
 from push_msgs.msg import Episode, ObjectObservation, Push
-from unique_identifier_msgs.msg import UUID
 from push_perception.messages import observation_from_message, stamp_key
 from push_planner.episode import EpisodeAborted, Environment, PushRejected
+from push_planner.listing_action_client import ListingActionClient, NoAcceptReply
 
 
 
@@ -112,19 +107,16 @@ class GraphEnvironment(Environment):
         # sends the goal: rclpy's ActionClient drops a goal response that arrives (on an
         # executor thread) before send_goal_async has registered its future.
         # use_global_arguments=False: a bare `__node:=NAME` on the command line renames
-        # every node of the process, which would make this one a second /NAME.
+        # every node of the process, which would make this one a second /NAME. It has no
+        # parameters, so no parameter services: each would be one more entity in the wait
+        # set that the goal thread builds anew on every spin, several times a push.
         self.client_node = rclpy.create_node(f'{node.get_name()}_push_client', context=node.context,
-                                             use_global_arguments=False)
+                                             use_global_arguments=False, start_parameter_services=False)
         self.client_executor = SingleThreadedExecutor(context=node.context)
         self.client_executor.add_node(self.client_node)
-        self.push_client = ActionClient(self.client_node, ExecutePush, '/execute_push')
-        # The executor's goal statuses: a push whose accept reply was lost (push_common.qos
-        # REPLY_LOST_AFTER) is known to run once its id is listed. A push is never resent.
-        self.listed_pushes = collections.deque(maxlen=200)
-        self.client_node.create_subscription(
-            GoalStatusArray, '/execute_push/_action/status',
-            lambda msg: self.listed_pushes.extend(bytes(s.goal_info.goal_id.uuid) for s in msg.status_list),
-            qos_profile_action_status_default)
+        # A push whose accept reply was lost is known to run once the server lists it
+        # (listed_since). A push is never resent.
+        self.push_client = ListingActionClient(self.client_node, ExecutePush, '/execute_push')
         self.current = None          # (ObjectObservation msg, library Observation)
         self.last_contact_travel = None  # of the last executed push (ExecutePush.Result.contact_travel)
         self.state_key = None        # stamp of the /pcom and /sim/pcom that go with it
@@ -222,24 +214,20 @@ class GraphEnvironment(Environment):
         goal = ExecutePush.Goal(push=Push())
         goal.push.start.x, goal.push.start.y = float(start[0]), float(start[1])
         goal.push.end.x, goal.push.end.y = float(end[0]), float(end[1])
-        goal_id = UUID(uuid=list(uuid.uuid4().bytes))
-        future = self.push_client.send_goal_async(goal, goal_uuid=goal_id)
-        sent = time.monotonic()
-        deadline = sent + self.push_timeout
-        while not future.done() and time.monotonic() < deadline:
-            if time.monotonic() - sent >= REPLY_LOST_AFTER and bytes(goal_id.uuid) in self.listed_pushes:
-                break
-            self.client_executor.spin_once(timeout_sec=0.05)
-        if future.done():
-            handle = future.result()
-        elif bytes(goal_id.uuid) in self.listed_pushes:     # accepted, its reply lost
+        try:
+            handle, reply_lost = self.push_client.send_goal_until_accepted(self.client_executor, goal,
+                                                                           self.push_timeout)
+        except NoAcceptReply as error:
+            raise EpisodeAborted(str(error)) from None
+        if reply_lost:
             self.node.get_logger().warning('execute_push: the accept reply was lost; the executor lists the push')
-            handle = ClientGoalHandle(self.push_client, goal_id, ExecutePush.Impl.SendGoalService.Response(accepted=True))
-        else:
-            raise EpisodeAborted(f'no answer from execute_push within {self.push_timeout:.0f} s')
         if not handle.accepted:
             raise EpisodeAborted('execute_push rejected the push')
-        result = self._wait_future(handle.get_result_async(), self.push_timeout, 'execute_push').result
+        response = self._wait_future(handle.get_result_async(), self.push_timeout, 'execute_push')
+        if response.status == GoalStatus.STATUS_UNKNOWN:
+            # Asked for too late (the server no longer keeps it): the push may have run.
+            raise EpisodeAborted('execute_push: the server no longer knows the push; its outcome is unknown')
+        result = response.result
         if not result.success:
             raise PushRejected(f'execute_push: {result.message}')
         # ExecutePush: contact_travel -1 = the executor cannot tell.

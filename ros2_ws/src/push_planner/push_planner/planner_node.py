@@ -226,6 +226,10 @@ class PlannerNode(Node):
 
     # ------------------------------------------------------------- markers
     def publish_markers(self, record):
+        # Built only for a subscriber (a viewer, a recorder): with its 150 candidate lines it
+        # is the planner's largest message, and it is built between two pushes.
+        if self.marker_pub.get_subscription_count() == 0:
+            return
         stamp = self.get_clock().now().to_msg()
         markers = MarkerArray()
 

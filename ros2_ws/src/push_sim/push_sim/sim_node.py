@@ -37,7 +37,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image
 
 from push_common.dataclass_parameters import declare_config
-from push_common.qos import EVENTS, LATCHED, STATE, STREAM
+from push_common.qos import EVENTS, EXECUTE_PUSH_RESULT_KEPT, LATCHED, STATE, STREAM
 from push_common.node_main import run_node
 from push_msgs.action import ExecutePush
 from push_msgs.msg import Episode, ExecutedPush
@@ -99,13 +99,13 @@ class SimNode(Node):
         self.clock_pub = (self.create_publisher(Clock, '/clock', 10)
                           if self.get_parameter('publish_clock').value else None)
         self.reset_srv = self.create_service(ResetScene, '/sim/reset', self.on_reset)
-        # Results are kept 3 s (rclpy's default is 900 s): the client asks for a push's
-        # result as soon as the push is accepted, and every kept goal is in each of the
-        # three status messages a push makes the server send and each client decode (with
-        # 30 s, ~300 goals at 10 pushes/s).
+        # Results are kept EXECUTE_PUSH_RESULT_KEPT (rclpy's default is 900 s): the client
+        # asks for a push's result as soon as the push is accepted, and every kept goal is
+        # in each of the three status messages a push makes the server send and each
+        # client decode.
         self.push_server = ActionServer(
             self, ExecutePush, '/execute_push', execute_callback=self.on_execute_push,
-            goal_callback=lambda goal: GoalResponse.ACCEPT, result_timeout=3)
+            goal_callback=lambda goal: GoalResponse.ACCEPT, result_timeout=EXECUTE_PUSH_RESULT_KEPT)
         rate = float(self.get_parameter('publish_rate').value)
         if rate > 0:
             self.create_timer(1.0 / rate, self.on_stream_tick)
