@@ -180,8 +180,8 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
                                       cfg.pusher_radius) if cfg.calibrate_contour else None)
 
     def contour_offset():
-        """The offset pushes are planned with now (None: the configuration's)."""
-        return calibration.offset if calibration is not None else None
+        """The offset pushes are planned with now (m outward of the perceived contour)."""
+        return calibration.offset if calibration is not None else cfg.contour_offset
 
     def finish(success, message):
         position, orientation = errors(observation, target_xy, target_yaw, goal.mode)
@@ -216,7 +216,7 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
         position, orientation = errors(observation, target_xy, target_yaw, goal.mode)
         record = StepRecord(stage, counts[stage], tuple(decision.start), tuple(decision.end),
                             position, orientation, tuple(pcom), decision, decision_seconds, fallback,
-                            cfg.contour_offset if offset is None else offset)
+                            offset)
         steps.append(record)
         if on_step is not None:
             on_step(record)
