@@ -1,12 +1,13 @@
 """The planner serves /push_to_pose only once it can run a goal at once: its camera
-model in, an /execute_push server and a /perception/observation publisher discovered.
+model in, an /execute_push server and a /perception/observation publisher discovered,
+and a first /pcom received (the PPE has then found its peers too).
 
 A client that waits for the action server (wait_for_server, PushCommander) then also
 waits for those, which DDS discovery can bring seconds after the planner started
 (docs/contracts.md); before, a first goal waited for them inside its first push.
 """
 import rclpy
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PointStamped, PoseStamped
 from rclpy.action import ActionClient, ActionServer
 from sensor_msgs.msg import CameraInfo
 
@@ -35,10 +36,20 @@ def test_the_action_appears_once_camera_model_executor_and_perception_are_there(
         pose.header.frame_id = 'table'
         pose.pose.position.z = 0.8
         pose.pose.orientation.x, pose.pose.orientation.w = 1.0, 0.0   # looking straight down
-        node.create_publisher(CameraInfo, '/camera/camera_info', LATCHED).publish(info)
-        node.create_publisher(PoseStamped, '/camera/pose', LATCHED).publish(pose)
-        node.create_publisher(ObjectObservation, '/perception/observation', STATE)
+        info_pub = node.create_publisher(CameraInfo, '/camera/camera_info', LATCHED)
+        info_pub.publish(info)
+        pose_pub = node.create_publisher(PoseStamped, '/camera/pose', LATCHED)
+        pose_pub.publish(pose)
+        observation_pub = node.create_publisher(ObjectObservation, '/perception/observation', STATE)
         executor = ActionServer(node, ExecutePush, '/execute_push', execute_callback=lambda handle: None)
+        # Everything but the PPE's first /pcom: once the planner's endpoints have matched
+        # ours, it still offers no action (it checks every 50 ms; absence can only be
+        # waited for a bounded time).
+        pcom_pub = node.create_publisher(PointStamped, '/pcom', STATE)
+        matched = [pcom_pub, info_pub, pose_pub, observation_pub]
+        assert spin_until(node, lambda: all(p.get_subscription_count() >= 1 for p in matched), 60), planner.log()
+        assert not spin_until(node, client.server_is_ready, 2.0), planner.log()
+        pcom_pub.publish(PointStamped())
         assert spin_until(node, client.server_is_ready, 60), planner.log()
         executor.destroy()
     finally:

@@ -84,8 +84,10 @@ class GraphEnvironment(Environment):
     """Talks to the sim (or a robot driver), perception and the PPE node."""
 
     def __init__(self, node, camera_source, plane_z, push_timeout=30.0, observation_timeout=10.0,
-                 pcom_timeout=10.0, need_pcom=True):
-        """`camera_source()` returns the current push_perception CameraModel (or None)."""
+                 pcom_timeout=10.0, need_pcom=True, wait_for_pcom=True):
+        """`camera_source()` returns the current push_perception CameraModel (or None);
+        `wait_for_pcom`: a first /pcom is among what `missing_endpoints` waits for."""
+        self.wait_for_pcom = wait_for_pcom
         self.node = node
         self.camera_source = camera_source
         self.plane_z = plane_z
@@ -125,14 +127,19 @@ class GraphEnvironment(Environment):
         self.episode = msg
 
     def missing_endpoints(self):
-        """What a goal needs at once that this process has not discovered yet: the
-        /execute_push server and a /perception/observation publisher (the PPE's /pcom is
-        not among them: the known-PCOM and VCOM configurations run without it)."""
+        """What a goal needs at once that this process has not discovered or received
+        yet: the /execute_push server, a /perception/observation publisher and, with
+        `wait_for_pcom`, a first /pcom. The PPE publishes one once it has the sim's
+        episode and camera model and perception's first observation of it, so its own
+        discovery is done too: before, a fresh graph's first goal could wait 1.5 s in
+        its first push for a PPE that had found the sim late."""
         missing = []
         if not self.push_client.server_is_ready():
             missing.append('the /execute_push server')
         if self.node.count_publishers('/perception/observation') == 0:
             missing.append('a /perception/observation publisher')
+        if self.wait_for_pcom and self.pcoms.latest() is None:
+            missing.append('a first /pcom from the PPE')
         return missing
 
     # ------------------------------------------------------------ helpers

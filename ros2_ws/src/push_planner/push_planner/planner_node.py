@@ -63,6 +63,10 @@ class PlannerNode(Node):
             description='[s] longest wait for /pcom of a post-push image'))
         self.declare_parameter('seed', 0, ParameterDescriptor(
             description='seed of CAP sampling; goal k of this node uses seed + k'))
+        self.declare_parameter('wait_for_pcom', True, ParameterDescriptor(
+            description='serve /push_to_pose only once a first /pcom has come (then the PPE has found the '
+                        'sim and perception); false to run without a PPE (known-PCOM and VCOM goals only)',
+            read_only=True))
         # Every tuned constant of the planner, as read-only parameters planner.<field>.
         self.config = declare_config(self, PlannerConfig, 'planner')
         declare_torch_threads(self)
@@ -88,7 +92,8 @@ class PlannerNode(Node):
             self, lambda: self.camera, self.plane_z,
             push_timeout=self.get_parameter('push_timeout').value,
             observation_timeout=self.get_parameter('observation_timeout').value,
-            pcom_timeout=self.get_parameter('pcom_timeout').value)
+            pcom_timeout=self.get_parameter('pcom_timeout').value,
+            wait_for_pcom=self.get_parameter('wait_for_pcom').value)
         # One robot, one goal at a time: a goal that arrives while one runs is rejected
         # (the client's send_goal sees accepted = False); cancel the running one first.
         self.busy = threading.Lock()
