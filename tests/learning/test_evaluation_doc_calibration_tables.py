@@ -105,6 +105,7 @@ def test_the_readme_paragraph_quotes_the_test_split_files():
               f"{rate['randomised', 1]:.2f} → {rate['randomised_calibrated', 1]:.2f}, "
               f"the unshifted level {rate['shipped', 0]:.2f} → {rate['shipped_calibrated', 0]:.2f} for both")
     assert quoted in paragraph
-    assert rate['randomised', 0] == rate['shipped', 0] and rate['randomised_calibrated', 0] == rate['shipped_calibrated', 0]
+    assert rate['randomised', 0] == rate['shipped', 0]
+    assert rate['randomised_calibrated', 0] == rate['shipped_calibrated', 0]
     median = final_offsets(level_file(TEST / 'shipped_calibrated', 2))[0]
     assert f'a median of {median:.1f} mm' in paragraph

@@ -2,9 +2,9 @@
 
 rmw_fastrtps drops a reply to a client whose reply reader the server has not matched yet
 (push_common.qos: REPLY_LOST_AFTER), right after discovery on a busy machine. The goal
-was accepted all the same, and the server lists it in its status array. rclpy's client already takes
-and decodes every status array; a second subscription to the same topic decoded each
-one again. The arrays are long: a server lists every goal whose result it still keeps
+was accepted all the same, and the server lists it in its status array. rclpy's client
+already takes and decodes every status array; a second subscription to the same topic
+decoded each one again. The arrays are long: a server lists every goal whose result it still keeps
 (the sim keeps them `EXECUTE_PUSH_RESULT_KEPT`), and it publishes one on every state
 change, three per push. Decoding them twice was the largest part of the planner's
 graph overhead (docs/results/experiments/status_array_cost.md).
