@@ -19,12 +19,12 @@ EVENTS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 #: that arrives before the server has matched the client's reply reader, waits 100 ms for
 #: that match and then drops the reply ("client will not receive response"): right after
 #: discovery on a busy machine. The request was served; the clients recover
-#: (push_bringup.commander, push_planner.graph_environment).
+#: (push_bringup.commander; push_planner.listing_action_client by ACCEPT_REPLY_GRACE).
 REPLY_LOST_AFTER = 2.0
 
 #: [s] The /execute_push server sends a push's accept reply before the status array that
 #: lists the push; a reply still missing this long after the listing is taken as lost
-#: (push_planner.graph_environment), and the push as accepted.
+#: (push_planner.listing_action_client), and the push as accepted.
 ACCEPT_REPLY_GRACE = 0.25
 
 #: [s] How long the sim keeps a push's result for a client to ask for it. The planner asks
