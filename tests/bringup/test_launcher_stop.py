@@ -1,6 +1,7 @@
 """The launcher's stop of a node that does not stop: its stacks in the log, then the
 next signal. The node is a stand-in that ignores SIGINT as a hung node would (no DDS)."""
 import io
+import os
 import re
 import subprocess
 import sys
@@ -49,3 +50,52 @@ def test_a_node_that_ignores_sigint_gets_its_stacks_logged_then_sigterm(tmp_path
     dump = '\n'.join(lines[said + 1:])
     assert re.search(r'\[stubborn\] (Current thread|Thread) 0x[0-9a-f]+ \(most recent call first\):', dump)
     assert 'in hang_here' in dump, output.getvalue()
+
+
+def test_a_program_running_a_launcher_stops_its_nodes_on_sigterm(tmp_path):
+    """Python's default SIGTERM ends a process without its `finally`: the soak, killed so,
+    left its four nodes running without a parent. A launcher's program exits 143 on
+    SIGTERM, and its node has been stopped (SIGINT) by then."""
+    ready, stopped = tmp_path / 'ready', tmp_path / 'stopped'
+    node = tmp_path / 'polite'
+    node.write_text(textwrap.dedent(f"""\
+        #!{sys.executable}
+        import os, pathlib, signal, threading
+        def on_sigint(*_):
+            pathlib.Path({str(stopped)!r}).touch()
+            os._exit(0)
+        signal.signal(signal.SIGINT, on_sigint)
+        pathlib.Path({str(ready)!r} + '.part').write_text(str(os.getpid()))
+        os.rename({str(ready)!r} + '.part', {str(ready)!r})      # whole, or not there
+        threading.Event().wait()
+        """))
+    node.chmod(0o755)
+    program = tmp_path / 'program.py'
+    program.write_text(textwrap.dedent(f"""\
+        import threading
+        from push_bringup import launcher as launcher_module
+        from push_bringup.graph import NodeSpec
+        launcher_module.find_executable = lambda package, executable: {str(node)!r}
+        launcher = launcher_module.Launcher([NodeSpec('demo', 'polite', 'polite')]).start()
+        try:
+            threading.Event().wait()
+        finally:
+            launcher.stop(timeout=5.0)
+        """))
+    process = subprocess.Popen([sys.executable, str(program)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                               text=True)
+    try:
+        while not ready.exists():
+            assert process.poll() is None, process.stdout.read()
+            try:
+                process.wait(0.05)      # it exits, or 50 ms pass, until the node is up
+            except subprocess.TimeoutExpired:
+                pass
+        process.terminate()
+        assert process.wait(30) == 128 + 15, process.stdout.read()
+        assert stopped.exists(), 'the node was not sent SIGINT before the program exited'
+    finally:
+        if process.poll() is None:
+            process.kill()
+        if ready.exists() and not stopped.exists():
+            os.kill(int(ready.read_text()), 9)     # the orphan the test is about

@@ -3,7 +3,8 @@
 Starts each node of push_bringup.graph as its own process, found by the rules of
 `ros2 run`, with the same parameters as the launch file; prefixes every output line
 with the node's name; on Ctrl-C (or SIGTERM) stops them all with SIGINT, then SIGTERM,
-then SIGKILL, waiting a bounded time at each step.
+then SIGKILL, waiting a bounded time at each step. A program that runs a Launcher (the
+main job, the soak) stops its nodes on SIGTERM too: see `Launcher.start`.
 
     python -m push_bringup.launcher [--config FILE] [--param node.name:=value ...]
 """
@@ -41,6 +42,11 @@ def node_name_remap(spec):
     return f'{spec.executable}:__node:={spec.name}'
 
 
+def _exit_on_first_sigterm(signum, frame):
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    raise SystemExit(128 + signum)
+
+
 class Launcher:
     """The graph's processes; a context manager that always stops them."""
 
@@ -54,10 +60,21 @@ class Launcher:
         self.env = with_graph_profile(self.env)
         self.env['PYTHONUNBUFFERED'] = '1'
         self.processes = []
+        self._sigterm_before = None
         self._relays = []
         self._lock = threading.Lock()
 
     def start(self):
+        """Start the nodes. From here to `stop`, a SIGTERM to this process raises
+        SystemExit in its main thread (where it has no handler of its own yet), so the
+        caller's `finally` or `with` stops the nodes: Python's default SIGTERM ends the
+        process at once, and its nodes would run on without a parent (found with the
+        soak, `pkill -f push_bringup.soak`). A second SIGTERM before `stop` ends it at once;
+        one during `stop` is ignored, as `stop` is already doing what it asks."""
+        self._sigterm_before = None
+        if (threading.current_thread() is threading.main_thread()
+                and signal.getsignal(signal.SIGTERM) == signal.SIG_DFL):
+            self._sigterm_before = signal.signal(signal.SIGTERM, _exit_on_first_sigterm)
         self.processes = [(spec, self._spawn(spec)) for spec in self.nodes]
         return self
 
@@ -114,6 +131,9 @@ class Launcher:
         A node still running when the launcher escalates is first sent SIGUSR1, on
         which every node (push_common.node_main) prints its threads' Python stacks into
         this output: the log then shows where it hung."""
+        owns_sigterm = self._sigterm_before is not None and threading.current_thread() is threading.main_thread()
+        if owns_sigterm:     # already stopping, within bounded waits: a SIGTERM now changes nothing
+            signal.signal(signal.SIGTERM, lambda *_: None)
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
             alive = [(spec, p) for spec, p in self.processes if p.poll() is None]
             if not alive:
@@ -138,6 +158,9 @@ class Launcher:
                     pass
         for relay in self._relays:     # the last lines (a stack dump) reach the output first
             relay.join(RELAY_DRAIN_TIMEOUT)
+        if owns_sigterm:
+            signal.signal(signal.SIGTERM, self._sigterm_before)
+            self._sigterm_before = None
         return {spec.name: process.returncode for spec, process in self.processes}
 
     def __enter__(self):
