@@ -46,9 +46,10 @@ def test_the_summary_sentence_is_the_means_of_the_rounds():
     for run in result['runs']:
         by_label.setdefault(run['label'], []).append(run)
 
-    def mean(label, value):
+    def mean(label, value, rounded=True):
         runs = by_label[label]
-        return round(sum(value(run) for run in runs) / len(runs), 1)
+        exact = sum(value(run) for run in runs) / len(runs)
+        return round(exact, 1) if rounded else exact
 
     before, after = result['runs'][0]['label'], result['runs'][1]['label']
     total = lambda run: sum(run['cpu_ms_per_push'].values())                    # noqa: E731
@@ -57,5 +58,5 @@ def test_the_summary_sentence_is_the_means_of_the_rounds():
     said = re.sub(r'\s+', ' ', text)
     assert f'({mean(before, total)} to {mean(after, total)} ms, means of the rounds;' in said
     assert f'the planner {mean(before, planner)} to {mean(after, planner)})' in said
-    assert f'a p50 {round(mean(before, p50) - mean(after, p50), 1)} ms lower' in said
+    assert f'a p50 {round(mean(before, p50, False) - mean(after, p50, False), 1)} ms lower' in said
     assert f'({mean(before, p50)} to {mean(after, p50)} ms)' in said
