@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 from shapely.geometry import LineString, Point
 
-from push_perception.geometry import closest_points_on_segments, squared_distance_to_segments
+from push_perception.geometry import (closest_points_on_segments, cyclic_next, cyclic_previous,
+                                     squared_distance_to_segments)
 
 
 @pytest.mark.parametrize("shape, segments, max_elements", [((40, 2), 7, 1 << 20), ((3, 25, 2), 30, 64),
@@ -50,3 +51,10 @@ def test_offset_polygon_keeps_a_sharp_corner_within_the_mitre_limit():
     needle = np.array([[0.0, 0.0], [0.05, 0.0], [0.025, 0.002]])
     moved = offset_polygon(needle, 0.001)
     assert np.all(np.linalg.norm(moved - needle, axis=1) <= 4 * 0.001 + 1e-12)
+
+
+def test_cyclic_next_and_previous_are_np_roll_along_the_first_axis():
+    rng = np.random.default_rng(3)
+    for values in (rng.normal(size=7), rng.normal(size=(12, 2)), rng.normal(size=(1, 2))):
+        assert np.array_equal(cyclic_next(values), np.roll(values, -1, axis=0))
+        assert np.array_equal(cyclic_previous(values), np.roll(values, 1, axis=0))

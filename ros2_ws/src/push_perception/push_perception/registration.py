@@ -23,7 +23,8 @@ import numpy as np
 
 from .camera import DEFAULT_PLANE_Z, CameraModel
 from .features import mask_contour, mask_vcom_and_area
-from .geometry import polygon_edges, resample_closed_polyline, squared_distance_to_segments, wrap_angle
+from .geometry import (cyclic_next, cyclic_previous, polygon_edges, resample_closed_polyline,
+                       squared_distance_to_segments, wrap_angle)
 
 #: Contour sampling and simplification (pixels) of the fine and the coarse level.
 _FINE_SPACING_PX = 0.5
@@ -181,8 +182,8 @@ def register_shapes(source: MaskShape, target: MaskShape, initial=(0.0, 0.0, 0.0
     costs = coarse_cost(angles)
 
     # Local minima of the coarse cost (cyclic for the full circle), best first.
-    left = np.roll(costs, 1) if full_circle else np.concatenate([[np.inf], costs[:-1]])
-    right = np.roll(costs, -1) if full_circle else np.concatenate([costs[1:], [np.inf]])
+    left = cyclic_previous(costs) if full_circle else np.concatenate([[np.inf], costs[:-1]])
+    right = cyclic_next(costs) if full_circle else np.concatenate([costs[1:], [np.inf]])
     minima = np.flatnonzero((costs <= left) & (costs <= right))
     minima = minima[np.argsort(costs[minima])][:_REFINED_CANDIDATES]
     # Only minima that could still win after refinement are worth refining.
