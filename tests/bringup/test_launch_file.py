@@ -1,5 +1,6 @@
-"""push_graph.launch.py on a full ROS 2 install: it starts the four nodes, each with the
-graph's Fast DDS profile (push_bringup.dds_profile), and they exit cleanly on shutdown.
+"""push_graph.launch.py on a full ROS 2 install: it starts the four nodes, each takes the
+graph's Fast DDS profile (push_common.dds_profile: its 16 MiB shared-memory segment),
+and they exit cleanly on shutdown.
 
 The wheel install has no `launch`, so this module is skipped there (CI); it runs where
 ros2/launch and launch_ros are importable (the Docker image, any full install).
@@ -17,29 +18,23 @@ from launch.event_handlers import OnProcessExit, OnProcessStart  # noqa: E402
 from launch.events import Shutdown  # noqa: E402
 from launch.launch_description_sources import PythonLaunchDescriptionSource  # noqa: E402
 
-from push_bringup.dds_profile import profile_path  # noqa: E402
+from push_common.dds_profile import PROFILE_VARIABLES  # noqa: E402
 from push_bringup.graph import default_config_path, graph_nodes  # noqa: E402
-from ros_helpers import UP_WHEN, wait_for_endpoints  # noqa: E402
+from ros_helpers import UP_WHEN, shared_memory_segments, wait_for_endpoints  # noqa: E402
 
 LAUNCH_FILE = default_config_path().parent.parent / 'launch' / 'push_graph.launch.py'
-
-
-def process_environment(pid: int) -> dict:
-    with open(f'/proc/{pid}/environ', 'rb') as environ:
-        entries = environ.read().decode(errors='replace').split('\0')
-    return dict(entry.split('=', 1) for entry in entries if '=' in entry)
+PROFILE_SEGMENT = 16 * 1024 * 1024
 
 
 def test_the_launch_file_starts_every_node_with_the_graph_profile(monkeypatch):
-    for name in ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE', 'RMW_IMPLEMENTATION'):
+    for name in (*PROFILE_VARIABLES, 'RMW_IMPLEMENTATION'):
         monkeypatch.delenv(name, raising=False)
     specs = graph_nodes()
     expected = {spec.executable for spec in specs}
-    started, exits = {}, {}
+    started, segments, exits = {}, {}, {}
 
     def on_start(event, context):
-        # The process has exec'd by its start event, so its environment is the node's.
-        started[os.path.basename(event.action.process_details['cmd'][0])] = process_environment(event.pid)
+        started[os.path.basename(event.action.process_details['cmd'][0])] = event.pid
 
     def on_exit(event, context):
         exits[os.path.basename(event.action.process_details['cmd'][0])] = event.returncode
@@ -56,6 +51,8 @@ def test_the_launch_file_starts_every_node_with_the_graph_profile(monkeypatch):
 
     def shut_down_once_up():
         up['all'] = all(wait_for_endpoints(UP_WHEN[f'{spec.package}/{spec.executable}'], 60) for spec in specs)
+        # Each node has made its participant by then: the segments it maps.
+        segments.update({executable: shared_memory_segments(pid) for executable, pid in started.items()})
         service.shutdown()
 
     watcher = threading.Thread(target=shut_down_once_up)
@@ -65,7 +62,9 @@ def test_the_launch_file_starts_every_node_with_the_graph_profile(monkeypatch):
     assert up['all'], 'not every node came up within 60 s'
     assert code == 0
     assert set(started) == expected
-    for executable, env in started.items():
-        assert env.get('FASTRTPS_DEFAULT_PROFILES_FILE') == str(profile_path()), executable
+    # Each node maps its own segment and those of the writers it reads: one large segment
+    # per node between them (Fast DDS's default is 512 KiB, this test process's own).
+    large = {path for mapped in segments.values() for path, size in mapped.items() if size >= PROFILE_SEGMENT}
+    assert len(large) == len(expected), f'segments mapped by each node: {segments}'
     # Shutdown sends SIGINT; each node's main() exits cleanly on it.
     assert exits == {executable: 0 for executable in expected}

@@ -1,5 +1,6 @@
 """Helpers for tests that talk to real node processes over DDS."""
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -125,6 +126,19 @@ def wait_for_endpoints(endpoints, timeout, alive=lambda: True):
     finally:
         probe.destroy_node()
         rclpy.shutdown(context=context)
+
+
+def shared_memory_segments(pid):
+    """{path: bytes} of the Fast DDS shared-memory data segments process `pid` maps: its
+    own, and those of writers it reads from (not the ports, `fastrtps_port*`)."""
+    segments = {}
+    with open(f'/proc/{pid}/maps') as maps:
+        for line in maps:
+            fields = line.split()
+            if len(fields) >= 6 and re.fullmatch(r'/dev/shm/fastrtps_[0-9a-f]{16}', fields[5]):
+                low, high = (int(address, 16) for address in fields[0].split('-'))
+                segments[fields[5]] = segments.get(fields[5], 0) + high - low
+    return segments
 
 
 def python_process(script, *args, log_dir=None):

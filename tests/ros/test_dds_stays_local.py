@@ -13,7 +13,7 @@ import pytest
 import rclpy
 from std_msgs.msg import String
 
-from push_bringup.dds_profile import profile_path
+from push_common.dds_profile import profile_path
 from ros_helpers import python_process, spin_until
 
 ETH_P_ALL = 0x0003
@@ -101,7 +101,7 @@ def sniffer():
 
 @pytest.mark.parametrize('graph_profile', [False, True], ids=['builtin transports', 'the graph profile'])
 def test_no_rtps_packet_leaves_loopback(sniffer, tmp_path, monkeypatch, graph_profile):
-    # As push_bringup.launcher starts the graph's nodes. The talker process reads it; this
+    # As every node takes it (push_common.dds_profile). The talker process reads it; this
     # process's participants may not (Fast DDS loads the profile file once a process).
     if graph_profile:
         monkeypatch.setenv('FASTRTPS_DEFAULT_PROFILES_FILE', str(profile_path()))

@@ -11,7 +11,7 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/launch', ['launch/push_graph.launch.py']),
         ('share/' + package_name + '/layouts', ['layouts/push_graph.json']),
-        ('share/' + package_name + '/config', ['config/graph.yaml', 'config/fastdds_localhost.xml']),
+        ('share/' + package_name + '/config', ['config/graph.yaml']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

@@ -9,11 +9,12 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', ['config/fastdds_localhost.xml']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
     maintainer='push maintainers',
     maintainer_email='maintainers@push-unknown-objects.invalid',
-    description='What the node processes share: how a node runs and stops on SIGINT/SIGTERM.',
+    description='What the node processes share: how a node runs and stops on SIGINT/SIGTERM, its Fast DDS profile, QoS.',
     license='Apache-2.0',
 )

@@ -16,7 +16,6 @@ import sys
 import threading
 import time
 
-from push_bringup.dds_profile import with_graph_profile
 from push_bringup.executables import find_executable
 from push_bringup.graph import graph_nodes
 
@@ -54,10 +53,8 @@ class Launcher:
         self.nodes = nodes
         self.output = output
         self.env = dict(env or os.environ)
+        # (Each node then takes the graph's Fast DDS profile itself: push_common.dds_profile.)
         self.env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-        # Shared-memory segments large enough that a stopped reader (a hung recorder)
-        # cannot starve the others (push_bringup.dds_profile).
-        self.env = with_graph_profile(self.env)
         self.env['PYTHONUNBUFFERED'] = '1'
         self.processes = []
         self._sigterm_before = None

@@ -11,6 +11,8 @@ our own signal handlers, not rclpy's:
   at a time, so the node notices within that, leaves the spin loop and destroys its
   entities before the context is shut down: `ros2 launch`, the project's launcher and
   the tests stop nodes with SIGINT and expect exit code 0.
+- Before rclpy.init the node takes the graph's Fast DDS profile where it applies
+  (push_common.dds_profile), however it was started.
 - SIGUSR1 prints every thread's Python stack to stderr (faulthandler, from C, so it
   works while the main thread is stuck in rcl or Fast DDS): the launcher sends it to a
   node that has not stopped in time, before escalating, so its log says where it hung.
@@ -22,6 +24,7 @@ import sys
 import threading
 
 from push_common.dataclass_parameters import ParameterError
+from push_common.dds_profile import apply_graph_profile
 
 POLL_PERIOD = 0.1   # [s] longest wait of the spin loop: how late a stop signal is seen
 
@@ -38,6 +41,7 @@ def run_node(make_node, args=None, make_executor=None):
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
+    apply_graph_profile()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     executor = (make_executor or SingleThreadedExecutor)()

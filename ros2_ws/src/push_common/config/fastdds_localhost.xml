@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
   Fast DDS transports of the graph's processes on one machine (ROS_AUTOMATIC_DISCOVERY_RANGE
-  LOCALHOST; push_bringup.dds_profile applies it). The same two transports Fast DDS builds
+  LOCALHOST; each node applies it to itself: push_common.dds_profile). The same two transports Fast DDS builds
   in, shared memory and UDPv4, but:
 
   - A 16 MiB shared-memory segment per participant instead of 512 KiB. A reader that stops
