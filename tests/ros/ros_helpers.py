@@ -14,6 +14,7 @@ from rclpy.executors import SingleThreadedExecutor
 from push_bringup.executables import find_executable
 
 REPO = Path(__file__).resolve().parents[2]
+STACK_DUMP_WAIT = 0.5   # [s] for a hung process's stack dump before it is killed
 
 
 class NodeProcess:
@@ -57,7 +58,14 @@ class NodeProcess:
         try:
             return self.process.wait(timeout)
         except subprocess.TimeoutExpired:
-            return f'still running {timeout} s after SIGINT (killed)'
+            # Every node and helper prints its threads' stacks on SIGUSR1
+            # (push_common.node_main): the log then says where it hung.
+            self.process.send_signal(signal.SIGUSR1)
+            try:
+                self.process.wait(STACK_DUMP_WAIT)
+            except subprocess.TimeoutExpired:
+                pass
+            return f'still running {timeout} s after SIGINT (killed; its stacks are in the log)'
         finally:
             self.close()
 

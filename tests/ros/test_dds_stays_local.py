@@ -14,9 +14,16 @@ import rclpy
 from std_msgs.msg import String
 
 from push_common.dds_profile import profile_path
-from ros_helpers import python_process, spin_until
+from ros_helpers import python_process, shared_memory_segments, spin_until
 
 ETH_P_ALL = 0x0003
+BUILTIN_TRANSPORTS_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <participant profile_name="builtin_transports" is_default_profile="true"><rtps/></participant>
+  </profiles>
+</dds>
+"""
 
 
 def _rtps_payload(frame):
@@ -101,10 +108,16 @@ def sniffer():
 
 @pytest.mark.parametrize('graph_profile', [False, True], ids=['builtin transports', 'the graph profile'])
 def test_no_rtps_packet_leaves_loopback(sniffer, tmp_path, monkeypatch, graph_profile):
-    # As every node takes it (push_common.dds_profile). The talker process reads it; this
-    # process's participants may not (Fast DDS loads the profile file once a process).
+    # The talker process reads the file (this process's participants may not: Fast DDS
+    # loads it once a process). Without one the talker would take the graph's profile,
+    # as every node does (push_common.dds_profile): Fast DDS's builtin transports come
+    # from a profile file of a user's that keeps them.
     if graph_profile:
         monkeypatch.setenv('FASTRTPS_DEFAULT_PROFILES_FILE', str(profile_path()))
+    else:
+        builtin = tmp_path / 'builtin_transports.xml'
+        builtin.write_text(BUILTIN_TRANSPORTS_PROFILE)
+        monkeypatch.setenv('FASTRTPS_DEFAULT_PROFILES_FILE', str(builtin))
     talker = python_process(Path(__file__).with_name('talker.py'), log_dir=tmp_path)
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -113,6 +126,10 @@ def test_no_rtps_packet_leaves_loopback(sniffer, tmp_path, monkeypatch, graph_pr
     node.create_subscription(String, '/dds_locality', heard.append, 10)
     try:
         assert spin_until(node, lambda: len(heard) >= 5, 30), talker.log()
+        # The talker runs with the transports this case is about: its own segment is the
+        # graph profile's 16 MiB one, or Fast DDS's 512 KiB.
+        largest = max(shared_memory_segments(talker.process.pid).values())
+        assert (largest >= 16 * 1024 * 1024) == graph_profile, f'largest segment of the talker: {largest} bytes'
         # Periodic discovery traffic too: wait for a participant announcement (SPDP, every
         # few seconds) of both participants after they matched; that is the traffic a
         # wrong setting would multicast on the network interface.
