@@ -60,3 +60,14 @@ def test_early_stopping_and_argument_errors(dataset_dir, tmp_path):
         train_ppe.main(["--data", str(dataset_dir), "--out", str(tmp_path / "p.pt")])  # --cap is required
     with pytest.raises(TypeError, match="MaskPairCrop"):  # a crop a checkpoint could not record
         load_split_transitions(dataset_dir, 0.25, 0, crop_fn=lambda mask_t, mask_t1, centre: None)
+
+
+def test_fde_network_options_reach_the_checkpoint(dataset_dir, tmp_path):
+    path = tmp_path / "wide.pt"
+    train_fde.main(["--data", str(dataset_dir), "--out", str(path), "--hidden", "32", "16", "8", "--dropout", "0",
+                    *COMMON])
+    fde, _, _ = load_model(path)      # rebuilt from the checkpoint's own config
+    assert fde.config["hidden"] == [32, 16, 8] and fde.config["dropout"] == 0.0
+    for bad in (["--hidden", "0"], ["--dropout", "1"]):
+        with pytest.raises(SystemExit):
+            train_fde.main(["--data", str(dataset_dir), "--out", str(tmp_path / "bad.pt"), *bad, *COMMON])

@@ -1,6 +1,10 @@
 """Train FDE: MSE of the normalised pose change (dx, dy, dyaw). Paper defaults: Adam, batch 200, lr 1e-4.
 
     python -m push_learning.training.train_fde --data DIR --out fde.pt [--pcom-source vcom]
+        [--hidden 64 64] [--dropout 0.1]
+
+`--hidden` and `--dropout` change the network (paper: 64, 64 and 0.1); the checkpoint
+records them, so the planner rebuilds whatever was trained.
 
 `--pcom-source vcom` trains the "PCOM assumed at VCOM" baseline (pcom_rel = 0), for the
 paper's Fig. 10 comparison with a model that was trained the way it is evaluated.
@@ -41,8 +45,16 @@ def main(argv=None) -> TrainResult:
     parser = common_parser("Train the Forward Dynamics Estimator (FDE).", batch_size=200, lr=1e-4)
     parser.add_argument("--pcom-source", choices=PCOM_SOURCES, default="pcom",
                         help="PCOM input: ground truth, or VCOM (pcom_rel = 0) for the baseline")
+    parser.add_argument("--hidden", type=int, nargs="+", default=[64, 64], metavar="WIDTH",
+                        help="hidden layer widths (paper: 64 64)")
+    parser.add_argument("--dropout", type=float, default=0.1, help="before the output layer (paper: 0.1)")
     args = parser.parse_args(argv)
+    if any(width < 1 for width in args.hidden):
+        parser.error(f"--hidden: widths must be >= 1, got {args.hidden}")
+    if not 0.0 <= args.dropout < 1.0:
+        parser.error(f"--dropout: must be in [0, 1), got {args.dropout}")
     return train_fde(args.data, args.out, config_from_args(args), val_fraction=args.val_fraction,
+                     model_config={"hidden": tuple(args.hidden), "dropout": args.dropout},
                      pcom_source=args.pcom_source)
 
 
