@@ -3,6 +3,7 @@ import statistics
 import time
 
 import pytest
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image
 from geometry_msgs.msg import PoseStamped
@@ -29,7 +30,9 @@ def recorded(recordings):
 def play(bag, node, bringup_logs, images, *options, late_latched=False):
     """Play `bag` (the images and camera info, remapped) and collect what arrives, until
     `images` images have (or the player has exited and 5 s more passed)."""
-    arrived, poses, late = [], [], []   # late: (camera info, its source timestamp) after joining
+    # late: when the late subscription's match was seen (ns, at most later than the match),
+    # and (camera info, its source timestamp) as they come
+    arrived, poses, late = [], [], {'matched_ns': [], 'infos': []}
     node.create_subscription(Image, '/replay/image',
                              lambda m, info: arrived.append(info['received_timestamp']), RELIABLE)
     node.create_subscription(PoseStamped, '/replay/pose', poses.append, LATCHED)
@@ -40,12 +43,15 @@ def play(bag, node, bringup_logs, images, *options, late_latched=False):
     try:
         if late_latched:
             # Join once the camera info of the bag is long published: it must latch. (The
-            # sim re-sends it at its stream rate, so later copies follow; the first must
-            # be one published before the join.)
+            # sim re-sends it at its stream rate, so later copies follow; the first must be
+            # one published before the subscription matched the player, which only the
+            # writer's history can deliver. Before the subscription was made is not enough:
+            # a copy published while discovery runs is the history's latest when it matches.)
             assert spin_until(node, lambda: len(arrived) >= 10, 20), process.log()
-            late.append(time.time_ns())
+            matched = SubscriptionEventCallbacks(matched=lambda status: late['matched_ns'].append(time.time_ns()))
             node.create_subscription(CameraInfo, '/replay/camera_info',
-                                     lambda m, info: late.append((m, info['source_timestamp'])), LATCHED)
+                                     lambda m, info: late['infos'].append((m, info['source_timestamp'])), LATCHED,
+                                     event_callbacks=matched)
         assert spin_until(node, lambda: process.process.poll() is not None, 40), process.log()
         assert process.process.returncode == 0, process.log()
         # The player exits once its messages are acknowledged; the last callbacks here
@@ -70,9 +76,11 @@ def test_replay_keeps_the_timing_filters_remaps_and_latches(recorded, ros_node, 
     span, recorded_span = (arrived[-1] - arrived[0]) / 1e9, (images[-1] - images[0]) / 1e9
     assert span == pytest.approx(recorded_span, abs=0.1)
     assert poses == [], 'a topic left out by --topics was played'
-    joined_ns, first = late[0], late[1] if len(late) > 1 else None
-    assert first is not None and first[0].width == 64, 'no camera info for a late subscriber'
-    assert first[1] < joined_ns, 'camera info did not latch: the first one came after the late subscriber joined'
+    assert late['infos'] and late['infos'][0][0].width == 64, 'no camera info for a late subscriber'
+    assert late['matched_ns'], 'the late subscription never saw the player match it'
+    first_published = late['infos'][0][1]
+    assert first_published < late['matched_ns'][0], \
+        'camera info did not latch: the first one was published after the subscription matched the player'
 
 
 def test_rate_two_plays_twice_as_fast(recorded, ros_node, bringup_logs):
