@@ -288,3 +288,51 @@ def test_long_greedy_pushes_while_far_and_short_near_the_edge(bundle, planner, s
     edge = square((0.25, 0.0), 0.02)
     toward = long_planner.greedy_push(edge, (0.25, 0.0), (0.35, 0.0), remaining=0.3, vcom=(0.25, 0.0))
     assert math.hypot(*toward.subgoal[:2]) == pytest.approx(0.03)
+
+
+# ------------------------------------------------------------------ issue 10: stage 1's face pushes
+
+def rotated_square(centre, half, angle):
+    corners = square((0.0, 0.0), half)
+    c, s = math.cos(angle), math.sin(angle)
+    return corners @ np.array([[c, s], [-s, c]]) + np.asarray(centre)
+
+
+def test_face_pushes_follow_a_face_normal_that_heads_toward_the_target(bundle, planner):
+    import dataclasses
+    faces = TwoStagePlanner(bundle, planner.camera, dataclasses.replace(planner.config, stage1_face_turn_deg=45.0))
+    contour = square((0.0, 0.0), 0.03)
+    # Heading 30 deg: the face pushed toward +x (normal 0 deg), leaned 5 deg toward the heading.
+    directions = faces.face_push_directions(contour, (0.0, 0.0), math.radians(30))
+    assert np.degrees(np.arctan2(directions[:, 1], directions[:, 0])) == pytest.approx([5.0])
+    # Heading 50: both faces within 45 deg, the one that turns less first; either orientation.
+    directions = faces.face_push_directions(contour[::-1], (0.0, 0.0), math.radians(50))
+    assert np.degrees(np.arctan2(directions[:, 1], directions[:, 0])) == pytest.approx([85.0, 5.0])
+    # A line through PCOM that meets the face within a pusher radius of its corner is not a face push.
+    assert len(faces.face_push_directions(contour, (0.027, 0.0), math.radians(90))) == 0
+    # Off: the paper's stage 1, through PCOM toward the target.
+    decision = planner.greedy_push(rotated_square((0.0, 0.0), 0.03, math.radians(20)), (0.0, 0.0), (0.2, 0.0), 0.3)
+    direction = decision.end - decision.start
+    assert math.degrees(math.atan2(direction[1], direction[0])) == pytest.approx(0.0, abs=1e-6)
+
+
+def test_a_greedy_face_push_meets_its_face_inside_the_friction_cone(bundle, planner):
+    import dataclasses
+    cfg = dataclasses.replace(planner.config, stage1_face_turn_deg=45.0)
+    faces = TwoStagePlanner(bundle, planner.camera, cfg)
+    contour = rotated_square((0.0, 0.0), 0.03, math.radians(20))   # its faces 20 deg off the target's heading
+    decision = faces.greedy_push(contour, (0.0, 0.0), (0.2, 0.0), 0.3)
+    direction = (decision.end - decision.start) / np.linalg.norm(decision.end - decision.start)
+    contact = contact_features(contour, decision.start[None], decision.end[None], cfg.pusher_radius)
+    assert contact.in_contact[0]
+    # 5 deg off the face's inward normal (toward the heading): inside mu = 0.15's 8.5 deg cone ...
+    assert math.degrees(math.acos(-float(contact.normal[0] @ direction))) == pytest.approx(5.0, abs=1e-6)
+    assert line_distance((0.0, 0.0), decision.start, decision.end) == pytest.approx(0.0, abs=1e-9)
+    # ... where the paper's push toward the target meets the same face 20 deg off it.
+    paper = planner.greedy_push(contour, (0.0, 0.0), (0.2, 0.0), 0.3)
+    along = (paper.end - paper.start) / np.linalg.norm(paper.end - paper.start)
+    normal = contact_features(contour, paper.start[None], paper.end[None], cfg.pusher_radius).normal[0]
+    assert math.degrees(math.acos(-float(normal @ along))) == pytest.approx(20.0, abs=1e-6)
+    # Stage 2's greedy fallback keeps to the paper's direction.
+    fallback = faces.greedy_push(contour, (0.0, 0.0), (0.2, 0.0), 0.3, long_pushes=False, face_pushes=False)
+    assert np.allclose(fallback.end - fallback.start, [np.linalg.norm(fallback.end - fallback.start), 0.0])

@@ -281,11 +281,12 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
             fallback = decision is None and planner.config.stage2 == Stage2.CAP_FDE
             if decision is None:
                 remaining = errors(observation, target_xy, target_yaw, goal.mode)[0]
-                # Stage 2 keeps to short pushes, even when it falls back to a greedy one.
+                # Stage 2 keeps to short pushes toward the target, even when it falls back
+                # to a greedy one (face pushes are stage 1's).
                 decision = planner.greedy_push(observation.features.contour, pcom, target_xy,
                                                max(remaining, planner.config.stage1_travel / 2),
                                                vcom=observation.features.vcom, long_pushes=False,
-                                               contour_offset=contour_offset())
+                                               contour_offset=contour_offset(), face_pushes=False)
             if decision is None:
                 return finish(False, f'none of {planner.config.sample_rounds} x {goal.num_samples} sampled '
                                      'pushes, nor a greedy push, can be executed')

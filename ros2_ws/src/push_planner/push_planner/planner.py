@@ -25,8 +25,8 @@ from push_common.dataclass_parameters import check_ranges, config_from_file
 from push_perception.contacts import ContactFeatures, contact_features
 from push_perception.crops import polygon_mask, transform_mask
 from push_perception.features import compute_features
-from push_perception.geometry import (offset_polygon, points_in_polygon, polygon_edges, squared_distance_to_segments,
-                                      wrap_angle)
+from push_perception.geometry import (offset_polygon, points_in_polygon, polygon_edges, signed_area,
+                                      squared_distance_to_segments, wrap_angle)
 from push_planner.model_crops import crop_fn_for_camera
 from push_planner.models.inputs import as_tensor, crops_tensor, fde_inputs
 from push_planner.proposals import contour_pushes
@@ -89,6 +89,17 @@ class PlannerConfig:
     # object; one that went straight says the line through PCOM holds.)
     stage1_straight_turn_deg: float | None = None
     stage1_travel_step: float = 0.02                # m: see stage1_straight_turn_deg
+    # deg: None pushes along the line through PCOM toward the target (the paper's stage
+    # 1). A number pushes a face along its inward normal instead, the one that heads
+    # closest to the target within this many degrees, its line through PCOM meeting
+    # that face (`face_push_directions`). Why: the pusher-object friction is low (mu =
+    # 0.15 in the sim, a cone of 8.5 deg), so a push that meets a face more than that off
+    # its normal slides along it: the object goes along the face's normal, not toward
+    # the target, and stage 1 drifts (toward the table edge, where the object then falls).
+    stage1_face_turn_deg: float | None = None
+    # deg: a face push leans from the face's normal toward the target by up to this,
+    # inside the friction cone (see stage1_face_turn_deg).
+    stage1_face_lean_deg: float = 5.0
     # m: the executor's longest push (push_sim WorldConfig.max_push_length, the
     # ExecutePush limit); a long greedy push is capped to it (the episode's back-offs of
     # a refused push then move its end back too).
@@ -159,6 +170,7 @@ class PlannerConfig:
         stage1_switch_distance=(0.0, 0.3), score_translation_scale=(1e-3, 1.0), stage1_max_steps=(1, 1000),
         stage1_edge_margin=(0.0, 0.2), stage1_gap=(0.0, 0.05), stage1_travel=(0.001, 0.1),
         stage1_straight_turn_deg=(0.0, 180.0), stage1_travel_step=(0.0, 0.1),
+        stage1_face_turn_deg=(0.0, 90.0), stage1_face_lean_deg=(0.0, 45.0),
         stage1_max_travel=(0.001, 0.2), max_push_length=(0.01, 1.0), stop_margin_position=(0.0, 0.05),
         stop_margin_orientation=(0.0, 0.5), sample_rounds=(1, 100), start_clearance=(0.0, 0.02),
         pusher_radius=(0.001, 0.05), table_half_size=(0.05, 5.0), pusher_reach_beyond_table=(0.0, 0.5),
@@ -368,25 +380,63 @@ class TwoStagePlanner:
         limits = [((reach if d > 0 else -reach) - p) / d for p, d in zip(point, direction) if abs(d) > 1e-12]
         return float(max(0.0, min(limits))) if limits else math.inf
 
+    def face_push_directions(self, contour, pcom, heading):
+        """(M, 2) unit directions of face pushes (PlannerConfig.stage1_face_turn_deg),
+        closest to `heading` (rad) first: each contour edge's inward normal, leaned toward
+        the heading by up to stage1_face_lean_deg, kept where it turns at most
+        stage1_face_turn_deg from the heading and where a disc moving along it through
+        `pcom` first meets that edge, a pusher radius or more from its ends."""
+        cfg = self.config
+        contour = np.asarray(contour, dtype=float)
+        if signed_area(contour) < 0:
+            contour = contour[::-1]
+        starts, vectors = polygon_edges(contour)
+        lengths = np.hypot(vectors[:, 0], vectors[:, 1])
+        usable = lengths > 2 * cfg.pusher_radius
+        starts, vectors, lengths = starts[usable], vectors[usable], lengths[usable]
+        outward = np.column_stack([vectors[:, 1], -vectors[:, 0]]) / lengths[:, None]   # CCW
+        normal_angles = np.arctan2(-outward[:, 1], -outward[:, 0])
+        lean = np.radians(cfg.stage1_face_lean_deg)
+        angles = normal_angles + np.clip(wrap_angle(heading - normal_angles), -lean, lean)
+        turns = np.abs(wrap_angle(angles - heading))
+        keep = turns <= np.radians(cfg.stage1_face_turn_deg)
+        if not keep.any():
+            return np.zeros((0, 2))
+        angles, turns = angles[keep], turns[keep]
+        starts, vectors, lengths, outward = starts[keep], vectors[keep], lengths[keep], outward[keep]
+        directions = np.column_stack([np.cos(angles), np.sin(angles)])
+        _, contact = line_contacts(contour, np.repeat(np.asarray(pcom, dtype=float)[None], len(angles), axis=0),
+                                   directions, cfg.pusher_radius)
+        along = np.einsum('ij,ij->i', contact.point - starts, vectors) / lengths
+        on_face = (contact.in_contact & (np.einsum('ij,ij->i', contact.normal, outward) > math.cos(math.radians(1.0)))
+                   & (along >= cfg.pusher_radius) & (along <= lengths - cfg.pusher_radius))
+        order = np.argsort(turns[on_face], kind='stable')
+        return directions[on_face][order]
+
     def greedy_push(self, contour, pcom, target_xy, remaining, vcom=None, long_pushes=True, max_travel=None,
-                    contour_offset=None):
+                    contour_offset=None, face_pushes=True):
         """Push through `pcom` toward `target_xy`: start just before the contour on the
         line through PCOM, travel at most the remaining distance (and at most
         stage1_max_travel, or `max_travel` if given, with `long_pushes`, shrunk until the
         object's expected centre stays expected_edge_margin inside the table;
         stage1_travel without). None if no such push starts on the table (then the
-        direction is turned by up to 40 degrees). `contour_offset`: see planning_contour."""
+        direction is turned by up to 40 degrees). With `face_pushes` and
+        stage1_face_turn_deg set, the face pushes are tried first (face_push_directions).
+        `contour_offset`: see planning_contour."""
         cfg = self.config
         contour = self.planning_contour(contour, contour_offset)
         heading = math.atan2(target_xy[1] - pcom[1], target_xy[0] - pcom[0])
+        directions = [np.array([math.cos(heading + turn), math.sin(heading + turn)])
+                      for turn in np.radians([0, 10, -10, 20, -20, 30, -30, 40, -40])]
+        if face_pushes and cfg.stage1_face_turn_deg is not None:
+            directions = list(self.face_push_directions(contour, pcom, heading)) + directions
         longest = (cfg.stage1_travel if cfg.stage1_max_travel is None or not long_pushes
                    else max(cfg.stage1_max_travel if max_travel is None else max_travel, cfg.stage1_travel))
         travels = [min(longest, max(remaining, 0.002))]
         while travels[-1] > cfg.stage1_travel + 1e-9:
             travels.append(max(travels[-1] / 2, min(cfg.stage1_travel, travels[0])))
         centre = np.asarray(pcom if vcom is None else vcom, dtype=float)
-        for turn in np.radians([0, 10, -10, 20, -20, 30, -30, 40, -40]):
-            direction = np.array([math.cos(heading + turn), math.sin(heading + turn)])
+        for direction in directions:
             far, contact = line_contacts(contour, np.asarray(pcom, dtype=float)[None], direction[None],
                                          cfg.pusher_radius)
             if not contact.in_contact[0]:
