@@ -158,14 +158,22 @@ def test_service_and_action_lists_and_info(graph):
     # The planner's helper node has no parameters, and so no parameter services.
     every_node = [f'{node}/get_parameters [rcl_interfaces/srv/GetParameters]\n' for node in NODES
                   if node != '/planner_push_client']
-    services = ros2_until(lambda out: all(line in out for line in every_node), 'service', 'list', '-t')
+    # A node's services are announced one by one: a listing that names every node's
+    # get_parameters can still lack another of its services, which a later `-c` counts
+    # (seen under load: 36 listed, 37 counted). So the listing and the count are taken
+    # again until they agree.
+    deadline = time.monotonic() + 90
+    while True:
+        services = ros2_until(lambda out: all(line in out for line in every_node), 'service', 'list', '-t')
+        count = ros2('service', 'list', '-c')
+        total = len(services.stdout.splitlines())
+        if count.stdout == f'{total}\n' or time.monotonic() > deadline:
+            break
     assert all(line in services.stdout for line in every_node), services.stdout
     assert '/planner_push_client/get_parameters' not in services.stdout, services.stdout
     assert '/sim/reset [push_msgs/srv/ResetScene]\n' in services.stdout
     assert all(re.fullmatch(r'/\S+ \[\w+/srv/\w+\]', line) for line in services.stdout.splitlines())
-    total = len(services.stdout.splitlines())
-    count = ros2_until(lambda out: out == f'{total}\n', 'service', 'list', '-c')
-    assert count.stdout == f'{total}\n'
+    assert count.stdout == f'{total}\n', (services.stdout, count.stdout)
     listed = '/execute_push [push_msgs/action/ExecutePush]\n/push_to_pose [push_msgs/action/PushToPose]\n'
     assert ros2_until(lambda out: out == listed, 'action', 'list', '-t').stdout == listed
     # The test's own GraphClient is a client of /push_to_pose too.

@@ -19,11 +19,9 @@ class TypeRelay(Node):
         super().__init__('type_relay')
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.relayed = {}
         for msg_type in push_msgs_types():
             suffix = topic_suffix(msg_type)
             publisher = self.create_publisher(msg_type, f'/roundtrip/out/{suffix}', qos)
-            self.relayed[suffix] = publisher
             self.create_subscription(msg_type, f'/roundtrip/in/{suffix}', publisher.publish, qos)
 
 

@@ -12,9 +12,9 @@ from rclpy.action import get_action_server_names_and_types_by_node
 from rclpy.executors import SingleThreadedExecutor
 
 from push_bringup.executables import find_executable
+from push_bringup.launcher import STACK_DUMP_WAIT
 
 REPO = Path(__file__).resolve().parents[2]
-STACK_DUMP_WAIT = 0.5   # [s] for a hung process's stack dump before it is killed
 
 
 class NodeProcess:
