@@ -96,6 +96,8 @@ class PlannerConfig:
     # 0.15 in the sim, a cone of 8.5 deg), so a push that meets a face more than that off
     # its normal slides along it: the object goes along the face's normal, not toward
     # the target, and stage 1 drifts (toward the table edge, where the object then falls).
+    # Off: on the dev split 30 and 45 deg gained no shown success, stage-1 pushes or
+    # falls (docs/diagnosis/stage1_face_pushes).
     stage1_face_turn_deg: float | None = None
     # deg: a face push leans from the face's normal toward the target by up to this,
     # inside the friction cone (see stage1_face_turn_deg).
