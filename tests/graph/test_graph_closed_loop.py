@@ -12,6 +12,8 @@ from pathlib import Path
 
 import pytest
 from action_msgs.msg import GoalStatus
+from geometry_msgs.msg import PointStamped
+from push_msgs.action import PushToPose
 from visualization_msgs.msg import MarkerArray
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
@@ -19,6 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
 from graph_client import GraphClient, pose_goal  # noqa: E402
 from push_bringup.graph import graph_nodes  # noqa: E402
 from push_bringup.launcher import Launcher  # noqa: E402
+from push_common.qos import STATE  # noqa: E402
 from push_planner.episode import Goal, Mode  # noqa: E402
 from push_learning.evaluation.closed_loop import make_trial, run_trial  # noqa: E402
 from push_planner.models.bundle import load_bundle  # noqa: E402
@@ -127,6 +130,24 @@ def test_markers_are_built_for_a_subscriber_with_the_candidates_of_stage_two(gra
     # A stage-2 step's markers carry its CAP candidates (the last ones may still be on their way).
     assert client.spin_until(candidates, 10), f'{len(markers)} marker arrays, none with candidates'
     assert {m.ns for array in markers for m in array.markers} == {'candidates', 'chosen_push', 'vcom', 'pcom'}
+
+
+def test_a_known_pcom_goal_plans_with_the_sims_pcom(graph):
+    # The planner subscribes to the ground truth only from the first known-PCOM goal on
+    # (none ran before in this graph): each /sim/pcom would wake it once a push for nothing.
+    _, client, _ = graph
+    assert client.node.count_subscribers('/sim/pcom') == 0
+    truths = []
+    client.node.create_subscription(PointStamped, '/sim/pcom', truths.append, STATE)
+    trial = make_trial('object1', 4, Mode.FULL)
+    reset_for(client, trial)
+    client.feedback.clear()
+    result = client.run(pose_goal(trial.target_xy, configuration=PushToPose.Goal.CONFIG_KNOWN_PCOM, seed=3))
+    assert client.feedback and '/sim/pcom' not in result.message, result.message
+    # Every push was planned with the sim's PCOM of the scene before it.
+    true_points = {(m.point.x, m.point.y) for m in truths}
+    assert all((f.pcom.x, f.pcom.y) in true_points for f in client.feedback), (client.feedback[0].pcom, truths[:3])
+    assert client.spin_until(lambda: client.node.count_subscribers('/sim/pcom') == 2, 10)
 
 
 def test_one_goal_at_a_time_and_a_goal_can_be_cancelled(graph):

@@ -102,7 +102,10 @@ class GraphEnvironment(Environment):
         # Transient local, as their publishers: a planner (re)started mid-episode gets the
         # current estimate and ground truth at once.
         node.create_subscription(PointStamped, '/pcom', self.pcoms.add, STATE, callback_group=group)
-        node.create_subscription(PointStamped, '/sim/pcom', self.true_pcoms.add, STATE, callback_group=group)
+        # /sim/pcom only once a goal needs it (track_true_pcom): it comes with every push,
+        # and each one woke this node for nothing in the other configurations.
+        self.true_pcom_subscription = None
+        self.callback_group = group
         self.episode = None
         node.create_subscription(Episode, '/push/episode', self.on_episode, LATCHED, callback_group=group)
         # The action client lives on a node of its own, spun only by the thread that
@@ -125,6 +128,15 @@ class GraphEnvironment(Environment):
 
     def on_episode(self, msg):
         self.episode = msg
+
+    def track_true_pcom(self):
+        """Subscribe to the sim's ground-truth /sim/pcom (the known-PCOM configuration),
+        once; call it from the node's executor thread. Its publisher keeps the last
+        values for late joiners, so a first goal gets the current one as soon as DDS
+        has matched the two (true_pcom waits up to pcom_timeout)."""
+        if self.true_pcom_subscription is None:
+            self.true_pcom_subscription = self.node.create_subscription(
+                PointStamped, '/sim/pcom', self.true_pcoms.add, STATE, callback_group=self.callback_group)
 
     def missing_endpoints(self):
         """What a goal needs at once that this process has not discovered or received
@@ -169,12 +181,6 @@ class GraphEnvironment(Environment):
         if camera is None:
             raise EpisodeAborted('no camera info and camera pose received')
         return msg, observation_from_message(msg, camera, self.plane_z)
-
-    def _pcom_at(self, key):
-        if self.need_pcom and self.pcoms.wait_for(key, self.pcom_timeout) is None:
-            raise EpisodeAborted(f'no /pcom for the image {key[0]}.{key[1]:09d} within '
-                                 f'{self.pcom_timeout:.0f} s (is the PPE node running?)')
-        self.state_key = key
 
     def _episode_floor(self):
         return stamp_key(self.episode.header.stamp) if self.episode is not None else (0, 0)
@@ -244,21 +250,25 @@ class GraphEnvironment(Environment):
             raise EpisodeAborted('the object fell off the table')
         key = stamp_key(result.settled_stamp)
         self.current = self._observation_at(key, 'after the push')
-        self._pcom_at(key)
+        self.state_key = key            # its /pcom is waited for by estimated_pcom
         return self.current[1]
 
     def contact_travel(self):
         return self.last_contact_travel
 
     def estimated_pcom(self):
-        msg = self.pcoms.wait_for(self.state_key, self.pcom_timeout)
+        key = self.state_key
+        msg = self.pcoms.wait_for(key, self.pcom_timeout)
         if msg is None:
-            raise EpisodeAborted('no /pcom for the current observation')
+            raise EpisodeAborted(f'no /pcom for the image {key[0]}.{key[1]:09d} within '
+                                 f'{self.pcom_timeout:.0f} s (is the PPE node running?)')
         return msg.point.x, msg.point.y
 
     def true_pcom(self):
         msg = self.true_pcoms.wait_for_at_or_before(stamp_key(self.current[0].header.stamp), self._episode_floor(),
                                                     self.pcom_timeout)
         if msg is None:
-            raise EpisodeAborted('no ground-truth /sim/pcom (KNOWN_PCOM needs the simulator)')
+            raise EpisodeAborted('no ground-truth /sim/pcom (KNOWN_PCOM needs the simulator)'
+                                 if self.true_pcom_subscription is not None else
+                                 'no /sim/pcom subscription: call track_true_pcom() first')
         return msg.point.x, msg.point.y

@@ -5,7 +5,7 @@ Serves
                      and /execute_push and /perception/observation are discovered
 Uses
   /execute_push      push_msgs/action/ExecutePush (the sim, or a robot driver)
-  /perception/observation, /pcom (and /sim/pcom for the known-PCOM test configuration)
+  /perception/observation, /pcom (and /sim/pcom, from the first known-PCOM goal on)
   /camera/camera_info, /camera/pose
 Publishes
   /planner/markers   visualization_msgs/MarkerArray: CAP candidates, the chosen push,
@@ -140,6 +140,8 @@ class PlannerNode(Node):
             self.get_logger().warning('goal rejected: another goal is running (one goal at a time; cancel it '
                                       'first)')
             return GoalResponse.REJECT
+        if goal.configuration == PushToPose.Goal.CONFIG_KNOWN_PCOM:
+            self.environment.track_true_pcom()   # here, in the executor's thread
         return GoalResponse.ACCEPT
 
     async def execute(self, goal_handle):

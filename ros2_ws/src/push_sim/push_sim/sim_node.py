@@ -14,7 +14,8 @@ Publishes
   /push/executed       push_msgs/ExecutedPush
   /clock               rosgraph_msgs/Clock, if `publish_clock`
 Serves
-  /execute_push        push_msgs/action/ExecutePush
+  /execute_push        push_msgs/action/ExecutePush (no feedback: a push is simulated in
+                       milliseconds, and the result says it is done)
   /sim/reset           push_msgs/srv/ResetScene
 
 Stamps are simulated time: a clock that only advances while Bullet steps, kept across
@@ -281,7 +282,9 @@ class SimNode(Node):
             self.get_logger().warning(f'push rejected: {result.message}')
             return result
         before_stamp = self.last_image_stamp
-        goal_handle.publish_feedback(ExecutePush.Feedback(progress=0.0))
+        # No progress feedback (a robot driver in the sim's place may send it): the two
+        # messages of 0 and 1 said nothing the result does not, and each one woke the
+        # planner's push client (docs/results/experiments/fewer_wakes.md).
         try:
             speed = request_fields.zero_means_default('speed', push.speed, ' m/s')
             outcome = self.world.push((push.start.x, push.start.y), (push.end.x, push.end.y), speed=speed)
@@ -290,7 +293,6 @@ class SimNode(Node):
             result.message = f'push rejected: {error}'
             self.get_logger().warning(result.message)
             return result
-        goal_handle.publish_feedback(ExecutePush.Feedback(progress=1.0))
         self.publish_image(outcome.image)
         self.publish_ground_truth()
         executed = ExecutedPush()
