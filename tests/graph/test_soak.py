@@ -30,27 +30,23 @@ def test_soak_reports_memory_latency_and_what_a_killed_recorder_kept(tmp_path):
                for e in result['episodes']), result
     if any(2 in e['push_stages'] for e in result['episodes']):
         assert summary['first_stage2_latency_s_median'] > 0, summary
-    # Each stage comes after the one before it: the medians are positive (the PPE's /pcom
-    # may come before the planner's feedback: none of its time is left then).
+    # Each stage comes after the one before it: the medians are positive.
     assert summary['latency_breakdown_pushes'] >= 2, summary
-    parts = summary['latency_breakdown_ms']
-    assert parts.pop('ppe_after_feedback')['p50'] >= 0 and all(part['p50'] > 0 for part in parts.values()), summary
+    assert all(part['p50'] > 0 for part in summary['latency_breakdown_ms'].values()), summary
     assert "where a push's time goes" in run.stdout, run.stdout
 
 
 def test_the_breakdown_takes_the_last_executed_push_before_each_feedback_and_its_stamp():
     from push_bringup.soak import latency_breakdown
     ms = 1_000_000
-    times = {'/push/executed': {(1, 0): 10 * ms, (2, 0): 110 * ms, (3, 0): 190 * ms, (4, 0): 290 * ms},
-             '/perception/observation': {(1, 0): 30 * ms, (2, 0): 125 * ms, (3, 0): 200 * ms, (4, 0): 300 * ms},
-             '/pcom': {(1, 0): 60 * ms, (2, 0): 140 * ms, (4, 0): 310 * ms}}
-    # Feedback at 50 ms (push 1, its /pcom after it), 150 ms (push 2, its /pcom before
-    # it), 250 ms (push 3, which gets no /pcom) and 350 ms (push 4). Push 1 waited for
-    # the start's /pcom (not recorded) and push 4 for push 3's: both left out.
-    records = [dict(feedback_wall_ns=[0, 50 * ms, 150 * ms, 250 * ms, 350 * ms])]
+    times = {'/push/executed': {(1, 0): 10 * ms, (2, 0): 110 * ms, (3, 0): 190 * ms},
+             '/perception/observation': {(1, 0): 30 * ms, (2, 0): 125 * ms, (3, 0): 200 * ms},
+             '/pcom': {(1, 0): 40 * ms, (2, 0): 140 * ms}}
+    # Feedback at 50 ms (push 1), at 150 ms (push 2); push 3 has no /pcom: left out.
+    records = [dict(feedback_wall_ns=[0, 50 * ms, 150 * ms, 250 * ms])]
     assert latency_breakdown(records, times) == [
-        dict(ppe_after_feedback=10.0, to_executed=50.0, perception=15.0, planner=25.0),
-        dict(ppe_after_feedback=0.0, to_executed=40.0, perception=10.0, planner=50.0)]
+        dict(to_executed=10.0, perception=20.0, ppe=10.0, planner=10.0),
+        dict(to_executed=60.0, perception=15.0, ppe=15.0, planner=10.0)]
 
 
 def test_the_readme_soak_block_is_generated_from_the_committed_results():

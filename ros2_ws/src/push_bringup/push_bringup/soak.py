@@ -33,12 +33,10 @@ hangs would be, and continued (SIGCONT) and stopped cleanly after the episode: t
 episodes that abort while it is stalled are counted.
 
 With --breakdown a recorder records /push/executed, /perception/observation and /pcom;
-each push's latency is then split by the recorder's receive times: from the previous
-feedback to the PPE's /pcom of the image before the push (the planner reports a push
-once its observation is in, and the PPE works meanwhile: only what is left of the PPE's
-time after the report counts), to /push/executed (the planner's decision, the
-execute_push round trip, the push's physics and rendering), to perception's
-observation of the post-push image (same stamp), and to the planner's feedback. The
+each push's latency is then split by the recorder's receive times of the messages of
+its post-push image (same stamp): from the previous feedback to /push/executed (the
+planner's decision, the execute_push round trip, the push's physics and rendering),
+to perception's observation, to the PPE's /pcom, and to the planner's feedback. The
 recorder's own work adds to the machine's load.
 
 Results (per-episode records, the summary, the run's provenance) go to `--out` as
@@ -67,12 +65,10 @@ from push_sim import shapes
 SOAK_SEED = 500          # trials of the soak: development seeds, never the test split's
 RECORDED_TOPICS = ['/camera/image_raw', '/perception/observation', '/pcom', '/push/executed']
 BREAKDOWN_TOPICS = ['/push/executed', '/perception/observation', '/pcom']
-BREAKDOWN_PARTS = ('ppe_after_feedback', 'to_executed', 'perception', 'planner')
+BREAKDOWN_PARTS = ('to_executed', 'perception', 'ppe', 'planner')
 STAGE_CAP_FDE = PushToPose.Feedback.STAGE_CAP_FDE
-# ppe: results of the code before the planner reported a push ahead of its /pcom, whose
-# parts were (to_executed, perception, ppe, planner), each /pcom waited for before the feedback.
-BREAKDOWN_LABELS = dict(ppe_after_feedback='PPE after the feedback', to_executed='decision + execute_push + physics',
-                        perception='perception', ppe='PPE', planner='planner to feedback')
+BREAKDOWN_LABELS = dict(to_executed='decision + execute_push + physics', perception='perception',
+                        ppe='PPE', planner='planner to feedback')
 
 
 def rss_mib(pid):
@@ -207,27 +203,23 @@ def receive_times_by_stamp(path, topics):
 
 def latency_breakdown(records, times):
     """Per push, {part: ms} (BREAKDOWN_PARTS) from the feedback wall times of each
-    episode and the recorder's receive times: a push's /push/executed is the last one
-    received between the previous feedback and its own, and the /pcom its decision
-    waited for is that of the push before (an episode's first push is left out)."""
+    episode and the recorder's receive times: the push's /push/executed is the last one
+    received between the previous feedback and this one."""
     executed = sorted((t, stamp) for stamp, t in times['/push/executed'].items())
     pushes = []
     for record in records:
         walls = record.get('feedback_wall_ns', [])
-        before = None                   # stamp of the image the push started from
         for previous, feedback in zip(walls, walls[1:]):
             inside = [(t, stamp) for t, stamp in executed if previous < t < feedback]
-            stamp = inside[-1][1] if inside else None
-            t_pcom_before = times['/pcom'].get(before) if before is not None else None
-            t_observation = times['/perception/observation'].get(stamp) if stamp is not None else None
-            if t_pcom_before is not None and t_observation is not None:
-                t_executed = inside[-1][0]
-                decided_from = max(previous, t_pcom_before)
-                pushes.append(dict(ppe_after_feedback=(decided_from - previous) / 1e6,
-                                   to_executed=(t_executed - decided_from) / 1e6,
-                                   perception=(t_observation - t_executed) / 1e6,
-                                   planner=(feedback - t_observation) / 1e6))
-            before = stamp
+            if not inside:
+                continue
+            t_executed, stamp = inside[-1]
+            t_observation = times['/perception/observation'].get(stamp)
+            t_pcom = times['/pcom'].get(stamp)
+            if t_observation is None or t_pcom is None:
+                continue
+            pushes.append(dict(to_executed=(t_executed - previous) / 1e6, perception=(t_observation - t_executed) / 1e6,
+                               ppe=(t_pcom - t_observation) / 1e6, planner=(feedback - t_pcom) / 1e6))
     return pushes
 
 
@@ -442,7 +434,7 @@ def print_summary(summary):
         parts = summary['latency_breakdown_ms']
         print(f"[soak] where a push's time goes ({summary['latency_breakdown_pushes']} pushes, p50 / p90): "
               + ', '.join(f"{BREAKDOWN_LABELS[part]} {parts[part]['p50']:.0f} / {parts[part]['p90']:.0f} ms"
-                          for part in parts))
+                          for part in BREAKDOWN_PARTS))
     if 'recorder_stops' in summary:
         print(f"[soak] recorder stopped (SIGSTOP) mid-episode in {summary['recorder_stops']} episodes: "
               f"{summary['aborted_with_stop']} aborted ({summary['stalled_with_stop']} waiting out a message)")
@@ -497,7 +489,7 @@ def readme_lines(document):
     if 'latency_breakdown_ms' in summary:
         parts = summary['latency_breakdown_ms']
         lines.append("| where a push's time goes, p50 (p90) | " + ', '.join(
-            f"{BREAKDOWN_LABELS[part]} {parts[part]['p50']:.0f} ({parts[part]['p90']:.0f}) ms" for part in parts)
+            f"{BREAKDOWN_LABELS[part]} {parts[part]['p50']:.0f} ({parts[part]['p90']:.0f}) ms" for part in BREAKDOWN_PARTS)
             + ' | - |')
     if 'recorder_stops' in summary:
         lines.append(f"| episodes aborted while the recorder was stopped with SIGSTOP (of them waiting out a message) | "

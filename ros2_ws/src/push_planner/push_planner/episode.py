@@ -123,10 +123,7 @@ class Environment:
         raise NotImplementedError
 
     def estimated_pcom(self):
-        """PPE's PCOM estimate for the current state, table frame. An environment whose
-        estimate comes apart from the observation (the graph's /pcom) waits for it here,
-        not in execute: the planner reports the push and prepares its next decision
-        meanwhile."""
+        """PPE's PCOM estimate for the current state, table frame."""
         raise NotImplementedError
 
     def true_pcom(self):
@@ -269,22 +266,15 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
             stop = should_stop() if should_stop else None
             if stop:
                 return finish(False, stop)
-            # What the decision needs of the observation alone, first: in the graph the
-            # PPE's /pcom for it may still be on its way (pcom_for waits for it).
-            started = time.perf_counter()
-            view = (planner.stage2_view(observation.mask, observation.features, observation.pose[2],
-                                        target_xy, target_yaw)
-                    if planner.config.stage2 == Stage2.CAP_FDE else None)
-            view_seconds = time.perf_counter() - started
             pcom = pcom_for(goal.configuration, environment, observation)
-            started = time.perf_counter() - view_seconds
+            started = time.perf_counter()
             decision = None
             if planner.config.stage2 == Stage2.CAP_FDE:
                 for _ in range(planner.config.sample_rounds):
                     decision = planner.choose_push(
                         observation.mask, observation.features, observation.pose[2], pcom, target_xy, target_yaw,
                         goal.num_samples, generator, use_fde=goal.configuration != Configuration.NO_FDE,
-                        contour_offset=contour_offset(), view=view)
+                        contour_offset=contour_offset())
                     if decision is not None:
                         break
             # No usable CAP sample (or the greedy baseline): translate greedily this step.

@@ -182,6 +182,16 @@ class GraphEnvironment(Environment):
             raise EpisodeAborted('no camera info and camera pose received')
         return msg, observation_from_message(msg, camera, self.plane_z)
 
+    def _pcom_at(self, key):
+        # Waited for before the push is reported (on_step): a report ahead of its /pcom
+        # moved the soak's SIGSTOP of a recorder to the moment its messages arrive, and
+        # 4 of 165 stops then stalled the graph's writers for 2.4-2.8 s
+        # (docs/results/experiments/fewer_wakes.md).
+        if self.need_pcom and self.pcoms.wait_for(key, self.pcom_timeout) is None:
+            raise EpisodeAborted(f'no /pcom for the image {key[0]}.{key[1]:09d} within '
+                                 f'{self.pcom_timeout:.0f} s (is the PPE node running?)')
+        self.state_key = key
+
     def _episode_floor(self):
         return stamp_key(self.episode.header.stamp) if self.episode is not None else (0, 0)
 
@@ -250,18 +260,16 @@ class GraphEnvironment(Environment):
             raise EpisodeAborted('the object fell off the table')
         key = stamp_key(result.settled_stamp)
         self.current = self._observation_at(key, 'after the push')
-        self.state_key = key            # its /pcom is waited for by estimated_pcom
+        self._pcom_at(key)
         return self.current[1]
 
     def contact_travel(self):
         return self.last_contact_travel
 
     def estimated_pcom(self):
-        key = self.state_key
-        msg = self.pcoms.wait_for(key, self.pcom_timeout)
+        msg = self.pcoms.wait_for(self.state_key, self.pcom_timeout)
         if msg is None:
-            raise EpisodeAborted(f'no /pcom for the image {key[0]}.{key[1]:09d} within '
-                                 f'{self.pcom_timeout:.0f} s (is the PPE node running?)')
+            raise EpisodeAborted('no /pcom for the current observation')
         return msg.point.x, msg.point.y
 
     def true_pcom(self):

@@ -322,16 +322,6 @@ def snap_starts(contour, starts, ends, gap, push_length, clearance, pusher_radiu
     return SnappedPushes(new_starts, new_ends, contact, gaps)
 
 
-@dataclasses.dataclass(frozen=True)
-class Stage2View:
-    """What a stage-2 decision takes from the observation alone, before PCOM is known
-    (TwoStagePlanner.stage2_view): the sub-goal and, with CAP proposals, CAP's encoding
-    of the current and sub-goal masks."""
-
-    subgoal: tuple
-    mask_features: typing.Optional[torch.Tensor] = None
-
-
 class StageClock:
     """Adds the seconds since the last lap to timings[name] (does nothing without a dict)."""
 
@@ -473,36 +463,18 @@ class TwoStagePlanner:
 
     # ------------------------------------------------------------ stage 2
     @torch.no_grad()
-    def stage2_view(self, mask, features, yaw, target_xy, target_yaw, clock=None):
-        """The Stage2View of an observation for choose_push: everything of its decision
-        that does not need PCOM (run_episode makes it while the PPE works)."""
-        clock = clock or StageClock(None)
-        vcom = np.asarray(features.vcom, dtype=float)
-        subgoal = subgoal_change(vcom, yaw, target_xy, target_yaw, self.config)
-        if self.config.proposal == Proposal.UNIFORM:
-            return Stage2View(subgoal)              # no masks needed
-        subgoal_mask = transform_mask(mask, self.camera, subgoal[0], subgoal[1], subgoal[2], vcom, self.plane_z)
-        crops = torch.as_tensor(self.crop(mask, subgoal_mask, vcom)[None])
-        clock.lap('subgoal mask + crop')
-        # (The encoder's time laps into the benchmark's 'CAP forward + sampling'.)
-        return Stage2View(subgoal, self.bundle.cap.model.encode(crops_tensor(crops)))
-
-    @torch.no_grad()
     def choose_push(self, mask, features, yaw, pcom, target_xy, target_yaw, num_samples,
-                    generator, use_fde=True, timings=None, contour_offset=None, view=None):
+                    generator, use_fde=True, timings=None, contour_offset=None):
         """Stage-2 decision (see module docstring); None if no candidate is executable.
 
         `timings`, a dict, receives the seconds spent in each stage (for the benchmark);
-        `contour_offset`: see planning_contour; `view`: this observation's stage2_view,
-        if made already (the same decision, sooner).
+        `contour_offset`: see planning_contour.
         """
         cfg = self.config
         clock = StageClock(timings)
-        if view is None:
-            view = self.stage2_view(mask, features, yaw, target_xy, target_yaw, clock)
         vcom = np.asarray(features.vcom, dtype=float)
         contour = self.planning_contour(features.contour, contour_offset)
-        subgoal = view.subgoal
+        subgoal = subgoal_change(vcom, yaw, target_xy, target_yaw, cfg)
         pcom_rel = (np.asarray(pcom, dtype=float) - vcom)[None]
         if cfg.proposal == Proposal.UNIFORM:
             # No masks needed. numpy draws, seeded from the episode's generator.
@@ -511,9 +483,11 @@ class TwoStagePlanner:
                                           pusher_radius=cfg.pusher_radius)
             action_rel = np.hstack([starts, ends]) - np.tile(vcom, 2)
         else:
+            subgoal_mask = transform_mask(mask, self.camera, subgoal[0], subgoal[1], subgoal[2], vcom, self.plane_z)
+            crops = torch.as_tensor(self.crop(mask, subgoal_mask, vcom)[None])
+            clock.lap('subgoal mask + crop')
             cap = self.bundle.cap
-            mixture = cap.model.forward_encoded(view.mask_features,
-                                                cap.normalizer.normalize('pcom_rel', as_tensor(pcom_rel)))
+            mixture = cap.model(crops_tensor(crops), cap.normalizer.normalize('pcom_rel', as_tensor(pcom_rel)))
             sampled = mixture.sample(num_samples, generator=generator)[0]
             if cfg.include_component_means:
                 sampled = torch.cat([sampled, mixture.component_means()[0][0]])

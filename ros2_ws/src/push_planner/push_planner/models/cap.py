@@ -55,15 +55,6 @@ class CoarseActionPredictor(nn.Module):
         self.head = MixtureDensityHead(aggregation_hidden[-1], ACTION_DIM, num_components, sigma_min)
 
     def forward(self, crops: torch.Tensor, pcom: torch.Tensor) -> GaussianMixture:
-        return self.forward_encoded(self.encode(crops), pcom)
-
-    def encode(self, crops: torch.Tensor) -> torch.Tensor:
-        """(B, 2, S, S) crop pairs -> (B, 2F) mask features. They do not depend on PCOM,
-        so a planner can encode an observation while its PCOM estimate is on its way."""
-        return encode_pair(self.encoder, crops)
-
-    def forward_encoded(self, mask_features: torch.Tensor, pcom: torch.Tensor) -> GaussianMixture:
-        """forward, from encode's mask features."""
-        features = torch.cat([mask_features, self.pcom_branch(pcom)], dim=1)
+        features = torch.cat([encode_pair(self.encoder, crops), self.pcom_branch(pcom)], dim=1)
         return self.head(self.dropout(self.aggregation(features)))
 
