@@ -11,7 +11,8 @@ import xml.etree.ElementTree as ElementTree
 
 import pytest
 
-from push_common.dds_profile import PROFILE_VARIABLES, apply_graph_profile, graph_profile_variables, profile_path
+from push_common.dds_profile import (PROFILE_VARIABLES, READER_PROFILE, apply_graph_profile, graph_profile_variables,
+                                     profile_path, recorder_profile_variables)
 from ros_helpers import NodeProcess, shared_memory_segments
 
 LOCAL = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
@@ -40,6 +41,20 @@ def test_apply_sets_it_in_this_process(monkeypatch):
 ])
 def test_not_applied_over_a_users_choice_or_off_this_machine(env):
     assert graph_profile_variables(env) == {}
+
+
+def test_a_recording_process_reads_over_loopback_udp_where_the_graph_profile_applies():
+    assert recorder_profile_variables(LOCAL) == {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SYSTEM_DEFAULT',
+                                                 'FASTRTPS_DEFAULT_PROFILES_FILE': str(profile_path(READER_PROFILE))}
+    for env in (dict(LOCAL, FASTRTPS_DEFAULT_PROFILES_FILE='/mine.xml'), dict(LOCAL, RMW_IMPLEMENTATION='rmw_cyclonedds_cpp'),
+                {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET'}, {}):
+        assert recorder_profile_variables(env) == {}, env
+    namespace = {'dds': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
+    root = ElementTree.parse(profile_path(READER_PROFILE)).getroot()
+    assert [d.find('dds:type', namespace).text for d in root.iterfind('.//dds:transport_descriptor', namespace)] \
+        == ['UDPv4']
+    assert [a.text for a in root.iterfind('.//dds:address', namespace)] == ['127.0.0.1', '127.0.0.1']
+    assert root.find('.//dds:useBuiltinTransports', namespace).text == 'false'
 
 
 def test_the_installed_profile_has_the_large_segment_and_loopback_udp():

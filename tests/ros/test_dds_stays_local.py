@@ -4,17 +4,22 @@ A raw AF_PACKET socket sees every frame on every interface; RTPS datagrams start
 the magic b'RTPS'. The test counts them per interface while two processes exchange
 messages: some must be seen on `lo` (so the sniffer works) and none anywhere else.
 """
+import signal
 import socket
 import struct
+import subprocess
+import sys
 import threading
+import time
 from pathlib import Path
 
 import pytest
 import rclpy
 from std_msgs.msg import String
 
-from push_common.dds_profile import profile_path
-from ros_helpers import python_process, shared_memory_segments, spin_until
+from push_bringup.recorder_supervisor import child_pids
+from push_common.dds_profile import PROFILE_VARIABLES, profile_path
+from ros_helpers import flushed_messages, python_process, shared_memory_segments, spin_until
 
 ETH_P_ALL = 0x0003
 BUILTIN_TRANSPORTS_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
@@ -141,6 +146,46 @@ def test_no_rtps_packet_leaves_loopback(sniffer, tmp_path, monkeypatch, graph_pr
         node.destroy_node()
         rclpy.shutdown(context=context)
         talker.interrupt()
+    assert sniffer.counts.get('lo', 0) > 0, f'sniffer saw no RTPS on lo at all: {sniffer.counts}'
+    outside = {iface: n for iface, n in sniffer.counts.items() if iface != 'lo'}
+    assert not outside, f'RTPS packets left loopback: {outside}'
+
+
+def test_a_recorder_reads_over_udp_on_loopback_only(sniffer, tmp_path, monkeypatch):
+    # The recording process takes push_common.dds_profile.recorder_profile_variables: no
+    # shared memory (stopped while it takes a message, a shared-memory reader blocks the
+    # writers), so the discovery range SYSTEM_DEFAULT, and UDP on 127.0.0.1 only.
+    for name in PROFILE_VARIABLES:
+        monkeypatch.delenv(name, raising=False)
+    talker = python_process(Path(__file__).with_name('talker.py'), log_dir=tmp_path)   # the graph profile
+    bag = tmp_path / 'locality'
+    log = open(tmp_path / 'recorder.log', 'w+')
+    recorder = subprocess.Popen([sys.executable, '-m', 'push_bringup.recorder', '/dds_locality', '-o', str(bag)],
+                                stdout=log, stderr=subprocess.STDOUT)
+
+    def recorded():
+        return sum(flushed_messages(path, '/dds_locality') for path in bag.glob('*.mcap'))
+
+    def wait_for(predicate, timeout):
+        deadline = time.monotonic() + timeout
+        while not predicate() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        return predicate()
+
+    try:
+        assert wait_for(lambda: recorded() >= 5, 60), (talker.log(), open(log.name).read())
+        (recording,) = child_pids(recorder.pid)
+        with open(f'/proc/{recording}/maps') as maps:
+            shared = {line.split()[5] for line in maps if '/dev/shm/fastrtps' in line}
+        assert not shared, f'the recording process maps shared memory: {sorted(shared)}'
+        matched = len(sniffer.announcements)
+        assert wait_for(lambda: len(set(sniffer.announcements[matched:])) >= 2, 30), \
+            f'{len(set(sniffer.announcements))} participants announced, none twice'
+    finally:
+        recorder.send_signal(signal.SIGINT)
+        recorder.wait(20)
+        talker.interrupt()
+        log.close()
     assert sniffer.counts.get('lo', 0) > 0, f'sniffer saw no RTPS on lo at all: {sniffer.counts}'
     outside = {iface: n for iface, n in sniffer.counts.items() if iface != 'lo'}
     assert not outside, f'RTPS packets left loopback: {outside}'

@@ -9,7 +9,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/config', ['config/fastdds_localhost.xml']),
+        ('share/' + package_name + '/config', ['config/fastdds_localhost.xml', 'config/fastdds_localhost_udp.xml']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

@@ -55,6 +55,7 @@ from push_bringup.cli_graph import absolute as full_name
 from push_bringup.cli_graph import is_hidden, signal_stopped_node, spin_until_set
 from push_bringup.message_definitions import (UnknownMessageType, import_message_type,
                                               message_definition)
+from push_common import dds_profile
 
 # A SIGKILLed recorder loses at most the messages of the last flush period: 0.1 s keeps
 # 99% of what it had received up to 0.2 s before (push_bringup.soak --kill-recorder).
@@ -356,6 +357,9 @@ def run(args):
         return 2
     if not (recorder_supervisor.supervised() or getattr(args, 'no_supervisor', False)):
         return recorder_supervisor.supervise(args)
+    # The recording process reads over UDP only: stopped while it takes a message, a
+    # shared-memory reader would block the graph's writers for seconds (dds_profile).
+    dds_profile.apply_recorder_profile()
     everything = args.all or args.all_topics
     topics = None if everything else ((args.topics or args.topics_positional) or None)
     output = args.output or time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S')

@@ -59,6 +59,7 @@ from push_bringup.commander import PushCommander, pose_goal
 from push_bringup.graph import graph_configuration, graph_nodes
 from push_bringup.launcher import Launcher
 from push_bringup.recorder_supervisor import child_pids, has_exited, wait_for_exit
+from push_common.dds_profile import profile_path
 from push_msgs.action import PushToPose
 from push_sim import shapes
 
@@ -269,8 +270,13 @@ def run(args, argv):
         if args.kill_recorder:
             reference = start_recorder(out / 'reference.mcap', 'soak_reference_recorder', args.flush_period, env)
         if args.breakdown:
+            # The breakdown's recorder takes the messages as the nodes do, by shared memory
+            # (the graph's profile; a recorder reads over UDP by default, push_common.dds_profile):
+            # over UDP they reach it later than the nodes, which would shift every part. It is
+            # never stopped or killed.
             breakdown_recorder = start_recorder(out / 'breakdown.mcap', 'soak_breakdown_recorder', args.flush_period,
-                                                env, BREAKDOWN_TOPICS)
+                                                {**env, 'FASTRTPS_DEFAULT_PROFILES_FILE': str(profile_path())},
+                                                BREAKDOWN_TOPICS)
             wait_until_subscribed(commander, breakdown_recorder, out / 'breakdown.mcap', 'soak_breakdown_recorder',
                                   BREAKDOWN_TOPICS)
         for k, (trial, seed) in enumerate(trials):
