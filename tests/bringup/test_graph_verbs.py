@@ -30,17 +30,22 @@ def ros2(*args, timeout=120, stdin=None):
     return subprocess.run(command, capture_output=True, text=True, timeout=timeout, input=stdin)
 
 
+def until(attempt, done, timeout=90):
+    """Call attempt() until done(its result), at most `timeout` s; return the last result."""
+    deadline = time.monotonic() + timeout
+    while True:
+        result = attempt()
+        if done(result) or time.monotonic() > deadline:
+            return result
+
+
 def ros2_until(done, *args, timeout=90):
     """Run the command until done(stdout), at most `timeout` s; return the last result.
 
     Each run is a fresh process that discovers the graph anew (there is no daemon) in
     one DDS announcement period; on a loaded machine a participant can answer later, so
     where a test needs every node seen it waits for the command to report them."""
-    deadline = time.monotonic() + timeout
-    while True:
-        result = ros2(*args)
-        if done(result.stdout) or time.monotonic() > deadline:
-            return result
+    return until(lambda: ros2(*args), lambda result: done(result.stdout), timeout)
 
 
 @pytest.fixture(scope='module')
@@ -162,13 +167,13 @@ def test_service_and_action_lists_and_info(graph):
     # get_parameters can still lack another of its services, which a later `-c` counts
     # (seen under load: 36 listed, 37 counted). So the listing and the count are taken
     # again until they agree.
-    deadline = time.monotonic() + 90
-    while True:
-        services = ros2_until(lambda out: all(line in out for line in every_node), 'service', 'list', '-t')
-        count = ros2('service', 'list', '-c')
-        total = len(services.stdout.splitlines())
-        if count.stdout == f'{total}\n' or time.monotonic() > deadline:
-            break
+    def listing_and_count():
+        return (ros2_until(lambda out: all(line in out for line in every_node), 'service', 'list', '-t'),
+                ros2('service', 'list', '-c'))
+
+    services, count = until(listing_and_count,
+                            lambda taken: taken[1].stdout == f'{len(taken[0].stdout.splitlines())}\n')
+    total = len(services.stdout.splitlines())
     assert all(line in services.stdout for line in every_node), services.stdout
     assert '/planner_push_client/get_parameters' not in services.stdout, services.stdout
     assert '/sim/reset [push_msgs/srv/ResetScene]\n' in services.stdout

@@ -164,6 +164,12 @@ def test_mask_goals_are_checked(graph):
     assert result.success and result.stage1_steps + result.stage2_steps == 0, result.message
 
 
+def restart_planner(launcher, client, log_path):
+    """Start the planner again (it was stopped or killed) and wait until it serves."""
+    launcher.restart('planner')
+    assert client.spin_until(client.goal_client.server_is_ready, 60), log_path.read_text()[-2000:]
+
+
 def a_running_goal(commander):
     """Reset to object4, send the commander a 20-step goal and wait until it has pushed
     once; returns its handle."""
@@ -183,18 +189,19 @@ def test_a_planner_stopped_with_ctrl_c_mid_goal_exits_cleanly(graph):
     planner is started again."""
     launcher, client, log_path = graph
     from push_bringup.commander import PushCommander, ServerLost
-    with PushCommander('faults_ctrl_c_commander', lost_after=2.0) as commander:
-        handle = a_running_goal(commander)
-        logged_before = len(log_path.read_text())
-        planner = launcher.process('planner')
-        planner.send_signal(signal.SIGINT)
-        assert planner.wait(30) == 0, log_path.read_text()[logged_before:]
-        with pytest.raises(ServerLost):
-            commander.wait_for_result(handle, timeout=120)
-    said = [line for line in log_path.read_text()[logged_before:].splitlines() if line.startswith('[planner')]
-    assert not any('Traceback' in line or 'Error' in line for line in said), '\n'.join(said)
-    launcher.restart('planner')
-    assert client.spin_until(client.goal_client.server_is_ready, 60), log_path.read_text()[-2000:]
+    try:
+        with PushCommander('faults_ctrl_c_commander', lost_after=2.0) as commander:
+            handle = a_running_goal(commander)
+            logged_before = len(log_path.read_text())
+            planner = launcher.process('planner')
+            planner.send_signal(signal.SIGINT)
+            assert planner.wait(30) == 0, log_path.read_text()[logged_before:]
+            with pytest.raises(ServerLost):
+                commander.wait_for_result(handle, timeout=120)
+        said = [line for line in log_path.read_text()[logged_before:].splitlines() if line.startswith('[planner')]
+        assert not any('Traceback' in line or 'Error' in line for line in said), '\n'.join(said)
+    finally:   # the next tests need a planner, whatever happened here
+        restart_planner(launcher, client, log_path)
 
 
 def test_a_killed_planner_is_noticed_by_the_commander_within_its_lease(graph):
@@ -211,5 +218,4 @@ def test_a_killed_planner_is_noticed_by_the_commander_within_its_lease(graph):
         noticed = time.monotonic() - started
     # Fast DDS drops a killed participant when its lease (20 s by default) runs out.
     assert noticed < 60, noticed
-    launcher.restart('planner')
-    assert client.spin_until(client.goal_client.server_is_ready, 60), log_path.read_text()[-2000:]
+    restart_planner(launcher, client, log_path)

@@ -81,7 +81,8 @@ def test_soak_stops_a_recorder_mid_episode_and_continues_it_after(tmp_path):
     from push_bringup.bag_reader import BagReader
     out = tmp_path / 'soak'
     run = subprocess.run([sys.executable, '-m', 'push_bringup.soak', '--episodes', '2', '--report-every', '2',
-                          '--stop-recorder', '--out', str(out)], capture_output=True, text=True, timeout=400)
+                          '--stop-recorder', '--fault-delay', '0.04', '--out', str(out)],
+                         capture_output=True, text=True, timeout=400)
     assert run.returncode == 0, run.stdout + run.stderr
     result = json.loads((out / 'soak.json').read_text())
     summary = result['summary']
@@ -91,6 +92,8 @@ def test_soak_stops_a_recorder_mid_episode_and_continues_it_after(tmp_path):
     # aborts is the soak's to report.
     first = result['episodes'][0]
     assert first['recorder_stopped'] and summary['recorder_stops'] >= 1, result
+    # --fault-delay: the stop came its drawn delay (0-40 ms) after the second feedback.
+    assert 0 <= first['fault_delay_s'] <= 0.04 and first['fault_after_feedback_s'] >= first['fault_delay_s'], first
     assert f"recorder stopped (SIGSTOP) mid-episode in {summary['recorder_stops']} episodes" in run.stdout
     for episode in result['episodes']:
         # Continued and stopped with SIGINT, every recorder ended.
@@ -107,3 +110,14 @@ def test_kill_and_stop_recorder_are_one_at_a_time(capsys):
         soak.main(['--episodes', '1', '--kill-recorder', '--stop-recorder'])
     assert stop.value.code == 2
     assert '--kill-recorder and --stop-recorder: one at a time' in capsys.readouterr().err
+
+
+def test_a_fault_delay_needs_a_fault_and_a_number_of_seconds(capsys):
+    import pytest
+    from push_bringup import soak
+    for argv, said in ((['--fault-delay', '0.1'], '--fault-delay: only with --kill-recorder or --stop-recorder'),
+                       (['--stop-recorder', '--fault-delay', 'nan'], '--fault-delay: expected a finite number'),
+                       (['--stop-recorder', '--fault-delay', '-1'], '--fault-delay: expected a finite number')):
+        with pytest.raises(SystemExit) as stop:
+            soak.main(['--episodes', '1'] + argv)
+        assert stop.value.code == 2 and said in capsys.readouterr().err, argv

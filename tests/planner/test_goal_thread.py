@@ -32,3 +32,14 @@ def test_a_job_cancelled_before_it_starts_is_skipped():
     gate.set()
     assert blocker.result(timeout=10) is True
     assert worker.submit(lambda: 'after').result(timeout=10) == 'after'
+
+
+def test_stop_ends_the_thread_after_the_jobs_before_it():
+    worker = GoalThread('test goals')
+    gate = threading.Event()
+    running = worker.submit(gate.wait, 30)
+    assert not worker.stop(timeout=0.05)      # a job still runs: not ended yet
+    gate.set()
+    assert running.result(timeout=10) is True
+    assert worker.stop(timeout=10)
+    assert not any(thread.ident == worker.ident for thread in threading.enumerate())

@@ -31,3 +31,25 @@ def test_wait_for_takes_a_later_message_with_the_same_stamp_once_accepted():
     threading.Timer(0.05, store.add, [stamped(4, 2.0)]).start()
     assert store.wait_for((4, 0), 5.0, accept=lambda m: m.point.x > 0).point.x == 2.0
     assert store.wait_for((7, 0), 0.0) is None
+
+
+def test_close_ends_a_running_wait_and_every_later_one_at_once():
+    """A stopping planner closes its stores so that its goal thread can be joined."""
+    store = StampedLatest()
+    store.add(stamped(1, 1.0))
+    waiting = threading.Event()
+    results = []
+
+    def wait():
+        waiting.set()
+        results.append(store.wait_for((2, 0), 60.0))
+
+    waiter = threading.Thread(target=wait)
+    waiter.start()
+    assert waiting.wait(10)
+    store.close()
+    waiter.join(10)
+    assert not waiter.is_alive() and results == [None]
+    assert store.wait_for((3, 0), 60.0) is None
+    assert store.wait_for_at_or_before((0, 5), (0, 0), 60.0) is None
+    assert store.wait_for((1, 0), 60.0).point.x == 1.0     # what it has, it still gives

@@ -10,7 +10,6 @@ import struct
 import subprocess
 import sys
 import threading
-import time
 from pathlib import Path
 
 import pytest
@@ -79,6 +78,7 @@ class RtpsSniffer(threading.Thread):
         self.sock.settimeout(0.2)
         self.counts = {}
         self.announcements = []         # GUID prefixes of SPDP announcements, in order seen
+        self.seen = threading.Condition()   # notified on every RTPS message
         self.running = True
 
     def run(self):
@@ -89,10 +89,31 @@ class RtpsSniffer(threading.Thread):
                 continue
             message = _rtps_payload(frame)
             if message is not None:
-                self.counts[address[0]] = self.counts.get(address[0], 0) + 1
-                participant = participant_announcement(message)
-                if participant is not None:
-                    self.announcements.append(participant)
+                with self.seen:
+                    self.counts[address[0]] = self.counts.get(address[0], 0) + 1
+                    participant = participant_announcement(message)
+                    if participant is not None:
+                        self.announcements.append(participant)
+                    self.seen.notify_all()
+
+    def wait_until(self, predicate, timeout):
+        """Whether predicate() became true within `timeout` s, checked at each RTPS
+        message seen (the graph's own traffic paces the checks)."""
+        with self.seen:
+            return self.seen.wait_for(predicate, timeout)
+
+    def assert_two_participants_announce(self, timeout=30):
+        """Wait for a participant announcement (SPDP, every few seconds) of two
+        participants from now on: the periodic discovery traffic, which a wrong setting
+        would multicast on the network interface."""
+        matched = len(self.announcements)
+        assert self.wait_until(lambda: len(set(self.announcements[matched:])) >= 2, timeout), \
+            f'{len(set(self.announcements))} participants announced, none twice'
+
+    def assert_loopback_only(self):
+        assert self.counts.get('lo', 0) > 0, f'sniffer saw no RTPS on lo at all: {self.counts}'
+        outside = {iface: n for iface, n in self.counts.items() if iface != 'lo'}
+        assert not outside, f'RTPS packets left loopback: {outside}'
 
     def stop(self):
         self.running = False
@@ -135,20 +156,12 @@ def test_no_rtps_packet_leaves_loopback(sniffer, tmp_path, monkeypatch, graph_pr
         # graph profile's 16 MiB one, or Fast DDS's 512 KiB.
         largest = max(shared_memory_segments(talker.process.pid).values())
         assert (largest >= 16 * 1024 * 1024) == graph_profile, f'largest segment of the talker: {largest} bytes'
-        # Periodic discovery traffic too: wait for a participant announcement (SPDP, every
-        # few seconds) of both participants after they matched; that is the traffic a
-        # wrong setting would multicast on the network interface.
-        matched = len(sniffer.announcements)
-        assert spin_until(node, lambda: len(set(sniffer.announcements[matched:])) >= 2, 30), \
-            f'{len(set(sniffer.announcements))} participants announced, none twice'
-
+        sniffer.assert_two_participants_announce()   # after they matched
     finally:
         node.destroy_node()
         rclpy.shutdown(context=context)
         talker.interrupt()
-    assert sniffer.counts.get('lo', 0) > 0, f'sniffer saw no RTPS on lo at all: {sniffer.counts}'
-    outside = {iface: n for iface, n in sniffer.counts.items() if iface != 'lo'}
-    assert not outside, f'RTPS packets left loopback: {outside}'
+    sniffer.assert_loopback_only()
 
 
 def test_a_recorder_reads_over_udp_on_loopback_only(sniffer, tmp_path, monkeypatch):
@@ -166,26 +179,16 @@ def test_a_recorder_reads_over_udp_on_loopback_only(sniffer, tmp_path, monkeypat
     def recorded():
         return sum(flushed_messages(path, '/dds_locality') for path in bag.glob('*.mcap'))
 
-    def wait_for(predicate, timeout):
-        deadline = time.monotonic() + timeout
-        while not predicate() and time.monotonic() < deadline:
-            time.sleep(0.05)
-        return predicate()
-
     try:
-        assert wait_for(lambda: recorded() >= 5, 60), (talker.log(), open(log.name).read())
+        assert sniffer.wait_until(lambda: recorded() >= 5, 60), (talker.log(), open(log.name).read())
         (recording,) = child_pids(recorder.pid)
         with open(f'/proc/{recording}/maps') as maps:
             shared = {line.split()[5] for line in maps if '/dev/shm/fastrtps' in line}
         assert not shared, f'the recording process maps shared memory: {sorted(shared)}'
-        matched = len(sniffer.announcements)
-        assert wait_for(lambda: len(set(sniffer.announcements[matched:])) >= 2, 30), \
-            f'{len(set(sniffer.announcements))} participants announced, none twice'
+        sniffer.assert_two_participants_announce()
     finally:
         recorder.send_signal(signal.SIGINT)
         recorder.wait(20)
         talker.interrupt()
         log.close()
-    assert sniffer.counts.get('lo', 0) > 0, f'sniffer saw no RTPS on lo at all: {sniffer.counts}'
-    outside = {iface: n for iface, n in sniffer.counts.items() if iface != 'lo'}
-    assert not outside, f'RTPS packets left loopback: {outside}'
+    sniffer.assert_loopback_only()

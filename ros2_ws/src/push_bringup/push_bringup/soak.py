@@ -32,6 +32,11 @@ participant) is stopped with SIGSTOP at the second push instead, as a recorder t
 hangs would be, and continued (SIGCONT) and stopped cleanly after the episode: the
 episodes that abort while it is stalled are counted.
 
+With `--fault-delay D` either fault comes a random 0 to D seconds after the second
+push's feedback (uniform, one draw per episode from `--fault-seed`), not at it: what a
+stalled or killed recorder does to the graph can depend on what it was doing then (the
+shared-memory stall of docs/results/experiments/fewer_wakes.md came at one phase only).
+
 With --breakdown a recorder records /push/executed, /perception/observation and /pcom;
 each push's latency is then split by the recorder's receive times of the messages of
 its post-push image (same stamp): from the previous feedback to /push/executed (the
@@ -48,9 +53,11 @@ import json
 import math
 import os
 import signal
+import random
 import statistics
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -279,8 +286,11 @@ def run(args, argv):
                                                 BREAKDOWN_TOPICS)
             wait_until_subscribed(commander, breakdown_recorder, out / 'breakdown.mcap', 'soak_breakdown_recorder',
                                   BREAKDOWN_TOPICS)
+        fault_delays = random.Random(args.fault_seed)
         for k, (trial, seed) in enumerate(trials):
-            killed_path, killed_at = None, None
+            killed_path, killed_at, faulted_feedback_ns, fault_timer = None, None, None, None
+            # Drawn for every episode, so that a trial's delay does not depend on the others'.
+            fault_delay = fault_delays.uniform(0.0, args.fault_delay)
             if args.kill_recorder or args.stop_recorder:
                 fault = 'killed' if args.kill_recorder else 'stopped'
                 killed_path = out / f'{fault}_{k:03d}.mcap'
@@ -299,14 +309,23 @@ def run(args, argv):
                 raise RuntimeError(response.message)
             stamps, walls, stages = [], [], []
 
-            def on_feedback(feedback):
+            def fault():
                 nonlocal killed_at
+                (kill_recorder if args.kill_recorder else stop_recorder)(killed)
+                killed_at = time.time_ns()
+
+            def on_feedback(feedback):
+                nonlocal faulted_feedback_ns, fault_timer
                 stamps.append(time.perf_counter())
                 walls.append(time.time_ns())
                 stages.append(int(feedback.stage))
-                if killed is not None and len(stamps) == 2 and killed_at is None:
-                    (kill_recorder if args.kill_recorder else stop_recorder)(killed)
-                    killed_at = time.time_ns()
+                if killed is not None and len(stamps) == 2 and faulted_feedback_ns is None:
+                    faulted_feedback_ns = walls[-1]
+                    if fault_delay > 0:    # a timer: the commander's thread goes on taking messages
+                        fault_timer = threading.Timer(fault_delay, fault)
+                        fault_timer.start()
+                    else:
+                        fault()
 
             started = time.perf_counter()
             handle = commander.send_goal(pose_goal(trial.target_xy, rotation=math.pi, num_samples=args.samples,
@@ -314,6 +333,8 @@ def run(args, argv):
             accepted, accepted_wall = time.perf_counter(), time.time_ns()
             result = commander.wait_for_result(handle, timeout=600)
             ended = time.perf_counter()
+            if fault_timer is not None:
+                fault_timer.join()     # a fault due after the episode's end still comes
             latencies = [b - a for a, b in zip([accepted] + stamps[:-1], stamps)]
             record = dict(episode=k, shape=trial.shape, seed=seed, success=bool(result.success),
                           aborted=result.message.startswith(('aborted', 'goal rejected')), message=result.message,
@@ -321,6 +342,8 @@ def run(args, argv):
                           push_latencies_s=latencies, push_stages=stages[:len(latencies)])
             if args.breakdown:
                 record['feedback_wall_ns'] = [accepted_wall] + walls
+            if killed is not None and faulted_feedback_ns is not None:
+                record.update(fault_delay_s=fault_delay, fault_after_feedback_s=(killed_at - faulted_feedback_ns) / 1e9)
             if killed is not None and args.stop_recorder:
                 stopped = killed_at is not None     # else the episode ended before its second push
                 if not stopped:
@@ -532,6 +555,10 @@ def main(argv=None):
     parser.add_argument('--stop-recorder', action='store_true',
                         help="SIGSTOP a recorder's recording process at the 2nd push of each episode, SIGCONT it "
                              'after the episode')
+    parser.add_argument('--fault-delay', type=float, default=0.0, metavar='SECONDS',
+                        help='with --kill-recorder or --stop-recorder: the fault comes a random 0 to SECONDS after the '
+                             "2nd push's feedback (uniform, seeded by --fault-seed) instead of at it")
+    parser.add_argument('--fault-seed', type=int, default=0, help='seed of the --fault-delay draws')
     parser.add_argument('--flush-period', type=float, default=0.1, help='[s] flush period of the soak recorders')
     parser.add_argument('--killed-env', nargs='+', default=[], metavar='NAME=VALUE',
                         help='with --kill-recorder or --stop-recorder: environment of the killed recorders only (e.g. '
@@ -560,8 +587,11 @@ def main(argv=None):
     bad = [item for item in args.killed_env if '=' not in item or not item.split('=', 1)[0]]
     if bad:
         parser.error(f'--killed-env: expected NAME=VALUE, got {bad}')
+    if not (math.isfinite(args.fault_delay) and args.fault_delay >= 0):
+        parser.error(f'--fault-delay: expected a finite number of seconds >= 0, got {args.fault_delay}')
     killed_options = [name for name, value in (('--killed-env', args.killed_env), ('--killed-qos', args.killed_qos),
-                                               ('--killed-unsupervised', args.killed_unsupervised)) if value]
+                                               ('--killed-unsupervised', args.killed_unsupervised),
+                                               ('--fault-delay', args.fault_delay)) if value]
     if args.kill_recorder and args.stop_recorder:
         parser.error('--kill-recorder and --stop-recorder: one at a time')
     if killed_options and not (args.kill_recorder or args.stop_recorder):

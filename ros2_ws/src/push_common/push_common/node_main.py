@@ -13,6 +13,10 @@ our own signal handlers, not rclpy's:
   the tests stop nodes with SIGINT and expect exit code 0.
 - Before rclpy.init the node takes the graph's Fast DDS profile where it applies
   (push_common.dds_profile), however it was started.
+- A node that runs work in threads of its own defines `before_shutdown()`, which ends
+  that work and joins its threads: it is called once the spin loop is left, while the
+  context is still up. (The planner's goal thread: a thread still running at
+  interpreter exit can abort the process, see push_planner.goal_thread.)
 - SIGUSR1 prints every thread's Python stack to stderr (faulthandler, from C, so it
   works while the main thread is stuck in rcl or Fast DDS): the launcher sends it to a
   node that has not stopped in time, before escalating, so its log says where it hung.
@@ -63,8 +67,8 @@ def run_node(make_node, args=None, make_executor=None):
     except ExternalShutdownException:
         pass
     finally:
-        # Shutting the context down first ends any callback still waiting on it (the
-        # planner's running goal), so the executor's threads can be joined.
+        if node is not None and hasattr(node, 'before_shutdown'):
+            node.before_shutdown()
         if node is not None:
             executor.remove_node(node)
         rclpy.try_shutdown()

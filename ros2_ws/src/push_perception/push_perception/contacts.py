@@ -15,7 +15,7 @@ import numpy as np
 
 from push_common.workspace import PUSHER_RADIUS
 
-from .geometry import closest_points_on_segments, points_in_polygon, polygon_edges, signed_area
+from .geometry import closest_points_on_segments, points_in_polygon, polygon_edges, right_unit_normals, signed_area
 
 #: Tolerance (metres) so a contact exactly at the start or grazing an edge end counts.
 _EPS = 1e-12
@@ -90,7 +90,7 @@ def contact_features(polygon, starts, ends, pusher_radius: float = PUSHER_RADIUS
     vertices, edge_vectors = polygon_edges(polygon)
     edge_lengths = np.hypot(edge_vectors[:, 0], edge_vectors[:, 1])
     tangents = edge_vectors / edge_lengths[:, None]
-    normals = np.column_stack([tangents[:, 1], -tangents[:, 0]])  # outward for CCW
+    normals = right_unit_normals(edge_vectors, edge_lengths)  # outward for CCW
 
     # (N, K): position of the start relative to each vertex.
     rel_x = starts[:, 0:1] - vertices[:, 0]

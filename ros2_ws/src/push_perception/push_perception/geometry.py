@@ -50,6 +50,14 @@ def polygon_edges(polygon: np.ndarray):
     return polygon, cyclic_next(polygon) - polygon
 
 
+def right_unit_normals(vectors: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """(K, 2) unit vectors at right angles to (K, 2) nonzero vectors of lengths (K,), to
+    their right: for the edge vectors of a counter-clockwise polygon, its outward edge
+    normals. The lengths are the caller's, who has them already."""
+    tangents = vectors / lengths[:, None]
+    return np.column_stack([tangents[:, 1], -tangents[:, 0]])
+
+
 def offset_polygon(polygon: np.ndarray, distance: float, max_miter: float = 4.0) -> np.ndarray:
     """The (K, 2) simple polygon with every edge moved `distance` metres outward
     (inward if negative), in the polygon's own orientation; each vertex is where its two
@@ -61,8 +69,7 @@ def offset_polygon(polygon: np.ndarray, distance: float, max_miter: float = 4.0)
         return polygon.copy()
     orientation = 1.0 if signed_area(polygon) > 0 else -1.0
     _, edges = polygon_edges(polygon)
-    tangents = edges / np.linalg.norm(edges, axis=1)[:, None]
-    normals = orientation * np.column_stack([tangents[:, 1], -tangents[:, 0]])   # outward
+    normals = orientation * right_unit_normals(edges, np.linalg.norm(edges, axis=1))   # outward
     before, after = cyclic_previous(normals), normals      # the edges into and out of each vertex
     # The corner moves along the bisector to where both moved edges pass: (n1 + n2) / (1 + n1.n2).
     miter = (before + after) / np.maximum(1.0 + np.einsum("ij,ij->i", before, after), 1e-12)[:, None]

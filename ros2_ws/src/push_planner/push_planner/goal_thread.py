@@ -9,15 +9,23 @@ warmed thread and 7.16 in the main one (p90 17.2 against 12.4 and 15.1;
 docs/results/experiments/first_decision_thread_probe_200a.json); two earlier,
 uncommitted runs of the same comparison gave +3 and +24 ms medians. The node warms its
 models up in this thread instead, before it serves.
+
+A node stops its goal thread (`stop`) before the process ends: a thread still running
+at interpreter exit is killed where it next takes the GIL, by a forced unwind that C++
+code (rclpy, torch) catching everything turns into an abort ("FATAL: exception not
+rethrown"): a planner stopped with SIGINT mid-goal once exited with SIGABRT that way.
 """
 import queue
 import threading
 from concurrent.futures import Future
 
 
+_STOP = object()   # the job that ends the thread
+
+
 class GoalThread:
-    """A daemon thread that runs submitted callables in order (a node's stop does not
-    wait for a goal still running in it: the context's shutdown ends the goal's waits)."""
+    """A thread that runs submitted callables in order, until `stop`. A daemon, so that a
+    goal that does not end when told cannot keep the process alive."""
 
     def __init__(self, name: str):
         self._jobs = queue.SimpleQueue()
@@ -31,13 +39,24 @@ class GoalThread:
         self._jobs.put((function, args, done))
         return done
 
+    def stop(self, timeout: float) -> bool:
+        """End the thread after the jobs submitted before; wait up to `timeout` seconds
+        for it. The caller makes the running job end first (the planner node's stop ends
+        its goal's waits). Returns whether the thread has ended."""
+        self._jobs.put(_STOP)
+        self._thread.join(timeout)
+        return not self._thread.is_alive()
+
     @property
     def ident(self):
         return self._thread.ident
 
     def _serve(self):
         while True:
-            function, args, done = self._jobs.get()
+            job = self._jobs.get()
+            if job is _STOP:
+                return
+            function, args, done = job
             if not done.set_running_or_notify_cancel():
                 continue
             try:

@@ -4,7 +4,8 @@ observations from perception, PCOM from the PPE node.
 Every wait is bounded: a push, the post-push observation and the post-push /pcom must
 arrive within their timeouts, else the episode is aborted with a message naming what
 did not come. The node must spin in another thread while run_episode blocks (the
-planner node runs each goal in a thread of its own).
+planner node runs each goal in a thread of its own). `close()` ends every wait at once
+(the running episode is aborted), so that a stopping node can join that thread.
 """
 from __future__ import annotations
 
@@ -36,6 +37,13 @@ class StampedLatest:
         self.messages = {}
         self.order = []
         self.condition = threading.Condition()
+        self.closed = False
+
+    def close(self):
+        """End every wait now and from now on (they return what they have)."""
+        with self.condition:
+            self.closed = True
+            self.condition.notify_all()
 
     def add(self, msg):
         key = stamp_key(msg.header.stamp)
@@ -62,7 +70,7 @@ class StampedLatest:
                 if earlier:
                     return self.messages[max(earlier)]
                 remaining = deadline - time.monotonic()
-                if remaining <= 0:
+                if remaining <= 0 or self.closed:
                     return None
                 self.condition.wait(remaining)
 
@@ -74,7 +82,7 @@ class StampedLatest:
         with self.condition:
             while key not in self.messages or not accept(self.messages[key]):
                 remaining = deadline - time.monotonic()
-                if remaining <= 0:
+                if remaining <= 0 or self.closed:
                     return self.messages.get(key)
                 self.condition.wait(remaining)
             return self.messages[key]
@@ -125,6 +133,18 @@ class GraphEnvironment(Environment):
         self.current = None          # (ObjectObservation msg, library Observation)
         self.last_contact_travel = None  # of the last executed push (ExecutePush.Result.contact_travel)
         self.state_key = None        # stamp of the /pcom and /sim/pcom that go with it
+        self.closing = threading.Event()
+
+    def close(self):
+        """Abort the running episode's wait, whichever it is, and every later one: the
+        node is stopping (thread-safe; the episode then ends with EpisodeAborted)."""
+        self.closing.set()
+        for messages in (self.observations, self.pcoms, self.true_pcoms):
+            messages.close()
+
+    def _abort_if_closing(self):
+        if self.closing.is_set():
+            raise EpisodeAborted('the planner node is shutting down')
 
     def on_episode(self, msg):
         self.episode = msg
@@ -161,8 +181,9 @@ class GraphEnvironment(Environment):
         # executor, so repeated waits cost more and more (a push round trip went from 12 ms
         # to 250 ms over 1,200 pushes, ros2/rclpy#1702); spin_once adds nothing.
         deadline = time.monotonic() + timeout
-        while not future.done() and time.monotonic() < deadline:
+        while not future.done() and time.monotonic() < deadline and not self.closing.is_set():
             self.client_executor.spin_once(timeout_sec=min(0.1, max(deadline - time.monotonic(), 0.0)))
+        self._abort_if_closing()
         if not future.done():
             raise EpisodeAborted(f'no answer from {what} within {timeout:.0f} s')
         return future.result()
@@ -172,6 +193,7 @@ class GraphEnvironment(Environment):
         # is observed again, with the same stamp, once the model is in.
         msg = self.observations.wait_for(key, self.observation_timeout,
                                          accept=lambda m: m.status != ObjectObservation.STATUS_NO_CAMERA_INFO)
+        self._abort_if_closing()
         if msg is None:
             raise EpisodeAborted(f'no observation of the image {key[0]}.{key[1]:09d} {what} within '
                                  f'{self.observation_timeout:.0f} s (is perception running?)')
@@ -188,6 +210,7 @@ class GraphEnvironment(Environment):
         # 4 of 165 stops then stalled the graph's writers for 2.4-2.8 s
         # (docs/results/experiments/fewer_wakes.md).
         if self.need_pcom and self.pcoms.wait_for(key, self.pcom_timeout) is None:
+            self._abort_if_closing()
             raise EpisodeAborted(f'no /pcom for the image {key[0]}.{key[1]:09d} within '
                                  f'{self.pcom_timeout:.0f} s (is the PPE node running?)')
         self.state_key = key
@@ -202,6 +225,7 @@ class GraphEnvironment(Environment):
         if self.need_pcom:
             msg = self.pcoms.wait_for_at_or_before(key, self._episode_floor(), self.pcom_timeout)
             if msg is None:
+                self._abort_if_closing()
                 raise EpisodeAborted(f'no /pcom of this episode up to the image {key[0]}.{key[1]:09d} within '
                                      f'{self.pcom_timeout:.0f} s (is the PPE node running?)')
             self.state_key = stamp_key(msg.header.stamp)
@@ -213,6 +237,7 @@ class GraphEnvironment(Environment):
         """Take the latest observation of the current episode as the start (waits for one)."""
         deadline = time.monotonic() + (timeout or self.observation_timeout)
         while time.monotonic() < deadline:
+            self._abort_if_closing()
             latest = self.observations.latest()
             if self.episode is not None and not self.episode.active:
                 raise EpisodeAborted(f'the episode has ended: {self.episode.message}; reset the scene first')
@@ -222,7 +247,8 @@ class GraphEnvironment(Environment):
                 self.current = self._observation_at(key, 'at the start')
                 self._start_pcom(key)
                 return self.current[1]
-            time.sleep(0.02)
+            self.closing.wait(0.02)
+        self._abort_if_closing()
         raise EpisodeAborted('no good observation of the object to start from (is perception running?)')
 
     def observation(self):
@@ -230,17 +256,20 @@ class GraphEnvironment(Environment):
 
     def execute(self, start, end):
         deadline = time.monotonic() + self.push_timeout
-        while not self.push_client.server_is_ready() and time.monotonic() < deadline:
+        while (not self.push_client.server_is_ready() and time.monotonic() < deadline
+               and not self.closing.is_set()):
             self.client_executor.spin_once(timeout_sec=0.05)
+        self._abort_if_closing()
         if not self.push_client.server_is_ready():
             raise EpisodeAborted('the execute_push action server is not available')
         goal = ExecutePush.Goal(push=Push())
         goal.push.start.x, goal.push.start.y = float(start[0]), float(start[1])
         goal.push.end.x, goal.push.end.y = float(end[0]), float(end[1])
         try:
-            handle, reply_lost = self.push_client.send_goal_until_accepted(self.client_executor, goal,
-                                                                           self.push_timeout)
+            handle, reply_lost = self.push_client.send_goal_until_accepted(
+                self.client_executor, goal, self.push_timeout, interrupted=self.closing.is_set)
         except NoAcceptReply as error:
+            self._abort_if_closing()
             raise EpisodeAborted(str(error)) from None
         if reply_lost:
             self.node.get_logger().warning('execute_push: the accept reply was lost; the executor lists the push')
@@ -269,6 +298,7 @@ class GraphEnvironment(Environment):
     def estimated_pcom(self):
         msg = self.pcoms.wait_for(self.state_key, self.pcom_timeout)
         if msg is None:
+            self._abort_if_closing()
             raise EpisodeAborted('no /pcom for the current observation')
         return msg.point.x, msg.point.y
 
@@ -276,6 +306,7 @@ class GraphEnvironment(Environment):
         msg = self.true_pcoms.wait_for_at_or_before(stamp_key(self.current[0].header.stamp), self._episode_floor(),
                                                     self.pcom_timeout)
         if msg is None:
+            self._abort_if_closing()
             raise EpisodeAborted('no ground-truth /sim/pcom (KNOWN_PCOM needs the simulator)'
                                  if self.true_pcom_subscription is not None else
                                  'no /sim/pcom subscription: call track_true_pcom() first')

@@ -52,14 +52,16 @@ class ListingActionClient(ActionClient):
         """time.monotonic() when the server first listed `goal_id`, or None if it has not."""
         return self._first_listed.get(bytes(goal_id))
 
-    def send_goal_until_accepted(self, executor, goal, timeout, grace=ACCEPT_REPLY_GRACE):
+    def send_goal_until_accepted(self, executor, goal, timeout, grace=ACCEPT_REPLY_GRACE,
+                                 interrupted=lambda: False):
         """Send `goal`, spin `executor` (the one this client is on) until the server
         answers, and return (ClientGoalHandle, reply_lost).
 
         The server sends its reply before the status array that lists the goal; when the
         goal has been listed for `grace` seconds and no reply came, the reply is taken as
         lost and the handle is made here (accepted: a server lists only accepted goals).
-        The goal is never resent. Raises NoAcceptReply after `timeout` seconds."""
+        The goal is never resent. Raises NoAcceptReply after `timeout` seconds, or as soon
+        as `interrupted()` is true (a stopping node)."""
         goal_id = UUID(uuid=list(uuid.uuid4().bytes))
         key = bytes(goal_id.uuid)
         future = self.send_goal_async(goal, goal_uuid=goal_id)
@@ -69,11 +71,14 @@ class ListingActionClient(ActionClient):
             listed = self.listed_since(key)
             return listed is not None and time.monotonic() - listed >= grace
 
-        while not future.done() and not listed_long_enough() and time.monotonic() < deadline:
+        while (not future.done() and not listed_long_enough() and time.monotonic() < deadline
+               and not interrupted()):
             executor.spin_once(timeout_sec=min(0.05, grace))
         if future.done():
             return future.result(), False
         if listed_long_enough():
             accepted = self._action_type.Impl.SendGoalService.Response(accepted=True)
             return ClientGoalHandle(self, goal_id, accepted), True
+        if interrupted():
+            raise NoAcceptReply(f'stopped waiting for an answer from {self._action_name}')
         raise NoAcceptReply(f'no answer from {self._action_name} within {timeout:g} s')

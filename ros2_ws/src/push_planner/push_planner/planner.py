@@ -25,7 +25,7 @@ from push_common.dataclass_parameters import check_ranges, config_from_file
 from push_perception.contacts import ContactFeatures, contact_features
 from push_perception.crops import polygon_mask, transform_mask
 from push_perception.features import compute_features
-from push_perception.geometry import (offset_polygon, points_in_polygon, polygon_edges, signed_area,
+from push_perception.geometry import (offset_polygon, points_in_polygon, polygon_edges, right_unit_normals, signed_area,
                                       squared_distance_to_segments, wrap_angle)
 from push_planner.model_crops import crop_fn_for_camera
 from push_planner.models.inputs import as_tensor, crops_tensor, fde_inputs
@@ -396,7 +396,7 @@ class TwoStagePlanner:
         lengths = np.hypot(vectors[:, 0], vectors[:, 1])
         usable = lengths > 2 * cfg.pusher_radius
         starts, vectors, lengths = starts[usable], vectors[usable], lengths[usable]
-        outward = np.column_stack([vectors[:, 1], -vectors[:, 0]]) / lengths[:, None]   # CCW
+        outward = right_unit_normals(vectors, lengths)   # CCW
         normal_angles = np.arctan2(-outward[:, 1], -outward[:, 0])
         lean = np.radians(cfg.stage1_face_lean_deg)
         angles = normal_angles + np.clip(wrap_angle(heading - normal_angles), -lean, lean)

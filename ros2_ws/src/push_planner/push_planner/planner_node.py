@@ -40,6 +40,7 @@ from push_planner.pcom_estimator import WARM_UP_CAMERA
 from push_planner.planner import Configuration, PlannerConfig, TwoStagePlanner
 from push_planner.torch_threads import declare_torch_threads
 
+GOAL_STOP_TIMEOUT = 5.0   # [s] longest wait for the running goal when the node stops
 
 
 def goal_from_request(request, target_xy, target_rotation):
@@ -216,8 +217,13 @@ class PlannerNode(Node):
                 f'{Stage(record.stage).name.lower()} step {record.step}: position error '
                 f'{record.position_error * 100:.1f} cm, orientation error {math.degrees(record.orientation_error):.1f} deg')
 
+        def should_stop():
+            if self.environment.closing.is_set():
+                return 'the planner node is shutting down'
+            return 'cancelled' if goal_handle.is_cancel_requested else None
+
         episode = run_episode(self.environment, self.planner, goal, seed=seed, on_step=on_step,
-                              should_stop=lambda: 'cancelled' if goal_handle.is_cancel_requested else None)
+                              should_stop=should_stop)
         result.success = episode.success
         result.stage1_steps, result.stage2_steps = episode.stage1_steps, episode.stage2_steps
         result.final_position_error, result.final_orientation_error = episode.position_error, episode.orientation_error
@@ -230,6 +236,16 @@ class PlannerNode(Node):
         else:
             goal_handle.abort()
         return result
+
+    # ------------------------------------------------------------ stopping
+    def before_shutdown(self):
+        """Called by run_node once the node stops spinning: abort the running goal (its
+        waits end at once) and join the goal thread, so that no thread of ours is in
+        rclpy or torch when the interpreter exits. The goal's client hears nothing more
+        (the executor no longer spins): it sees the server leave, as after a kill."""
+        self.environment.close()
+        if not self.goal_thread.stop(timeout=GOAL_STOP_TIMEOUT):
+            self.get_logger().warning(f'the running goal did not stop within {GOAL_STOP_TIMEOUT:g} s')
 
     # ------------------------------------------------------------- markers
     def publish_markers(self, record):
