@@ -49,6 +49,21 @@ def test_the_breakdown_takes_the_last_executed_push_before_each_feedback_and_its
         dict(to_executed=60.0, perception=15.0, ppe=15.0, planner=10.0)]
 
 
+def test_the_first_stage2_push_is_compared_with_its_own_episodes_later_ones():
+    from push_bringup.soak import first_stage2_paired
+    # Stage 1 pushes (1) do not count; an episode with a single stage-2 push has no pair.
+    records = [dict(push_latencies_s=[0.09, 0.050, 0.040, 0.044], push_stages=[1, 2, 2, 2]),   # +8 ms
+               dict(push_latencies_s=[0.030, 0.032, 0.034], push_stages=[2, 2, 2]),           # -3 ms
+               dict(push_latencies_s=[0.020, 0.080], push_stages=[1, 2]),
+               dict(push_latencies_s=[0.041, 0.040], push_stages=[2, 2])]                     # +1 ms
+    paired = first_stage2_paired(records)
+    assert paired['episodes'] == 3 and abs(paired['median_ms'] - 1.0) < 1e-9, paired
+    low, high = paired['ci95_ms']
+    assert -3.0 - 1e-9 <= low <= paired['median_ms'] <= high <= 8.0 + 1e-9, paired
+    assert first_stage2_paired(records) == paired            # seeded
+    assert first_stage2_paired(records[2:3]) is None
+
+
 def test_the_readme_soak_block_is_generated_from_the_committed_results():
     from pathlib import Path
     from push_bringup import soak

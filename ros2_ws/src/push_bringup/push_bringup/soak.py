@@ -405,6 +405,28 @@ def run(args, argv):
     return 0
 
 
+def first_stage2_paired(records, resamples=2000, seed=0):
+    """The first stage-2 push of each episode against that episode's later stage-2 pushes:
+    per episode with both, the first one's latency minus the median of the later ones;
+    their median over the episodes and a 95% bootstrap interval of it (seeded), in ms;
+    None without such episodes. Paired within the episode, so that the episodes with many
+    stage-2 pushes (the pooled medians' weights) and the machine's minute-to-minute speed
+    cancel: "the first no slower" is a claim about the same goal's pushes."""
+    differences = []
+    for record in records:
+        stage2 = [x for x, stage in zip(record['push_latencies_s'], record.get('push_stages', []))
+                  if stage == STAGE_CAP_FDE]
+        if len(stage2) >= 2:
+            differences.append((stage2[0] - statistics.median(stage2[1:])) * 1e3)
+    if not differences:
+        return None
+    draw = random.Random(seed)
+    medians = sorted(statistics.median(draw.choices(differences, k=len(differences))) for _ in range(resamples))
+    return dict(median_ms=statistics.median(differences), ci95_ms=[medians[int(0.025 * resamples)],
+                                                                    medians[int(0.975 * resamples) - 1]],
+                episodes=len(differences))
+
+
 def summarise(records, memory):
     latencies = [x for r in records for x in r['push_latencies_s']]
     firsts = [r['push_latencies_s'][0] for r in records if r['push_latencies_s']]
@@ -423,6 +445,9 @@ def summarise(records, memory):
     if any(stage2):
         summary['first_stage2_latency_s_median'] = percentile([s[0] for s in stage2 if s], 50)
         summary['other_stage2_latency_s_median'] = percentile([x for s in stage2 for x in s[1:]], 50)
+    paired = first_stage2_paired(records)
+    if paired is not None:
+        summary['first_stage2_minus_later'] = paired
     if len(memory) >= 2:
         first = next((m for m in memory if m['episodes'] >= 10), memory[0])
         summary['rss_growth_mib_after_first_10'] = {name: memory[-1]['rss_mib'][name] - first['rss_mib'][name]
@@ -453,6 +478,10 @@ def print_summary(summary):
     if 'first_stage2_latency_s_median' in summary:
         print(f"[soak] first stage-2 push {summary['first_stage2_latency_s_median'] * 1e3:.0f} ms, the later ones "
               f"{summary['other_stage2_latency_s_median'] * 1e3:.0f} ms (medians)")
+    if 'first_stage2_minus_later' in summary:
+        paired = summary['first_stage2_minus_later']
+        print(f"[soak] first stage-2 push minus the same episode's later ones: median {paired['median_ms']:+.1f} ms "
+              f"(95% interval {paired['ci95_ms'][0]:+.1f} to {paired['ci95_ms'][1]:+.1f}, {paired['episodes']} episodes)")
     if 'graph_over_in_process_median' in summary:
         print(f"[soak] episode time: graph {summary['episode_s_median']:.2f} s, in-process "
               f"{summary['in_process_episode_s_median']:.2f} s (median ratio {summary['graph_over_in_process_median']:.2f})")
@@ -508,6 +537,13 @@ def readme_lines(document):
         lines.append(f"| first stage-2 push / the later ones (medians) | "
                      f"{summary['first_stage2_latency_s_median'] * 1e3:.0f} / "
                      f"{summary['other_stage2_latency_s_median'] * 1e3:.0f} ms | first no slower |")
+    # Computed from the episode records here too, so that files written before the
+    # summary had it say it as well.
+    paired = summary.get('first_stage2_minus_later') or first_stage2_paired(document['episodes'])
+    if paired is not None:
+        lines.append(f"| first stage-2 push minus the same episode's later ones (median over "
+                     f"{paired['episodes']} episodes, 95% interval) | {paired['median_ms']:+.1f} ms "
+                     f"({paired['ci95_ms'][0]:+.1f} to {paired['ci95_ms'][1]:+.1f}) | first no slower: <= 0, or 0 inside the interval |")
     if 'graph_over_in_process_median' in summary:
         lines.append(f"| episode time, graph / in-process (median ratio) | {summary['episode_s_median']:.2f} / "
                      f"{summary['in_process_episode_s_median']:.2f} s ({summary['graph_over_in_process_median']:.2f}x) "
