@@ -64,12 +64,12 @@ def recorded_run(tmp_path_factory):
     # Discovery between processes can take seconds: wait until the graph shows the
     # recorder subscribed to every topic the replay needs (volatile ones published
     # before that would be lost).
-    needed = ['/camera/camera_info', '/camera/pose', '/push/episode', '/perception/observation',
+    needed = ['/camera/camera_info', '/camera/pose', '/push/episode', '/perception/object_mask',
               '/perception/contact', '/push/executed', '/pcom']
     assert spin_until(client.node, subscribed(client.node, needed, 'replay_recorder'), 30), recorder_log.read_text()
     # ... and the PPE subscribed to what it steps on (a /push/executed published before it
     # matched is lost to it: that push would never get its /pcom).
-    ppe_inputs = ['/push/episode', '/perception/observation', '/perception/contact', '/push/executed']
+    ppe_inputs = ['/push/episode', '/perception/object_mask', '/perception/contact', '/push/executed']
     assert spin_until(client.node, subscribed(client.node, ppe_inputs, 'ppe'), 30), nodes[2].log()
     reset = client.reset(shape='object6', x=0.0, y=0.0, yaw=0.3, pcom_x=0.008, pcom_y=-0.004)
     assert reset.success
@@ -120,7 +120,7 @@ def test_replay_through_a_fresh_ppe_reproduces_pcom(recorded_run):
     assert spin_until(node, lambda: node.count_publishers('/pcom') > 0, 30), ppe.log()
     # The player publishes once every played topic has a subscriber (the PPE); volatile
     # topics published before the PPE matched would be lost.
-    topics = ['/camera/camera_info', '/camera/pose', '/push/episode', '/perception/observation',
+    topics = ['/camera/camera_info', '/camera/pose', '/push/episode', '/perception/object_mask',
               '/perception/contact', '/push/executed']
     player = subprocess.Popen([sys.executable, '-m', 'push_bringup.player', str(bag), '--wait-for-subscribers', '60',
                                '--topics', *topics], stdout=open(logs / 'player.log', 'w'), stderr=subprocess.STDOUT)

@@ -40,13 +40,16 @@ def test_the_breakdown_takes_the_last_executed_push_before_each_feedback_and_its
     from push_bringup.soak import latency_breakdown
     ms = 1_000_000
     times = {'/push/executed': {(1, 0): 10 * ms, (2, 0): 110 * ms, (3, 0): 190 * ms},
+             '/perception/object_mask': {(1, 0): 14 * ms, (2, 0): 113 * ms, (3, 0): 193 * ms},
              '/perception/observation': {(1, 0): 30 * ms, (2, 0): 125 * ms, (3, 0): 200 * ms},
-             '/pcom': {(1, 0): 40 * ms, (2, 0): 140 * ms}}
-    # Feedback at 50 ms (push 1), at 150 ms (push 2); push 3 has no /pcom: left out.
+             '/pcom': {(1, 0): 40 * ms, (2, 0): 121 * ms}}
+    # Feedback at 50 ms (push 1), at 150 ms (push 2); push 3 has no /pcom: left out. The
+    # PPE and the tracker run side by side from the mask; the planner goes on from the
+    # later of the two (push 1: the /pcom, push 2: the observation).
     records = [dict(feedback_wall_ns=[0, 50 * ms, 150 * ms, 250 * ms])]
     assert latency_breakdown(records, times) == [
-        dict(to_executed=10.0, perception=20.0, ppe=10.0, planner=10.0),
-        dict(to_executed=60.0, perception=15.0, ppe=15.0, planner=10.0)]
+        dict(to_executed=10.0, object_mask=4.0, ppe=26.0, tracker=16.0, planner=10.0),
+        dict(to_executed=60.0, object_mask=3.0, ppe=8.0, tracker=12.0, planner=25.0)]
 
 
 def test_the_first_stage2_push_is_compared_with_its_own_episodes_later_ones():

@@ -110,11 +110,11 @@ UP_WHEN = {
     'push_sim/sim': Endpoints('sim', publishers=['/push/executed', '/push/episode'], services=['/sim/reset'],
                               action_servers=['/execute_push']),
     'push_perception/perception': Endpoints(
-        'perception', publishers=['/perception/observation', '/perception/contact'],
+        'perception', publishers=['/perception/object_mask', '/perception/observation', '/perception/contact'],
         subscriptions=['/push/episode', '/camera/image_raw', '/push/executed']),
     'push_planner/ppe': Endpoints(
         'ppe', publishers=['/pcom'],
-        subscriptions=['/push/episode', '/perception/observation', '/perception/contact', '/push/executed']),
+        subscriptions=['/push/episode', '/perception/object_mask', '/perception/contact', '/push/executed']),
     # The planner's action comes only with the camera model (tests/ros/test_planner_readiness.py):
     # who needs it waits for the action server as well.
     'push_planner/planner': Endpoints('planner', publishers=['/planner/markers'],

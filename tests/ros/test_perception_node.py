@@ -6,7 +6,7 @@ import pytest
 import rclpy
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from push_msgs.msg import ContactFeatures, ObjectObservation
+from push_msgs.msg import ContactFeatures, ObjectMask, ObjectObservation
 from ros_helpers import NodeProcess, spin_until
 from sim_client import SimClient
 
@@ -22,10 +22,20 @@ def graph(tmp_path_factory):
     observations, contacts = [], []
     # Transient local, as perception offers it: observations published before this
     # subscription matched still arrive.
-    client.node.create_subscription(ObjectObservation, '/perception/observation', observations.append,
-                                    QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                                               durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    client.node.create_subscription(ObjectObservation, '/perception/observation', observations.append, latched)
     client.node.create_subscription(ContactFeatures, '/perception/contact', contacts.append, 10)
+    # Every message with the time its writer sent it (source_timestamp, perception's
+    # clock), for what perception sent before what: the order this client takes them in
+    # is its executor's, not perception's.
+    client.arrivals = []
+
+    def note(kind):
+        return lambda msg, info: client.arrivals.append((info['source_timestamp'], kind, msg))
+    client.node.create_subscription(ObjectMask, '/perception/object_mask', note('mask'), latched)
+    client.node.create_subscription(ObjectObservation, '/perception/observation', note('observation'), latched)
+    client.node.create_subscription(ContactFeatures, '/perception/contact', note('contact'), 10)
     assert client.wait_ready(), sim.log()
     yield client, observations, contacts, perception
     client.close()
@@ -78,3 +88,26 @@ def test_a_push_gives_contact_features_and_a_tracked_rotation(graph):
     gt_yaw = 2 * math.atan2(client.poses[-1].pose.orientation.z, client.poses[-1].pose.orientation.w)
     assert abs(gt_yaw) > math.radians(2), 'the test push should rotate the object'
     assert abs(after.yaw - gt_yaw) < math.radians(2)
+
+
+def test_a_pushs_contact_features_and_object_mask_come_before_its_observation(graph):
+    """The PPE's inputs first: perception takes the push (the sim sends it before the
+    image) and sends its contact features, then the image's mask and VCOM, then runs
+    the tracker and sends the observation, whose mask and VCOM are the same."""
+    client, observations, contacts, perception = graph
+    assert client.reset(shape='object2', x=0.0, y=0.0, yaw=0.0).success
+    taken = len(client.arrivals)
+    result = client.push((-0.08, 0.015), (-0.03, 0.015))
+    assert result.success and result.touched, result.message
+    after = (result.settled_stamp.sec, result.settled_stamp.nanosec)
+
+    def this_push():
+        return sorted((sent, kind, m) for sent, kind, m in client.arrivals[taken:]
+                      if (m.header.stamp.sec, m.header.stamp.nanosec) == after
+                      or (kind == 'contact' and m.push == result.executed))
+    assert spin_until(client.node, lambda: len(this_push()) == 3, 15), (this_push(), perception.log())
+    this_push = this_push()
+    assert [kind for _, kind, _ in this_push] == ['contact', 'mask', 'observation'], \
+        [(sent, kind) for sent, kind, _ in this_push]
+    (_, _, mask), (_, _, observation) = this_push[1:]
+    assert mask.episode == observation.episode and mask.mask == observation.mask and mask.vcom == observation.vcom

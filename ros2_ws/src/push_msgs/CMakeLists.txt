@@ -12,6 +12,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Push.msg"
   "msg/ContactFeatures.msg"
   "msg/ObjectObservation.msg"
+  "msg/ObjectMask.msg"
   "msg/Episode.msg"
   "msg/ExecutedPush.msg"
   "action/ExecutePush.action"

@@ -39,7 +39,8 @@ from push_sim import scenes
 from push_sim.shape_sets import load_shape_set, shipped_set
 
 GRAPH_TOPICS = ['/camera/image_raw', '/camera/camera_info', '/camera/pose', '/push/episode', '/sim/object_pose',
-                '/push/executed', '/perception/observation', '/perception/contact', '/pcom', '/planner/markers']
+                '/push/executed', '/perception/object_mask', '/perception/observation', '/perception/contact', '/pcom',
+                '/planner/markers']
 RECORDER_NODE = 'main_job_recorder'
 STAGES = {PushToPose.Feedback.STAGE_GREEDY: 'greedy', PushToPose.Feedback.STAGE_CAP_FDE: 'CAP+FDE'}
 

@@ -37,12 +37,13 @@ push's feedback (uniform, one draw per episode from `--fault-seed`), not at it: 
 stalled or killed recorder does to the graph can depend on what it was doing then (the
 shared-memory stall of docs/results/experiments/fewer_wakes.md came at one phase only).
 
-With --breakdown a recorder records /push/executed, /perception/observation and /pcom;
-each push's latency is then split by the recorder's receive times of the messages of
-its post-push image (same stamp): from the previous feedback to /push/executed (the
-planner's decision, the execute_push round trip, the push's physics and rendering),
-to perception's observation, to the PPE's /pcom, and to the planner's feedback. The
-recorder's own work adds to the machine's load.
+With --breakdown a recorder records /push/executed, /perception/object_mask,
+/perception/observation and /pcom; each push's latency is then split by the recorder's
+receive times of the messages of its post-push image (same stamp): from the previous
+feedback to /push/executed (the planner's decision, the execute_push round trip, the
+push's physics and rendering), to perception's object mask; from the mask, the PPE's
+/pcom and the tracker's observation, which run side by side; from the later of those
+two to the planner's feedback. The recorder's own work adds to the machine's load.
 
 Results (per-episode records, the summary, the run's provenance) go to `--out` as
 soak.json; `--publish docs/results/soak.json [docs/results/soak_kill.json]` writes the
@@ -71,11 +72,15 @@ from push_msgs.action import PushToPose
 from push_sim import shapes
 
 SOAK_SEED = 500          # trials of the soak: development seeds, never the test split's
-RECORDED_TOPICS = ['/camera/image_raw', '/perception/observation', '/pcom', '/push/executed']
-BREAKDOWN_TOPICS = ['/push/executed', '/perception/observation', '/pcom']
-BREAKDOWN_PARTS = ('to_executed', 'perception', 'ppe', 'planner')
+RECORDED_TOPICS = ['/camera/image_raw', '/perception/object_mask', '/perception/observation', '/pcom',
+                   '/push/executed']
+BREAKDOWN_TOPICS = ['/push/executed', '/perception/object_mask', '/perception/observation', '/pcom']
+BREAKDOWN_PARTS = ('to_executed', 'object_mask', 'ppe', 'tracker', 'planner')
 STAGE_CAP_FDE = PushToPose.Feedback.STAGE_CAP_FDE
+# (`perception`: the part of the runs before the object mask, when the PPE stepped on the
+# full observation: from /push/executed to the observation; `ppe` was from there.)
 BREAKDOWN_LABELS = dict(to_executed='decision + execute_push + physics', perception='perception',
+                        object_mask='image to object mask', tracker='tracker (beside the PPE)',
                         ppe='PPE', planner='planner to feedback')
 
 
@@ -198,8 +203,9 @@ def receive_times_by_stamp(path, topics):
     """{topic: {(sec, nanosec) of the message's header stamp: first log time [ns]}}."""
     from rclpy.serialization import deserialize_message
     from geometry_msgs.msg import PointStamped
-    from push_msgs.msg import ExecutedPush, ObjectObservation
-    types = {'/push/executed': ExecutedPush, '/perception/observation': ObjectObservation, '/pcom': PointStamped}
+    from push_msgs.msg import ExecutedPush, ObjectMask, ObjectObservation
+    types = {'/push/executed': ExecutedPush, '/perception/object_mask': ObjectMask,
+             '/perception/observation': ObjectObservation, '/pcom': PointStamped}
     times = {topic: {} for topic in topics}
     with BagReader(path) as reader:
         for topic in topics:
@@ -222,12 +228,14 @@ def latency_breakdown(records, times):
             if not inside:
                 continue
             t_executed, stamp = inside[-1]
+            t_mask = times['/perception/object_mask'].get(stamp)
             t_observation = times['/perception/observation'].get(stamp)
             t_pcom = times['/pcom'].get(stamp)
-            if t_observation is None or t_pcom is None:
+            if t_mask is None or t_observation is None or t_pcom is None:
                 continue
-            pushes.append(dict(to_executed=(t_executed - previous) / 1e6, perception=(t_observation - t_executed) / 1e6,
-                               ppe=(t_pcom - t_observation) / 1e6, planner=(feedback - t_pcom) / 1e6))
+            pushes.append(dict(to_executed=(t_executed - previous) / 1e6, object_mask=(t_mask - t_executed) / 1e6,
+                               ppe=(t_pcom - t_mask) / 1e6, tracker=(t_observation - t_mask) / 1e6,
+                               planner=(feedback - max(t_pcom, t_observation)) / 1e6))
     return pushes
 
 
@@ -492,7 +500,7 @@ def print_summary(summary):
         parts = summary['latency_breakdown_ms']
         print(f"[soak] where a push's time goes ({summary['latency_breakdown_pushes']} pushes, p50 / p90): "
               + ', '.join(f"{BREAKDOWN_LABELS[part]} {parts[part]['p50']:.0f} / {parts[part]['p90']:.0f} ms"
-                          for part in BREAKDOWN_PARTS))
+                          for part in parts))
     if 'recorder_stops' in summary:
         print(f"[soak] recorder stopped (SIGSTOP) mid-episode in {summary['recorder_stops']} episodes: "
               f"{summary['aborted_with_stop']} aborted ({summary['stalled_with_stop']} waiting out a message)")
@@ -554,7 +562,7 @@ def readme_lines(document):
     if 'latency_breakdown_ms' in summary:
         parts = summary['latency_breakdown_ms']
         lines.append("| where a push's time goes, p50 (p90) | " + ', '.join(
-            f"{BREAKDOWN_LABELS[part]} {parts[part]['p50']:.0f} ({parts[part]['p90']:.0f}) ms" for part in BREAKDOWN_PARTS)
+            f"{BREAKDOWN_LABELS[part]} {parts[part]['p50']:.0f} ({parts[part]['p90']:.0f}) ms" for part in parts)
             + ' | - |')
     if 'recorder_stops' in summary:
         lines.append(f"| episodes aborted while the recorder was stopped with SIGSTOP (of them waiting out a message) | "

@@ -7,7 +7,7 @@ see the same masks, VCOMs, contours and tracked poses.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional, Tuple
+from typing import Callable, Optional, Tuple
 
 import numpy as np
 
@@ -53,8 +53,13 @@ class Perceiver:
         """Forget the tracked object: the next good image starts a new track."""
         self._tracking = False
 
-    def observe(self, image, encoding: str = 'rgb8') -> Observation:
-        """Observation of one image (never raises on a bad image: see `status`)."""
+    def observe(self, image, encoding: str = 'rgb8',
+                on_measured: Optional[Callable[[np.ndarray, ObjectFeatures], None]] = None) -> Observation:
+        """Observation of one image (never raises on a bad image: see `status`).
+
+        `on_measured(mask, features)`, if given, is called for a good image once its
+        mask and features are known, before the tracker runs (most of the time of an
+        image): the perception node publishes them then for the PPE, which needs no pose."""
         try:
             self.camera.check_image_shape('image', image)
         except ValueError as error:
@@ -69,6 +74,8 @@ class Perceiver:
             return Observation(ObservationStatus.NO_OBJECT,
                                f'the object region ({int(segmentation.mask.sum())} px) is too thin to outline: '
                                f'its contour has {len(features.contour)} points')
+        if on_measured is not None:
+            on_measured(segmentation.mask, features)
         pose = None
         if self.track:
             if self._tracking:

@@ -7,6 +7,8 @@ Subscribes
   /push/episode          push_msgs/Episode: a new id restarts the tracker
   /push/executed        push_msgs/ExecutedPush
 Publishes
+  /perception/object_mask  push_msgs/ObjectMask: a good image's mask and VCOM, at once,
+                           before the tracker runs (the PPE steps on it meanwhile)
   /perception/observation  push_msgs/ObjectObservation, stamp copied from the image
   /perception/contact      push_msgs/ContactFeatures of each executed push against the
                            contour seen before it (stamp of that image)
@@ -18,7 +20,7 @@ and logged.
 from collections import OrderedDict
 
 import numpy as np
-from geometry_msgs.msg import Point32
+from geometry_msgs.msg import Point, Point32
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import Image
@@ -26,7 +28,7 @@ from sensor_msgs.msg import Image
 from push_common.qos import EVENTS, LATCHED, STATE, STREAM
 from push_common.dataclass_parameters import declare_config
 from push_common.node_main import run_node
-from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectObservation
+from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectMask, ObjectObservation
 from push_perception.camera import DEFAULT_PLANE_Z
 from push_perception.camera_listener import CameraListener
 from push_perception.messages import mask_to_image_fields, stamp_key
@@ -36,6 +38,11 @@ from push_perception.segmentation import ObservationStatus, SegmentationParams
 from push_perception.tracking import MAX_STEP_ROTATION
 
 TABLE_FRAME = 'table'
+
+
+def point(xy):
+    return Point(x=float(xy[0]), y=float(xy[1]))
+
 CHANNELS = {'rgb8': 3, 'bgr8': 3, 'rgba8': 4, 'bgra8': 4}
 
 
@@ -80,14 +87,17 @@ class PerceptionNode(Node):
         # Transient local: a node that starts (or restarts) mid-episode gets the latest
         # observations instead of waiting for the next push.
         self.observation_pub = self.create_publisher(ObjectObservation, '/perception/observation', STATE)
+        self.object_mask_pub = self.create_publisher(ObjectMask, '/perception/object_mask', STATE)
         self.contact_pub = self.create_publisher(ContactFeatures, '/perception/contact', EVENTS)
         # Created before the image subscription: when both are ready at once the
         # executor serves them in creation order, so a reset is seen before its image.
         self.create_subscription(Episode, '/push/episode', self.on_episode, LATCHED)
         self.camera_listener = CameraListener(self, self.on_camera)
-        self.create_subscription(Image, '/camera/image_raw', self.on_image,
-                                 STREAM)
+        # An executed push before its image, for the same reason: its contact features
+        # (against the contour before it, which is in) then go out at once, and the PPE
+        # has them when the image's mask comes; the sim publishes the push first.
         self.create_subscription(ExecutedPush, '/push/executed', self.on_executed_push, EVENTS)
+        self.create_subscription(Image, '/camera/image_raw', self.on_image, STREAM)
         self.get_logger().info('perception node up')
 
     # ------------------------------------------------------------ camera
@@ -140,11 +150,15 @@ class PerceptionNode(Node):
             if image is None:
                 observation.status, observation.message = ObservationStatus.BAD_IMAGE, problem
             else:
-                seen = self.perceiver.observe(image, msg.encoding)
+                mask_images = []     # the mask as an Image, made once for both messages
+
+                def on_measured(mask, features):
+                    mask_images.append(self.publish_object_mask(observation.header, mask, features))
+                seen = self.perceiver.observe(image, msg.encoding, on_measured)
                 observation.status, observation.message = int(seen.status), seen.message
                 if seen.ok:
                     contour = seen.features.contour
-                    self.fill_observation(observation, seen, msg)
+                    self.fill_observation(observation, seen, mask_images[0])
         if observation.status != ObservationStatus.OK:
             self.get_logger().warning(
                 f'image {key[0]}.{key[1]:09d}: {ObservationStatus(observation.status).name}: {observation.message}')
@@ -153,12 +167,18 @@ class PerceptionNode(Node):
             self.recent.popitem(last=False)
         self.observation_pub.publish(observation)
 
-    def fill_observation(self, observation, seen, image_msg):
-        mask = Image()
-        mask.header = observation.header
-        mask.height, mask.width, mask.encoding, mask.step, mask.data = mask_to_image_fields(seen.mask)
-        observation.mask = mask
-        observation.vcom.x, observation.vcom.y = (float(v) for v in seen.features.vcom)
+    def publish_object_mask(self, header, mask, features):
+        """Send a good image's mask and VCOM before the tracker runs (the PPE's input);
+        returns the mask as an Image."""
+        image = Image(header=header)
+        image.height, image.width, image.encoding, image.step, image.data = mask_to_image_fields(mask)
+        self.object_mask_pub.publish(ObjectMask(header=header, episode=self.episode, mask=image,
+                                                vcom=point(features.vcom)))
+        return image
+
+    def fill_observation(self, observation, seen, mask_image):
+        observation.mask = mask_image      # the one of the object mask message
+        observation.vcom = point(seen.features.vcom)
         observation.contour.points = [Point32(x=float(x), y=float(y)) for x, y in seen.features.contour]
         observation.area = float(seen.features.area)
         x, y, yaw = seen.pose

@@ -1,7 +1,8 @@
 """PPE node: estimates the object's physical centre of mass (PCOM) from the pushes so far.
 
 Subscribes
-  /perception/observation  push_msgs/ObjectObservation
+  /perception/object_mask  push_msgs/ObjectMask: a good image's mask and VCOM (perception
+                           sends it before the tracker's pose, which the PPE does not need)
   /perception/contact      push_msgs/ContactFeatures (stamp of the image before the push)
   /push/executed           push_msgs/ExecutedPush (stamps of the images before and after)
   /push/episode             push_msgs/Episode: a new id resets the LSTM
@@ -12,7 +13,8 @@ Publishes
                            PPE estimate, stamped with the post-push image's stamp.
 
 It keeps the LSTM state of the episode and steps it once per executed push, when the
-observations before and after it and its contact features have all arrived.
+object masks before and after it and its contact features have all arrived. ("An
+observation" below is an object mask message: the mask and VCOM of a good image.)
 
 A PPE that joins an episode late (started or restarted after the reset: the episode's
 first observation, stamped with the reset stamp of /push/episode, is not among the
@@ -27,7 +29,7 @@ from rclpy.node import Node
 
 from push_common.qos import EVENTS, LATCHED, STATE
 from push_common.node_main import run_node
-from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectObservation
+from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectMask
 from push_perception.camera_listener import CameraListener
 from push_perception.messages import mask_from_image, stamp_key
 from push_planner.models.bundle import load_bundle
@@ -60,7 +62,7 @@ class PpeNode(Node):
         self.estimator = None
         self.episode = None
         self.episode_start = None           # stamp key of the episode's first image
-        self.observations = OrderedDict()   # stamp -> ObjectObservation (OK ones, any episode)
+        self.observations = OrderedDict()   # stamp -> ObjectMask (any episode)
         self.contacts = {}                  # stamp before the push -> ContactFeatures
         self.pending = OrderedDict()        # stamp after the push -> ExecutedPush
         self.start_key = None               # stamp the estimate started from (None: not started)
@@ -72,8 +74,9 @@ class PpeNode(Node):
         self.create_subscription(Episode, '/push/episode', self.on_episode, LATCHED)
         self.camera_listener = CameraListener(self, self.on_camera)
         # Transient local: a PPE started after a reset still gets the episode's observation.
-        self.create_subscription(ObjectObservation, '/perception/observation', self.on_observation,
-                                 STATE)
+        # The object masks, not the observations: perception sends each one before it runs
+        # its tracker, so the PPE steps while the tracker works (the planner waits for both).
+        self.create_subscription(ObjectMask, '/perception/object_mask', self.on_observation, STATE)
         self.create_subscription(ContactFeatures, '/perception/contact', self.on_contact, EVENTS)
         self.create_subscription(ExecutedPush, '/push/executed', self.on_executed, EVENTS)
         self.get_logger().info(f'PPE node up ({bundle.ppe.info["path"]})')
@@ -98,8 +101,6 @@ class PpeNode(Node):
             self.step_ready_pushes()
 
     def on_observation(self, msg):
-        if msg.status != ObjectObservation.STATUS_OK:
-            return
         key = stamp_key(msg.header.stamp)
         if key in self.observations and self.observations[key].episode == msg.episode:
             return                      # a re-sent frame of a scene already seen

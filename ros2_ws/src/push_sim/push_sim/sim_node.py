@@ -153,6 +153,10 @@ class SimNode(Node):
 
     def publish_image(self, rgb=None):
         """Publish a freshly rendered image (or `rgb`) with the current sim stamp."""
+        self.send_image(self.image_message(rgb))
+
+    def image_message(self, rgb=None):
+        """A freshly rendered image (or `rgb`) as a message with the current sim stamp."""
         rgb = self.world.render() if rgb is None else rgb
         msg = Image()
         msg.header.stamp = self.now_sim()
@@ -161,6 +165,9 @@ class SimNode(Node):
         msg.encoding = 'rgb8'
         msg.step = msg.width * 3
         msg.data = np.ascontiguousarray(rgb, dtype=np.uint8).tobytes()
+        return msg
+
+    def send_image(self, msg):
         self.last_image, self.last_image_stamp = msg, msg.header.stamp
         self.image_pub.publish(msg)
         if self.clock_pub is not None:
@@ -293,17 +300,21 @@ class SimNode(Node):
             result.message = f'push rejected: {error}'
             self.get_logger().warning(result.message)
             return result
-        self.publish_image(outcome.image)
-        self.publish_ground_truth()
+        image = self.image_message(outcome.image)
         executed = ExecutedPush()
-        executed.header.stamp, executed.header.frame_id = self.last_image_stamp, TABLE_FRAME
+        executed.header.stamp, executed.header.frame_id = image.header.stamp, TABLE_FRAME
         executed.before_stamp = before_stamp
         executed.episode = self.episode
         executed.push.start.x, executed.push.start.y = outcome.start
         executed.push.end.x, executed.push.end.y = outcome.end
         executed.push.speed = self.world.config.push_speed if speed is None else speed
         executed.touched, executed.fell_off = outcome.touched, outcome.fell_off
+        # The push before its image: perception computes the push's contact features
+        # (against the contour before it) first, and the PPE has them when the image's
+        # mask comes (docs/contracts.md; either order works).
         self.executed_pub.publish(executed)
+        self.send_image(image)
+        self.publish_ground_truth()
         if outcome.fell_off:
             self.end_episode('the object fell off the table')
         goal_handle.succeed()
