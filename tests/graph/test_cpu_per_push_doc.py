@@ -1,16 +1,19 @@
-"""docs/results/experiments/status_array_cost.md's before-and-after table is typed
-prose: each of its numbers is checked here against the probe's result file it names."""
+"""The before-and-after tables of docs/results/experiments/status_array_cost.md and
+ppe_beside_tracker.md are typed prose: each of their numbers is checked here against
+the probe's result file the section names."""
 import json
 import re
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parents[2]
-DOC = REPO / 'docs/results/experiments/status_array_cost.md'
+DOCS = ['status_array_cost.md', 'ppe_beside_tracker.md']
 SECTION = '## Before and after, in turns'
 
 
-def section():
-    text = DOC.read_text()
+def section(doc):
+    text = (REPO / 'docs/results/experiments' / doc).read_text()
     start = text.index(SECTION)
     end = text.find('\n## ', start + len(SECTION))
     return text[start:end if end > 0 else None]
@@ -22,8 +25,9 @@ def table_rows(text):
     return rows[0], rows[2:]
 
 
-def test_the_before_and_after_table_is_the_probe_result_it_names():
-    text = section()
+@pytest.mark.parametrize('doc', DOCS)
+def test_the_before_and_after_table_is_the_probe_result_it_names(doc):
+    text = section(doc)
     named = re.findall(r'--out\s+(docs/results/experiments/\S+\.json)', text)
     assert len(named) == 1, 'the section names the result file of its probe command'
     result = json.loads((REPO / named[0]).read_text())
@@ -40,7 +44,7 @@ def test_the_before_and_after_table_is_the_probe_result_it_names():
 
 
 def test_the_summary_sentence_is_the_means_of_the_rounds():
-    text = section()
+    text = section('status_array_cost.md')
     result = json.loads((REPO / re.search(r'--out\s+(\S+\.json)', text).group(1)).read_text())
     by_label = {}
     for run in result['runs']:
@@ -60,3 +64,15 @@ def test_the_summary_sentence_is_the_means_of_the_rounds():
     assert f'the planner {mean(before, planner)} to {mean(after, planner)})' in said
     assert f'a p50 {round(mean(before, p50, False) - mean(after, p50, False), 1)} ms lower' in said
     assert f'({mean(before, p50)} to {mean(after, p50)} ms)' in said
+
+
+def test_the_ppe_beside_tracker_means_are_the_rounds():
+    text = section('ppe_beside_tracker.md')
+    result = json.loads((REPO / re.search(r'--out\s+(\S+\.json)', text).group(1)).read_text())
+    means = {}
+    for label in ('84daa08', '09481ff'):
+        runs = [run for run in result['runs'] if run['label'] == label]
+        means[label] = {q: round(sum(run['latency_ms'][q] for run in runs) / len(runs), 1) for q in ('p50', 'p90')}
+    said = re.sub(r'\s+', ' ', text)
+    assert (f"p50 {means['09481ff']['p50']} against {means['84daa08']['p50']} ms, "
+            f"p90 {means['09481ff']['p90']} against {means['84daa08']['p90']} ms") in said
