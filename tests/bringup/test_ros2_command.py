@@ -148,3 +148,20 @@ def test_run_names_a_missing_executable():
 def test_record_without_topics_is_refused(tmp_path):
     result = ros2('bag', 'record', '-o', tmp_path / 'x')
     assert result.returncode == 2 and 'Need to specify at least one option out of --all' in result.stderr
+
+
+def test_a_cli_request_without_an_answer_is_sent_again():
+    """CliGraph.call_until_answered: a request whose reply never comes (rmw_fastrtps
+    drops a reply to a participant it has not matched yet) is sent again."""
+    from rclpy.task import Future
+    from push_bringup.cli_graph import CliGraph
+    sent = []
+
+    def send():
+        sent.append(Future())
+        if len(sent) == 3:
+            sent[-1].set_result('answered')
+        return sent[-1]
+    with CliGraph() as graph:
+        assert graph.call_until_answered(send, resend_after=0.05).result() == 'answered'
+    assert len(sent) == 3 and not any(future.done() for future in sent[:2])

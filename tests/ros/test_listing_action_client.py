@@ -114,3 +114,42 @@ def test_it_remembers_only_the_newest_listed_goals(ros):
     while client.listed_since(keys[-1]) is None and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.05)
     assert [client.listed_since(key) is not None for key in keys] == [False, False, True, True]
+
+
+def test_the_latest_listed_status_of_a_goal_is_kept(ros):
+    _, node, executor, _ = ros
+    client = a_client(ListingActionClient, node)
+    handle, _ = client.send_goal_until_accepted(executor, ExecutePush.Goal(), timeout=30)
+    result_of(handle, executor)
+    key = bytes(handle.goal_id.uuid)
+    deadline = time.monotonic() + 10
+    while client.status_of(key) != 4 and time.monotonic() < deadline:    # the array after the result may lag
+        executor.spin_once(timeout_sec=0.05)
+    assert client.status_of(key) == 4          # GoalStatus.STATUS_SUCCEEDED
+    assert client.status_of(b'\0' * 16) is None
+
+
+class LosingTheFirstResultReply(ListingActionClient):
+    """Drops the first result reply it takes, as a reply to a fresh participant can be."""
+    dropped = 0
+
+    async def execute(self, taken_data):
+        if 'result' in taken_data and not self.dropped:
+            self.dropped += 1
+            taken_data.pop('result')
+        await super().execute(taken_data)
+
+
+def test_the_cli_asks_for_a_result_again_once_the_goal_is_listed_as_ended(ros):
+    """`ros2 action send_goal` (push_bringup.ros2cli_verbs): a result reply lost is asked
+    for again REPLY_LOST_AFTER s after the server listed the goal as ended."""
+    from types import SimpleNamespace
+    from push_bringup.ros2cli_verbs import _goal_result
+    from push_common.qos import REPLY_LOST_AFTER
+    _, node, executor, _ = ros
+    client = a_client(LosingTheFirstResultReply, node)
+    handle, _ = client.send_goal_until_accepted(executor, ExecutePush.Goal(), timeout=30)
+    started = time.monotonic()
+    future = _goal_result(SimpleNamespace(executor=executor), client, handle)
+    assert client.dropped == 1 and future.result().result.message == 'pushed'
+    assert time.monotonic() - started >= REPLY_LOST_AFTER

@@ -15,6 +15,8 @@ import signal
 import threading
 import time
 
+from push_common.qos import REPLY_LOST_AFTER
+
 # Fast DDS's participant announcement period: after it every participant on the
 # machine has announced itself to a newcomer at least once.
 ANNOUNCEMENT_PERIOD = 3.0
@@ -53,6 +55,17 @@ class CliGraph:
         while not future.done():
             self.executor.spin_once(timeout_sec=0.1)
         return future.result()
+
+    def call_until_answered(self, make_future, resend_after=REPLY_LOST_AFTER):
+        """The done future of `make_future()` (which sends a request), sending it again
+        each time `resend_after` s pass without an answer: rmw_fastrtps drops a reply to
+        a client that the server has not matched yet (push_common.qos.REPLY_LOST_AFTER),
+        and each command is a fresh participant. Only for requests that may be served
+        twice (reading or setting parameters)."""
+        while True:
+            future = make_future()
+            if self.spin_for(resend_after, future.done):
+                return future
 
     def discover(self, spin_time, present=None):
         """Listen spin_time seconds; with `present`, until it is true and one announcement

@@ -133,11 +133,13 @@ def _parameter_client(graph, node_name, include_hidden, timeout):
     return client
 
 
-def _call(graph, future, what, node_name):
-    response = graph.spin_until_done(future)
-    if response is None:
+def _call(graph, make_future, what, node_name):
+    """The response of a parameter service call (`make_future()` sends it; sent again if
+    its reply is lost: CliGraph.call_until_answered)."""
+    future = graph.call_until_answered(make_future)
+    if future.result() is None:
         raise CommandError(f'Exception while calling {what} service of node {node_name}: {future.exception()}')
-    return response
+    return future.result()
 
 
 def _python_value(parameter_value):
@@ -163,7 +165,7 @@ def cmd_param_list(args):
             if not client.wait_for_services(timeout_sec=5.0):
                 print(f'Wait for service timed out waiting for parameter services for node {node_name}')
                 continue
-            names = sorted(_call(graph, client.list_parameters(prefixes=args.param_prefixes or None),
+            names = sorted(_call(graph, lambda: client.list_parameters(prefixes=args.param_prefixes or None),
                                  'list_parameters', node_name).result.names)
             if regex is not None:
                 names = [name for name in names if regex.match(name)]
@@ -171,7 +173,7 @@ def cmd_param_list(args):
                 print(f'{node_name}:')
             types = {}
             if args.param_type and names:
-                described = _call(graph, client.describe_parameters(names), 'describe_parameters', node_name)
+                described = _call(graph, lambda: client.describe_parameters(names), 'describe_parameters', node_name)
                 types = {d.name: _PARAMETER_LABELS.get(d.type, ('', 'unknown'))[1] for d in described.descriptors}
             for name in names:
                 print(f'  {name} (type: {types[name]})' if args.param_type else f'  {name}')
@@ -181,7 +183,7 @@ def cmd_param_list(args):
 def cmd_param_get(args):
     with CliGraph() as graph:
         client = _parameter_client(graph, args.node_name, args.include_hidden_nodes, args.timeout)
-        response = _call(graph, client.get_parameters([args.parameter_name]), 'get_parameters', args.node_name)
+        response = _call(graph, lambda: client.get_parameters([args.parameter_name]), 'get_parameters', args.node_name)
     if not response.values:
         raise CommandError('Parameter not set')
     value = response.values[0]
@@ -204,7 +206,7 @@ def cmd_param_set(args):
     with CliGraph() as graph:
         client = _parameter_client(graph, args.node_name, args.include_hidden_nodes, args.timeout)
         parameter = Parameter(name=args.parameter_name, value=get_parameter_value(string_value=args.value))
-        response = _call(graph, client.set_parameters([parameter]), 'set_parameters', args.node_name)
+        response = _call(graph, lambda: client.set_parameters([parameter]), 'set_parameters', args.node_name)
     (result,) = response.results
     reason = f': {result.reason}' if result.reason else ''
     if result.successful:
@@ -220,7 +222,7 @@ def cmd_param_describe(args):
     (an undeclared name: nothing, as rclpy's describe service answers it)."""
     with CliGraph() as graph:
         client = _parameter_client(graph, args.node_name, args.include_hidden_nodes, args.timeout)
-        response = _call(graph, client.describe_parameters(args.parameter_names), 'describe_parameters',
+        response = _call(graph, lambda: client.describe_parameters(args.parameter_names), 'describe_parameters',
                          args.node_name)
     for descriptor in response.descriptors:
         print('Parameter name:', descriptor.name)
@@ -254,8 +256,8 @@ def cmd_param_dump(args):
     full_name = absolute(args.node_name)
     with CliGraph() as graph:
         client = _parameter_client(graph, args.node_name, args.include_hidden_nodes, args.timeout)
-        names = sorted(_call(graph, client.list_parameters(), 'list_parameters', full_name).result.names)
-        values = _call(graph, client.get_parameters(names), 'get_parameters', full_name).values
+        names = sorted(_call(graph, lambda: client.list_parameters(), 'list_parameters', full_name).result.names)
+        values = _call(graph, lambda: client.get_parameters(names), 'get_parameters', full_name).values
     parameters = {}
     for name, value in zip(names, values):
         _nest(parameters, name, _python_value(value))
@@ -355,10 +357,27 @@ def cmd_action_info(args):
 
 
 _GOAL_STATUS = {1: 'ACCEPTED', 2: 'EXECUTING', 3: 'CANCELING', 4: 'SUCCEEDED', 5: 'CANCELED', 6: 'ABORTED'}
+#: [s] How long send_goal waits for the server to accept (or reject, or list) a goal.
+GOAL_ANSWER_TIMEOUT = 30.0
+
+
+def _goal_result(graph, client, handle):
+    """The goal's result (GetResult response). A result request is sent again once the
+    server has listed the goal as ended for REPLY_LOST_AFTER s without an answer: a
+    fresh participant's reply can be dropped (CliGraph.call_until_answered)."""
+    from push_common.qos import REPLY_LOST_AFTER
+    future, ended_since = handle.get_result_async(), None
+    while not future.done():
+        graph.executor.spin_once(timeout_sec=0.1)
+        if client.status_of(handle.goal_id.uuid) in (4, 5, 6):
+            ended_since = ended_since or time.monotonic()
+            if time.monotonic() - ended_since >= REPLY_LOST_AFTER and not future.done():
+                future, ended_since = handle.get_result_async(), time.monotonic()
+    return future
 
 
 def cmd_action_send_goal(args):
-    from rclpy.action import ActionClient
+    from push_planner.listing_action_client import ListingActionClient, NoAcceptReply
     try:
         action = import_interface(args.action_type, 'action')
     except UnknownInterface as error:
@@ -369,24 +388,27 @@ def cmd_action_send_goal(args):
         print(f'Feedback:\n    {message_yaml.to_yaml(message.feedback, truncate_length=None)}', flush=True)
 
     with CliGraph(f"_ros2cli_send_goal_{args.action_type.replace('/', '_')}") as graph:
-        client = ActionClient(graph.node, action, args.action_name)
+        # Listing: a goal the server lists was accepted even if its accept reply was lost
+        # (push_planner.listing_action_client).
+        client = ListingActionClient(graph.node, action, args.action_name)
         handle = None
         try:
             print('Waiting for an action server to become available...', flush=True)
             while not client.wait_for_server(timeout_sec=1.0):
                 pass
             print(f'Sending goal:\n     {message_yaml.to_yaml(goal, truncate_length=None)}', flush=True)
-            future = client.send_goal_async(goal, on_feedback if args.feedback else None)
-            handle = graph.spin_until_done(future)
-            if handle is None:
-                raise CommandError(f'Exception while sending goal: {future.exception()!r}')
+            try:
+                handle, _ = client.send_goal_until_accepted(graph.executor, goal, GOAL_ANSWER_TIMEOUT,
+                                                            feedback_callback=on_feedback if args.feedback else None)
+            except NoAcceptReply as error:
+                raise CommandError(f'Exception while sending goal: {error}') from None
             if not handle.accepted:
                 print('Goal was rejected.')
                 handle = None
                 return 0
             print(f'Goal accepted with ID: {bytes(handle.goal_id.uuid).hex()}\n', flush=True)
-            future = handle.get_result_async()
-            result = graph.spin_until_done(future)
+            future = _goal_result(graph, client, handle)
+            result = future.result()
             if result is None:
                 raise CommandError(f'Exception while getting result: {future.exception()!r}')
             handle = None
@@ -394,7 +416,8 @@ def cmd_action_send_goal(args):
             print(f'Goal finished with status: {_GOAL_STATUS.get(result.status, "UNKNOWN")}')
             return 0
         finally:
-            if handle is not None and handle.status in (1, 2):     # Ctrl-C while it ran: cancel it
+            # Ctrl-C while it ran: cancel it
+            if handle is not None and client.status_of(handle.goal_id.uuid) in (1, 2):
                 print('Canceling goal...')
                 graph.spin_until_done(handle.cancel_goal_async())
                 print('Goal canceled.')

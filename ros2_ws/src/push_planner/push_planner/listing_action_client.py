@@ -27,12 +27,14 @@ class NoAcceptReply(TimeoutError):
 
 
 class ListingActionClient(ActionClient):
-    """ActionClient + `listed_since(goal_id)`, when the server first listed that goal, and
-    `send_goal_until_accepted`, which takes a listing without a reply as accepted."""
+    """ActionClient + `listed_since(goal_id)`, when the server first listed that goal,
+    `status_of(goal_id)`, its latest listed status, and `send_goal_until_accepted`,
+    which takes a listing without a reply as accepted."""
 
     def __init__(self, node, action_type, action_name, remember=200, **kwargs):
         super().__init__(node, action_type, action_name, **kwargs)
         self._first_listed = collections.OrderedDict()   # goal id bytes -> time.monotonic()
+        self._latest_status = {}                         # goal id bytes -> GoalStatus.status
         self._remember = remember
 
     async def execute(self, taken_data):
@@ -45,15 +47,21 @@ class ListingActionClient(ActionClient):
                 if key not in self._first_listed:
                     self._first_listed[key] = now
                     if len(self._first_listed) > self._remember:
-                        self._first_listed.popitem(last=False)
+                        self._latest_status.pop(self._first_listed.popitem(last=False)[0], None)
+                self._latest_status[key] = status.status
         await super().execute(taken_data)
 
     def listed_since(self, goal_id: bytes):
         """time.monotonic() when the server first listed `goal_id`, or None if it has not."""
         return self._first_listed.get(bytes(goal_id))
 
+    def status_of(self, goal_id: bytes):
+        """The goal's latest status in the server's listing (action_msgs GoalStatus), or
+        None if it has not been listed."""
+        return self._latest_status.get(bytes(goal_id))
+
     def send_goal_until_accepted(self, executor, goal, timeout, grace=ACCEPT_REPLY_GRACE,
-                                 interrupted=lambda: False):
+                                 interrupted=lambda: False, feedback_callback=None):
         """Send `goal`, spin `executor` (the one this client is on) until the server
         answers, and return (ClientGoalHandle, reply_lost).
 
@@ -64,7 +72,7 @@ class ListingActionClient(ActionClient):
         as `interrupted()` is true (a stopping node)."""
         goal_id = UUID(uuid=list(uuid.uuid4().bytes))
         key = bytes(goal_id.uuid)
-        future = self.send_goal_async(goal, goal_uuid=goal_id)
+        future = self.send_goal_async(goal, feedback_callback=feedback_callback, goal_uuid=goal_id)
         deadline = time.monotonic() + timeout
 
         def listed_long_enough():
