@@ -126,7 +126,8 @@ def test_replay_through_a_fresh_ppe_reproduces_pcom(recorded_run):
                                '--topics', *topics], stdout=open(logs / 'player.log', 'w'), stderr=subprocess.STDOUT)
     try:
         assert spin_until(node, lambda: set(expected) <= set(replayed), 60), \
-            f'replayed {sorted(replayed)} of {sorted(expected)}; {ppe.log()}'
+            f'replayed {sorted(replayed)} of {sorted(expected)}; {ppe.log()}\nplayer (exit {player.poll()}):\n' \
+            f'{(logs / "player.log").read_text()}'
         assert player.wait(30) == 0
     finally:
         if player.poll() is None:

@@ -13,18 +13,15 @@ Publishes
                            PPE estimate, stamped with the post-push image's stamp.
 
 It keeps the LSTM state of the episode and steps it once per executed push, when the
-object masks before and after it and its contact features have all arrived. ("An
-observation" below is an object mask message: the mask and VCOM of a good image.)
-
-A PPE that joins an episode late (started or restarted after the reset: the episode's
-first observation, stamped with the reset stamp of /push/episode, is not among the
-transient-local ones it gets) has lost the episode's history: it starts from the newest
-observation it has, and moves that start to each newer one until it steps a push.
+object masks before and after it and its contact features have all arrived, in whatever
+order the topics brought them (`push_planner.ppe_inputs`: also how a PPE that joins an
+episode late starts). ("An observation" is an object mask message: the mask and VCOM of
+a good image.)
 """
-from collections import OrderedDict
+import time
 
 from geometry_msgs.msg import PointStamped
-from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 
 from push_common.qos import EVENTS, LATCHED, STATE
@@ -34,6 +31,7 @@ from push_perception.camera_listener import CameraListener
 from push_perception.messages import mask_from_image, stamp_key
 from push_planner.models.bundle import load_bundle
 from push_planner.pcom_estimator import WARM_UP_CAMERA, PcomEstimator
+from push_planner.ppe_inputs import EPISODE_START, PpeInputs, Start
 from push_planner.torch_threads import declare_torch_threads
 
 
@@ -51,6 +49,12 @@ class PpeNode(Node):
             description='number of recent observations kept to match executed pushes', read_only=True,
             integer_range=[IntegerRange(from_value=2, to_value=10000, step=1)]))
         self.history = self.get_parameter('history').value
+        # Longer than a DDS repair takes (a heartbeat period, 3 s), shorter than the
+        # planner waits for a /pcom (10 s).
+        self.declare_parameter('give_up_after', 5.0, ParameterDescriptor(
+            description='seconds an executed push waits for its masks and contact features before the PPE '
+                        'gives it up and starts the estimate again at the newest observation', read_only=True,
+            floating_point_range=[FloatingPointRange(from_value=0.1, to_value=60.0, step=0.0)]))
         declare_torch_threads(self)
         bundle = load_bundle(cap=self.get_parameter('cap_checkpoint').value or None,
                              ppe=self.get_parameter('checkpoint').value or None)
@@ -60,13 +64,7 @@ class PpeNode(Node):
         seconds = PcomEstimator(self.ppe, WARM_UP_CAMERA, self.crop_config).warm_up()
         self.get_logger().info(f'PPE warmed up in {seconds * 1e3:.0f} ms')
         self.estimator = None
-        self.episode = None
-        self.episode_start = None           # stamp key of the episode's first image
-        self.observations = OrderedDict()   # stamp -> ObjectMask (any episode)
-        self.contacts = {}                  # stamp before the push -> ContactFeatures
-        self.pending = OrderedDict()        # stamp after the push -> ExecutedPush
-        self.start_key = None               # stamp the estimate started from (None: not started)
-        self.steps = 0                      # pushes stepped since then
+        self.inputs = PpeInputs(self.history, self.get_parameter('give_up_after').value)
 
         # Transient local: a late subscriber (ros2 topic echo, a restarted planner) gets
         # the current estimate at once.
@@ -79,80 +77,49 @@ class PpeNode(Node):
         self.create_subscription(ObjectMask, '/perception/object_mask', self.on_observation, STATE)
         self.create_subscription(ContactFeatures, '/perception/contact', self.on_contact, EVENTS)
         self.create_subscription(ExecutedPush, '/push/executed', self.on_executed, EVENTS)
+        # A push whose inputs never all come is given up only when something else comes
+        # or this timer looks.
+        self.create_timer(1.0, self.run_ready)
         self.get_logger().info(f'PPE node up ({bundle.ppe.info["path"]})')
 
     def on_camera(self, camera):
         self.estimator = PcomEstimator(self.ppe, camera, self.crop_config)   # warmed up at start
         self.get_logger().info('camera model in')
-        self.start_key = None
-        self.step_ready_pushes()
+        self.inputs.restart()
+        self.run_ready()
 
     def on_episode(self, msg):
-        if msg.id != self.episode:
-            self.episode, self.episode_start = msg.id, stamp_key(msg.header.stamp)
-            # Observations of this episode may have come first (two topics, no order
-            # between them): keep those, drop the rest.
-            for key in [k for k, m in self.observations.items() if m.episode != msg.id]:
-                del self.observations[key]
-            self.contacts.clear()
-            self.pending.clear()
-            self.start_key = None
+        if self.inputs.set_episode(msg.id, stamp_key(msg.header.stamp)):
             self.get_logger().info(f'episode {msg.id}: PPE state reset')
-            self.step_ready_pushes()
+            self.run_ready()
 
     def on_observation(self, msg):
-        key = stamp_key(msg.header.stamp)
-        if key in self.observations and self.observations[key].episode == msg.episode:
-            return                      # a re-sent frame of a scene already seen
-        # (A frame observed again for a new episode, as perception does with the frame
-        # that beat /push/episode, replaces the old observation of that stamp.)
-        self.observations[key] = msg
-        while len(self.observations) > self.history:
-            self.observations.popitem(last=False)
-        self.step_ready_pushes()
+        if self.inputs.add_observation(stamp_key(msg.header.stamp), msg):
+            self.run_ready()
 
     def on_contact(self, msg):
-        self.contacts[stamp_key(msg.header.stamp)] = msg
-        self.step_ready_pushes()
+        self.inputs.add_contact(stamp_key(msg.header.stamp), msg)
+        self.run_ready()
 
     def on_executed(self, msg):
-        if msg.episode == self.episode:
-            self.pending[stamp_key(msg.header.stamp)] = msg
-            self.step_ready_pushes()
+        self.inputs.add_executed(stamp_key(msg.header.stamp), msg, time.monotonic())
+        self.run_ready()
 
-    def episode_observations(self):
-        return [(key, msg) for key, msg in self.observations.items() if msg.episode == self.episode]
-
-    def step_ready_pushes(self):
-        """Start the episode at its first observation (a late joiner: at its newest),
-        then step the LSTM for each pending push (in order) whose inputs have all arrived."""
-        seen = self.episode_observations()
-        if self.estimator is None or not seen:
+    def run_ready(self):
+        """Start or step the estimate as far as the inputs in allow (none before the
+        camera model: the mask crops need it)."""
+        if self.estimator is None:
             return
-        first_key, first = seen[0]
-        joined_late = first_key != self.episode_start
-        newest_key, newest = seen[-1]
-        if self.start_key is None or (joined_late and self.steps == 0 and newest_key > self.start_key):
-            start_key, start = (newest_key, newest) if joined_late else (first_key, first)
-            self.start_key, self.steps = start_key, 0
-            self.estimator.reset((start.vcom.x, start.vcom.y))
-            self.publish(start.header.stamp)
-            if joined_late:
-                self.get_logger().info(f'joined the episode late: PCOM estimate starts at image '
-                                       f'{start_key[0]}.{start_key[1]:09d}')
-        while self.pending:
-            after_key, push = next(iter(self.pending.items()))
-            if after_key <= self.start_key:
-                del self.pending[after_key]     # a push from before the start: its outcome is in it
+        for action in self.inputs.ready(time.monotonic()):
+            if isinstance(action, Start):
+                start = action.observation
+                self.estimator.reset((start.vcom.x, start.vcom.y))
+                self.publish(start.header.stamp)
+                if action.reason != EPISODE_START:
+                    self.get_logger().info(f'{action.reason}: PCOM estimate starts at image '
+                                           f'{action.key[0]}.{action.key[1]:09d}')
                 continue
-            before_key = stamp_key(push.before_stamp)
-            before, after = self.observations.get(before_key), self.observations.get(after_key)
-            contact = self.contacts.get(before_key)
-            if before is None or after is None or contact is None:
-                return
-            del self.pending[after_key]
-            self.contacts.pop(before_key, None)
-            self.steps += 1
+            before, after, contact, push = action.before, action.after, action.contact, action.push
             self.estimator.update(
                 mask_from_image(before.mask), mask_from_image(after.mask),
                 (before.vcom.x, before.vcom.y), (after.vcom.x, after.vcom.y),
