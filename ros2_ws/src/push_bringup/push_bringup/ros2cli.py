@@ -22,7 +22,12 @@ the CLIs of `push_bringup.recorder` and `push_bringup.player` (the libraries
 Differences from ros2cli, by design: there is no daemon, so the list verbs listen
 `--spin-time` seconds (3: one DDS announcement period) for discovery, and the verbs
 about one node, topic or action wait up to `--spin-time` for it to appear (see
-`cli_graph`); `topic echo --timeout` ends a wait for a message.
+`cli_graph`); `topic echo --timeout` ends a wait for a message. Each command is a fresh
+participant, whose reply rmw_fastrtps can drop right after discovery: the parameter
+verbs send their request again after `REPLY_LOST_AFTER` s without an answer, and
+`action send_goal` takes a listed goal as accepted and asks for its result again once
+the server lists it as ended (`ros2cli_verbs`); `service call` sends once, since a
+generic request may not bear being served twice.
 
 Where this is installed: ament_python puts console scripts in
 `install/push_bringup/lib/push_bringup/`, which is not on PATH, so that with a full
