@@ -255,7 +255,13 @@ def test_topic_pub_waits_for_acknowledgements_and_warns_when_one_never_comes():
     heartbeat, within Fast DDS's 3 s period) and still exits 0."""
     import select
     import signal
-    subscriber = subprocess.Popen([sys.executable, '-c', ANNOUNCING_SUBSCRIBER], stdout=subprocess.PIPE, text=True)
+    from push_common.dds_profile import recorder_profile_variables
+    # The stopped subscriber reads over UDP only, as the recorder does: a SIGSTOPped
+    # shared-memory reader stalls the writers of the graph that this module's later
+    # tests use (docs/results/experiments/fewer_wakes.md, the recorder's stops); twice,
+    # the two tests after this one then got no reply from the planner.
+    subscriber = subprocess.Popen([sys.executable, '-c', ANNOUNCING_SUBSCRIBER], stdout=subprocess.PIPE, text=True,
+                                  env={**os.environ, **recorder_profile_variables(os.environ)})
     publisher = None
     try:
         publisher = subprocess.Popen([str(find_executable('push_bringup', 'ros2')), 'topic', 'pub', '/verbs_test/acked',
