@@ -256,10 +256,13 @@ def test_topic_pub_waits_for_acknowledgements_and_warns_when_one_never_comes():
     import select
     import signal
     from push_common.dds_profile import recorder_profile_variables
-    # The stopped subscriber reads over UDP only, as the recorder does: a SIGSTOPped
+    # The stopped subscriber reads over UDP only, as the recorder does. A SIGSTOPped
     # shared-memory reader stalls the writers of the graph that this module's later
-    # tests use (docs/results/experiments/fewer_wakes.md, the recorder's stops); twice,
-    # the two tests after this one then got no reply from the planner.
+    # tests use (docs/results/experiments/fewer_wakes.md, the recorder's stops), and the
+    # shared-memory port a SIGKILLed participant leaves behind is taken over by the next
+    # participant given its id, here the next `ros2` command, which writers that still
+    # push to the old port may never reach (Fast DDS 2.14: eProsima/Fast-DDS#5469, #4728).
+    # Twice the two tests after this one then got no reply from the planner.
     subscriber = subprocess.Popen([sys.executable, '-c', ANNOUNCING_SUBSCRIBER], stdout=subprocess.PIPE, text=True,
                                   env={**os.environ, **recorder_profile_variables(os.environ)})
     publisher = None
