@@ -3,6 +3,7 @@ next signal. The node is a stand-in that ignores SIGINT as a hung node would (no
 import io
 import os
 import re
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -11,16 +12,17 @@ from push_bringup import launcher as launcher_module
 from push_bringup.graph import NodeSpec
 
 
-def stubborn_node(tmp_path):
-    """An executable that ignores SIGINT, dumps its stacks on SIGUSR1 as every node does
-    (push_common.node_main), and says it is ready by creating a file."""
+def stubborn_node(tmp_path, ignored=('SIGINT',)):
+    """An executable that ignores the signals `ignored`, dumps its stacks on SIGUSR1 as
+    every node does (push_common.node_main), and says it is ready by creating a file."""
     ready = tmp_path / 'ready'
     script = tmp_path / 'stubborn'
+    ignores = '; '.join(f'signal.signal(signal.{name}, signal.SIG_IGN)' for name in ignored)
     script.write_text(textwrap.dedent(f"""\
         #!{sys.executable}
         import faulthandler, pathlib, signal, threading
         faulthandler.register(signal.SIGUSR1, all_threads=True)
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        {ignores}
         pathlib.Path({str(ready)!r}).touch()
         def hang_here():
             threading.Event().wait()
@@ -30,8 +32,8 @@ def stubborn_node(tmp_path):
     return script, ready
 
 
-def test_a_node_that_ignores_sigint_gets_its_stacks_logged_then_sigterm(tmp_path, monkeypatch):
-    script, ready = stubborn_node(tmp_path)
+def started_stubborn(tmp_path, monkeypatch, ignored=('SIGINT',)):
+    script, ready = stubborn_node(tmp_path, ignored)
     monkeypatch.setattr(launcher_module, 'find_executable', lambda package, executable: script)
     output = io.StringIO()
     launcher = launcher_module.Launcher([NodeSpec('demo', 'stubborn', 'stubborn')], output=output).start()
@@ -42,6 +44,11 @@ def test_a_node_that_ignores_sigint_gets_its_stacks_logged_then_sigterm(tmp_path
             process.wait(0.05)      # it exits, or 50 ms pass, until the file is there
         except subprocess.TimeoutExpired:
             pass
+    return launcher, output
+
+
+def test_a_node_that_ignores_sigint_gets_its_stacks_logged_then_sigterm(tmp_path, monkeypatch):
+    launcher, output = started_stubborn(tmp_path, monkeypatch)
     codes = launcher.stop(timeout=1.0)
     assert codes == {'stubborn': -15}
     lines = output.getvalue().splitlines()
@@ -50,6 +57,26 @@ def test_a_node_that_ignores_sigint_gets_its_stacks_logged_then_sigterm(tmp_path
     dump = '\n'.join(lines[said + 1:])
     assert re.search(r'\[stubborn\] (Current thread|Thread) 0x[0-9a-f]+ \(most recent call first\):', dump)
     assert 'in hang_here' in dump, output.getvalue()
+    assert 'native stacks' not in output.getvalue()      # only before a SIGKILL
+
+
+def test_a_node_that_ignores_sigterm_too_gets_its_native_stacks_logged_then_sigkill(tmp_path, monkeypatch):
+    launcher, output = started_stubborn(tmp_path, monkeypatch, ignored=('SIGINT', 'SIGTERM'))
+    codes = launcher.stop(timeout=1.0)
+    assert codes == {'stubborn': -9}
+    lines = output.getvalue().splitlines()
+    said = lines.index('[launcher] stubborn has not stopped 1 s after the last signal: its stacks (SIGUSR1) follow, '
+                       'then SIGKILL')
+    after = lines[said + 1:]
+    if shutil.which('gdb') is None:
+        assert '[launcher] stubborn: no native stacks (gdb is not installed)' in after, output.getvalue()
+        return
+    native = after.index('[launcher] stubborn: native stacks (gdb):')
+    stacks = [line for line in after[native + 1:] if line.startswith('[launcher] ')]
+    assert stacks[0].startswith('[launcher] Thread 1 '), output.getvalue()
+    # The main thread waits in the C library (threading.Event().wait(): a futex or a semaphore wait).
+    assert re.search(r'^\[launcher\] #0 .*(futex|sem_|pthread_cond|clock_nanosleep|__GI)', '\n'.join(stacks), re.M), \
+        output.getvalue()
 
 
 def test_a_program_running_a_launcher_stops_its_nodes_on_sigterm(tmp_path):

@@ -2,9 +2,11 @@
 
 DDS keeps the order of one writer's messages (a reliable topic delivers them in order),
 never the order between topics: a lost sample is repaired after later messages of other
-topics. The CI failure this guards against: /push/episode of the pushed episode came
-about a second late (a repair) after the episode's executed pushes, which the PPE then
-dropped as "of another episode"; the replay got no /pcom for three of four pushes.
+topics. The CI failure that led here (the replay got no /pcom for three of four
+pushes) fits this: the PPE's log shows /push/episode of the pushed episode about a
+second late, and the old PPE dropped executed pushes that came before their episode
+("of another episode"). That the pushes did come first is inferred from that log and
+the code, not reproduced; these tests hold the rule for every order.
 """
 import itertools
 from types import SimpleNamespace

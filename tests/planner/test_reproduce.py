@@ -17,10 +17,15 @@ from push_learning.evaluation.report import wilson_interval
 PNG = b'\x89PNG\r\n\x1a\n'
 
 
+#: one shape, not --quick's two: the pipeline is the same, and every cell's trials take half the time
+SHAPES = ['dev_big_quad']
+
+
 @pytest.fixture(scope='module')
 def quick(weights_dir, tmp_path_factory):
     out = tmp_path_factory.mktemp('results')
-    args = ['--quick', '--split', 'dev', '--out', str(out), '--weights', str(weights_dir), '--processes', '1']
+    args = ['--quick', '--split', 'dev', '--shapes', *SHAPES, '--out', str(out), '--weights', str(weights_dir),
+            '--processes', '1']
     assert reproduce.main(args) == 0
     return out, args
 
@@ -29,7 +34,7 @@ def test_every_cell_is_written_with_its_provenance(quick, weights_dir):
     out, _ = quick
     assert {p.stem for p in (out / 'cells').glob('*.json')} == set(CELLS) | {'fig10-fde'}
     hashes = {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in weights_dir.glob('*.pt')}
-    shapes = list(SPLITS['dev'].shapes[:reproduce.QUICK['shapes']])
+    shapes = SHAPES
     for key, cell in CELLS.items():
         document = json.loads((out / 'cells' / f'{key}.json').read_text())
         assert document['context'] == {'split': 'dev', 'seed': SPLITS['dev'].seed, 'trials': 1, 'shapes': shapes,
@@ -68,15 +73,15 @@ def test_a_run_resumes_where_it_stopped_and_a_cell_reruns_bit_for_bit(quick, cap
     (out / 'cells' / 'rotate-proposed-n50.json').unlink()
     assert reproduce.main(args + ['--no-fig10']) == 0
     runs = json.loads((out / 'runs.json').read_text())
-    assert runs[-1]['trials_run'] == 2 and runs[0]['trials_run'] == 2 * len(CELLS)
+    assert runs[-1]['trials_run'] == 1 and runs[0]['trials_run'] == len(CELLS)
     capsys.readouterr()
     assert reproduce.main(args + ['--verify', '--cells', 'translate-proposed-n50']) == 0
-    assert 'verify translate-proposed-n50: 2/2 trials identical, summary identical' in capsys.readouterr().out
+    assert 'verify translate-proposed-n50: 1/1 trials identical, summary identical' in capsys.readouterr().out
     (record,) = json.loads((out / 'verifications.json').read_text())
-    assert record['cells'] == [{'cell': 'translate-proposed-n50', 'trials': 2, 'identical_trials': 2,
+    assert record['cells'] == [{'cell': 'translate-proposed-n50', 'trials': 1, 'identical_trials': 1,
                                 'summary_identical': True, 'stored_by': [record['code']['commit']],
                                 'stored_on': [record['machine']['cpu_model']]}]
-    assert '2/2 trials identical' in reproduce.report.render(out)[0]
+    assert '1/1 trials identical' in reproduce.report.render(out)[0]
     # Stored on another CPU model: said, as trials then go their own ways.
     path = out / 'cells' / 'translate-proposed-n50.json'
     document = json.loads(path.read_text())

@@ -18,6 +18,7 @@ import time
 
 from push_bringup.executables import find_executable
 from push_bringup.graph import graph_nodes
+from push_bringup.native_stacks import native_stacks
 
 
 #: [s] how long a node that did not stop is given to print its stacks before the next signal
@@ -109,6 +110,16 @@ class Launcher:
             self.output.write(f'[launcher] {text}\n')
             self.output.flush()
 
+    def _say_native_stacks(self, name, pid):
+        stacks, why_not = native_stacks(pid)
+        if stacks is None:
+            self._say(f'{name}: no native stacks ({why_not})')
+            return
+        self._say(f'{name}: native stacks (gdb):')
+        with self._lock:
+            self.output.write(''.join(f'[launcher] {line}\n' for line in stacks.splitlines()))
+            self.output.flush()
+
     def _relay(self, prefix, process):
         for line in process.stdout:
             with self._lock:
@@ -127,7 +138,9 @@ class Launcher:
 
         A node still running when the launcher escalates is first sent SIGUSR1, on
         which every node (push_common.node_main) prints its threads' Python stacks into
-        this output: the log then shows where it hung."""
+        this output: the log then shows where it hung. Before the SIGKILL its native
+        stacks follow too (gdb, where installed): a hang inside the middleware shows in
+        Python only as the call that entered it."""
         owns_sigterm = self._sigterm_before is not None and threading.current_thread() is threading.main_thread()
         if owns_sigterm:     # already stopping, within bounded waits: a SIGTERM now changes nothing
             signal.signal(signal.SIGTERM, lambda *_: None)
@@ -144,6 +157,8 @@ class Launcher:
                         process.wait(STACK_DUMP_WAIT)
                     except subprocess.TimeoutExpired:
                         pass
+                    if sig == signal.SIGKILL and process.poll() is None:
+                        self._say_native_stacks(spec.name, process.pid)
                 if process.poll() is None:
                     process.send_signal(sig)
             alive = [process for _, process in alive]
