@@ -67,8 +67,8 @@ class PpeInputs:
         self.episode_start = None           # stamp key of the episode's first image
         self.observations = OrderedDict()   # stamp -> observation (any episode)
         self.contacts = OrderedDict()       # stamp before the push -> ContactFeatures
-        self.executed = OrderedDict()       # stamp after the push -> ExecutedPush (any episode)
-        self.executed_at = {}               # stamp after the push -> when it came (monotonic s)
+        # stamp after the push -> (ExecutedPush of any episode, when it came in monotonic s)
+        self.executed = OrderedDict()
         self.start_key = None               # stamp the estimate started from (None: not started)
         self.steps = 0                      # pushes stepped since then
 
@@ -80,12 +80,12 @@ class PpeInputs:
         # What came before its episode message and belongs to it is kept; the rest goes.
         # A contact carries no episode id: those of this episode are stamped with one of
         # its images, none before its reset.
-        for store in (self.observations, self.executed):
-            for key in [k for k, m in store.items() if m.episode != episode_id]:
-                del store[key]
+        for key in [k for k, m in self.observations.items() if m.episode != episode_id]:
+            del self.observations[key]
+        for key in [k for k, (m, _) in self.executed.items() if m.episode != episode_id]:
+            del self.executed[key]
         for key in [k for k in self.contacts if k < start_key]:
             del self.contacts[key]
-        self.executed_at = {k: t for k, t in self.executed_at.items() if k in self.executed}
         self.start_key = None
         return True
 
@@ -103,10 +103,7 @@ class PpeInputs:
         _bounded_put(self.contacts, key, msg, self.history)
 
     def add_executed(self, key, msg, now):
-        _bounded_put(self.executed, key, msg, self.history)
-        self.executed_at[key] = now
-        for gone in [k for k in self.executed_at if k not in self.executed]:
-            del self.executed_at[gone]
+        _bounded_put(self.executed, key, (msg, now), self.history)
 
     def restart(self):
         """Start the episode's estimate again at the next `ready()`."""
@@ -115,7 +112,7 @@ class PpeInputs:
     def ready(self, now):
         """The starts and steps whose inputs are all in at `now` (monotonic s), in the
         order to run them; each one returned is taken (not returned again)."""
-        seen = [(k, m) for k, m in self.observations.items() if m.episode == self.episode]
+        seen = self._episode_observations()
         if not seen:
             return []
         actions = []
@@ -138,10 +135,14 @@ class PpeInputs:
         self.start_key, self.steps = key, 0
         return Start(key, observation, reason)
 
+    def _episode_observations(self):
+        """[(stamp key, observation)] of the current episode, oldest first."""
+        return [(k, m) for k, m in self.observations.items() if m.episode == self.episode]
+
     def _ready_steps(self, now):
         actions = []
-        for after_key in sorted(k for k, m in self.executed.items() if m.episode == self.episode):
-            push = self.executed[after_key]
+        for after_key in sorted(k for k, (m, _) in self.executed.items() if m.episode == self.episode):
+            push, came = self.executed[after_key]
             if after_key <= self.start_key:
                 del self.executed[after_key]    # a push from before the start: its outcome is in it
                 continue
@@ -149,10 +150,10 @@ class PpeInputs:
             before, after = self.observations.get(before_key), self.observations.get(after_key)
             contact = self.contacts.get(before_key)
             if before is None or after is None or contact is None:
-                if now - self.executed_at.get(after_key, now) < self.give_up_after:
+                if now - came < self.give_up_after:
                     break                       # the pushes step in order: wait for this one's
                 del self.executed[after_key]
-                newest_key, newest = [(k, m) for k, m in self.observations.items() if m.episode == self.episode][-1]
+                newest_key, newest = self._episode_observations()[-1]
                 actions.append(self._start_at(newest_key, newest, PUSH_GIVEN_UP))
                 continue                        # (the pushes up to the new start are dropped)
             del self.executed[after_key]
