@@ -44,6 +44,7 @@ from push_bringup.cli_types import non_negative_float, non_negative_int, positiv
 from push_bringup.interfaces import UnknownInterface, import_interface, installed_interfaces, show_lines
 from push_bringup.message_definitions import UnknownMessageType, import_message_type
 from push_bringup.message_fill import MessageFieldError, fill_message, parse_values
+from push_common.qos import REPLY_LOST_AFTER
 
 # Without a daemon a fresh process discovers the graph first (see cli_graph): list verbs
 # listen for `--spin-time` (one announcement period); verbs about one node, topic or
@@ -357,6 +358,7 @@ def cmd_action_info(args):
 
 
 _GOAL_STATUS = {1: 'ACCEPTED', 2: 'EXECUTING', 3: 'CANCELING', 4: 'SUCCEEDED', 5: 'CANCELED', 6: 'ABORTED'}
+_ENDED = ('SUCCEEDED', 'CANCELED', 'ABORTED')
 #: [s] How long send_goal waits for the server to accept (or reject, or list) a goal.
 GOAL_ANSWER_TIMEOUT = 30.0
 
@@ -365,11 +367,10 @@ def _goal_result(graph, client, handle):
     """The goal's result (GetResult response). A result request is sent again once the
     server has listed the goal as ended for REPLY_LOST_AFTER s without an answer: a
     fresh participant's reply can be dropped (CliGraph.call_until_answered)."""
-    from push_common.qos import REPLY_LOST_AFTER
     future, ended_since = handle.get_result_async(), None
     while not future.done():
         graph.executor.spin_once(timeout_sec=0.1)
-        if client.status_of(handle.goal_id.uuid) in (4, 5, 6):
+        if _GOAL_STATUS.get(client.status_of(handle.goal_id.uuid)) in _ENDED:
             ended_since = ended_since or time.monotonic()
             if time.monotonic() - ended_since >= REPLY_LOST_AFTER and not future.done():
                 future, ended_since = handle.get_result_async(), time.monotonic()
