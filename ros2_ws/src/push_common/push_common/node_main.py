@@ -8,9 +8,11 @@ our own signal handlers, not rclpy's:
   runners, and then no Python KeyboardInterrupt handler either) was seen to stay in
   `rcl_wait` after SIGINT in about one graph in four, until killed.
 - Here SIGINT and SIGTERM only set an Event; the executor waits at most `POLL_PERIOD`
-  at a time, so the node notices within that, leaves the spin loop and destroys its
-  entities before the context is shut down: `ros2 launch`, the project's launcher and
-  the tests stop nodes with SIGINT and expect exit code 0.
+  at a time, so the node notices within that and leaves the spin loop. Then, in this
+  order: the node's `before_shutdown()` (below), the node leaves the executor, the
+  context is shut down, the executor is shut down, and the node's entities are
+  destroyed. `ros2 launch`, the project's launcher and the tests stop nodes with SIGINT
+  and expect exit code 0.
 - Before rclpy.init the node takes the graph's Fast DDS profile where it applies
   (push_common.dds_profile), however it was started.
 - A node that runs work in threads of its own defines `before_shutdown()`, which ends
