@@ -16,7 +16,8 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from push_common.qos import STATE
-from push_msgs.msg import Episode
+from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectMask
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
 from ros_helpers import NodeProcess, flushed, spin_until, subscribed  # noqa: E402
@@ -24,6 +25,11 @@ from sim_client import LATCHED, SimClient  # noqa: E402
 
 PUSHES = [((-0.10, 0.012), (-0.07, 0.012)), ((-0.095, -0.01), (-0.065, -0.005)),
           ((-0.09, 0.02), (-0.06, 0.015)), ((0.0, -0.09), (0.005, -0.06))]
+
+
+# The topics a push's PCOM step takes, besides the latched camera model and episode.
+STEP_INPUTS = {'/perception/contact': ContactFeatures, '/push/executed': ExecutedPush,
+               '/perception/object_mask': ObjectMask}
 
 
 def recorded_pcom(bag):
@@ -60,6 +66,11 @@ def recorded_run(tmp_path_factory):
     pcoms, episodes = [], []
     client.node.create_subscription(PointStamped, '/pcom', pcoms.append, 20)
     client.node.create_subscription(Episode, '/push/episode', episodes.append, LATCHED)
+    # What the fresh PPE steps on, as the graph sent it: the recording must hold all of it.
+    step_inputs = {topic: [] for topic in STEP_INPUTS}
+    for topic, kind in STEP_INPUTS.items():
+        client.node.create_subscription(kind, topic, step_inputs[topic].append,
+                                        QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE))
     assert client.wait_ready()
     # Discovery between processes can take seconds: wait until the graph shows the
     # recorder subscribed to every topic the replay needs (volatile ones published
@@ -87,9 +98,22 @@ def recorded_run(tmp_path_factory):
         assert result.success
         wait_for_pcom_at((result.settled_stamp.sec, result.settled_stamp.nanosec))
 
-    # Stop the recorder once its flushed file holds every /pcom the client saw.
-    seen = {stamp_of(m) for m in pcoms}
-    assert spin_until(client.node, lambda: seen <= {stamp_of(m) for m in flushed(bag, '/pcom', PointStamped)}, 30), recorder_log.read_text()
+    # Stop the recorder once its flushed file holds every /pcom the client saw, and every
+    # push's contact features, executed push and object masks. The recorder reads over
+    # UDP: a sample its socket dropped under load comes again only at the writer's next
+    # heartbeat (up to 3 s), so /pcom in the file does not mean the PPE's inputs are
+    # (seen once: 1 of the 4 contact features recorded, the replay short of 2 /pcom).
+    episode_masks = lambda: [m for m in step_inputs['/perception/object_mask'] if m.episode == reset.episode]
+    assert spin_until(client.node, lambda: len(step_inputs['/perception/contact']) >= len(PUSHES)
+                      and len(step_inputs['/push/executed']) >= len(PUSHES)
+                      and len(episode_masks()) >= len(PUSHES) + 1, 20), \
+        {topic: len(messages) for topic, messages in step_inputs.items()}
+    wanted = {'/pcom': {stamp_of(m) for m in pcoms},
+              **{topic: {stamp_of(m) for m in messages} for topic, messages in step_inputs.items()}}
+    kinds = {'/pcom': PointStamped, **STEP_INPUTS}
+    missing = lambda: {topic: sorted(stamps - {stamp_of(m) for m in flushed(bag, topic, kinds[topic])})
+                       for topic, stamps in wanted.items()}
+    assert spin_until(client.node, lambda: not any(missing().values()), 30), (missing(), recorder_log.read_text())
     client.close()
     recorder.send_signal(signal.SIGINT)
     assert recorder.wait(30) == 0

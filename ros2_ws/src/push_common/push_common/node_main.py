@@ -22,9 +22,21 @@ our own signal handlers, not rclpy's:
 - SIGUSR1 prints every thread's Python stack to stderr (faulthandler, from C, so it
   works while the main thread is stuck in rcl or Fast DDS): the launcher sends it to a
   node that has not stopped in time, before escalating, so its log says where it hung.
+- The DDS teardown (context shutdown, executor shutdown, destroy_node) has
+  `TEARDOWN_TIMEOUT` seconds (the environment's PUSH_TEARDOWN_TIMEOUT overrides it);
+  past that the process prints its stacks and exits with code 1 instead of hanging
+  until it is killed. Why: the Fast DDS of the PyPI wheels can livelock in
+  rmw_fastrtps' destroy_participant when a discovery callback (another participant
+  leaving at the same moment) is still running: the main thread spins in
+  `DomainParticipant::set_listener`, holding the mutex the callback needs to finish
+  (seen once in ~80 graph stops of the full suite: the sim's main thread spinning in
+  `clock_gettime` there 20 s after SIGINT, a UDP receive thread blocked in
+  `onReaderDiscovery`, by the launcher's native stacks). It is Fast DDS's wait, not
+  ours, so a Python thread cannot end it: faulthandler's watchdog is a C thread.
 """
 import faulthandler
 import gc
+import os
 import signal
 import sys
 import threading
@@ -33,6 +45,23 @@ from push_common.dataclass_parameters import ParameterError
 from push_common.dds_profile import apply_graph_profile
 
 POLL_PERIOD = 0.1   # [s] longest wait of the spin loop: how late a stop signal is seen
+# [s] the longest a DDS teardown may take before the process exits with code 1 (see
+# above): a teardown takes milliseconds; the executor's own shutdown waits 5 s at most,
+# and the launcher escalates 10 s after its SIGINT.
+TEARDOWN_TIMEOUT = 8.0
+
+
+def teardown_timeout() -> float:
+    value = os.environ.get('PUSH_TEARDOWN_TIMEOUT')
+    if value is None:
+        return TEARDOWN_TIMEOUT
+    try:
+        seconds = float(value)
+    except ValueError:
+        seconds = float('nan')
+    if not seconds > 0:
+        raise SystemExit(f'[ERROR] PUSH_TEARDOWN_TIMEOUT={value!r}: expected a number of seconds > 0')
+    return seconds
 
 
 def run_node(make_node, args=None, make_executor=None):
@@ -43,6 +72,7 @@ def run_node(make_node, args=None, make_executor=None):
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
+    teardown = teardown_timeout()
     faulthandler.register(signal.SIGUSR1, all_threads=True)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -71,9 +101,13 @@ def run_node(make_node, args=None, make_executor=None):
     finally:
         if node is not None and hasattr(node, 'before_shutdown'):
             node.before_shutdown()
-        if node is not None:
-            executor.remove_node(node)
-        rclpy.try_shutdown()
-        executor.shutdown(timeout_sec=5.0)
-        if node is not None:
-            node.destroy_node()
+        faulthandler.dump_traceback_later(teardown, exit=True)
+        try:
+            if node is not None:
+                executor.remove_node(node)
+            rclpy.try_shutdown()
+            executor.shutdown(timeout_sec=5.0)
+            if node is not None:
+                node.destroy_node()
+        finally:
+            faulthandler.cancel_dump_traceback_later()
