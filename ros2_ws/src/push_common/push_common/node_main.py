@@ -29,7 +29,7 @@ our own signal handlers, not rclpy's:
   rmw_fastrtps' destroy_participant when a discovery callback (another participant
   leaving at the same moment) is still running: the main thread spins in
   `DomainParticipant::set_listener`, holding the mutex the callback needs to finish
-  (seen once in ~80 graph stops of the full suite: the sim's main thread spinning in
+  (seen once in 8 full-suite runs: the sim's main thread spinning in
   `clock_gettime` there 20 s after SIGINT, a UDP receive thread blocked in
   `onReaderDiscovery`, by the launcher's native stacks). It is Fast DDS's wait, not
   ours, so a Python thread cannot end it: faulthandler's watchdog is a C thread.
