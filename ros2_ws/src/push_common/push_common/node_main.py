@@ -25,14 +25,16 @@ our own signal handlers, not rclpy's:
 - The DDS teardown (context shutdown, executor shutdown, destroy_node) has
   `TEARDOWN_TIMEOUT` seconds (the environment's PUSH_TEARDOWN_TIMEOUT overrides it);
   past that the process prints its stacks and exits with code 1 instead of hanging
-  until it is killed. Why: the Fast DDS of the PyPI wheels can livelock in
-  rmw_fastrtps' destroy_participant when a discovery callback (another participant
-  leaving at the same moment) is still running: the main thread spins in
-  `DomainParticipant::set_listener`, holding the mutex the callback needs to finish
-  (seen once in 8 full-suite runs: the sim's main thread spinning in
-  `clock_gettime` there 20 s after SIGINT, a UDP receive thread blocked in
-  `onReaderDiscovery`, by the launcher's native stacks). It is Fast DDS's wait, not
-  ours, so a Python thread cannot end it: faulthandler's watchdog is a C thread.
+  until it is killed. Why: seen once in 8 full-suite runs, the sim's main thread was
+  still in rmw_fastrtps' destroy_participant 20 s after SIGINT, in Fast DDS's
+  `DomainParticipant::set_listener` (calling `clock_gettime`), while a UDP receive
+  thread waited for a mutex in `onReaderDiscovery`, a discovery callback of another
+  participant leaving at the same moment (the launcher's native stacks). Read with
+  Fast DDS's source, set_listener(nullptr) waits, with no time limit, under the
+  listener mutex for the running callbacks to end, and that callback needs the same
+  mutex to end: a livelock if the wait keeps taking the mutex back (inferred, not
+  reproduced). The wait is in C++, so a Python thread could not end it:
+  faulthandler's watchdog is a C thread.
 """
 import faulthandler
 import gc
