@@ -10,6 +10,7 @@ import textwrap
 
 from push_bringup import launcher as launcher_module
 from push_bringup.graph import NodeSpec
+from ros_helpers import wait_for_file
 
 
 def stubborn_node(tmp_path, ignored=('SIGINT',)):
@@ -38,12 +39,7 @@ def started_stubborn(tmp_path, monkeypatch, ignored=('SIGINT',)):
     output = io.StringIO()
     launcher = launcher_module.Launcher([NodeSpec('demo', 'stubborn', 'stubborn')], output=output).start()
     process = launcher.process('stubborn')
-    while not ready.exists():
-        assert process.poll() is None, output.getvalue()
-        try:
-            process.wait(0.05)      # it exits, or 50 ms pass, until the file is there
-        except subprocess.TimeoutExpired:
-            pass
+    wait_for_file(process, ready, output.getvalue)
     return launcher, output
 
 
@@ -112,12 +108,7 @@ def test_a_program_running_a_launcher_stops_its_nodes_on_sigterm(tmp_path):
     process = subprocess.Popen([sys.executable, str(program)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                text=True)
     try:
-        while not ready.exists():
-            assert process.poll() is None, process.stdout.read()
-            try:
-                process.wait(0.05)      # it exits, or 50 ms pass, until the node is up
-            except subprocess.TimeoutExpired:
-                pass
+        wait_for_file(process, ready, process.stdout.read)
         process.terminate()
         assert process.wait(30) == 128 + 15, process.stdout.read()
         assert stopped.exists(), 'the node was not sent SIGINT before the program exited'

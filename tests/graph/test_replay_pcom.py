@@ -20,7 +20,7 @@ from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectMask
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
-from ros_helpers import NodeProcess, flushed, spin_until, subscribed  # noqa: E402
+from ros_helpers import NodeProcess, flushed_by_topic, spin_until, subscribed  # noqa: E402
 from sim_client import LATCHED, SimClient  # noqa: E402
 
 PUSHES = [((-0.10, 0.012), (-0.07, 0.012)), ((-0.095, -0.01), (-0.065, -0.005)),
@@ -111,8 +111,8 @@ def recorded_run(tmp_path_factory):
     wanted = {'/pcom': {stamp_of(m) for m in pcoms},
               **{topic: {stamp_of(m) for m in messages} for topic, messages in step_inputs.items()}}
     kinds = {'/pcom': PointStamped, **STEP_INPUTS}
-    missing = lambda: {topic: sorted(stamps - {stamp_of(m) for m in flushed(bag, topic, kinds[topic])})
-                       for topic, stamps in wanted.items()}
+    missing = lambda: {topic: sorted(wanted[topic] - {stamp_of(m) for m in messages})
+                       for topic, messages in flushed_by_topic(bag, kinds).items()}
     assert spin_until(client.node, lambda: not any(missing().values()), 30), (missing(), recorder_log.read_text())
     client.close()
     recorder.send_signal(signal.SIGINT)

@@ -170,18 +170,38 @@ def subscribed(node, topics, node_name):
     return check
 
 
-def flushed(path, topic, message_type=None):
-    """The messages on `topic` readable so far in the MCAP file a recorder is writing (an
-    event to wait on: the recorder flushes every --flush-period), decoded as
-    `message_type` if given, else raw records; [] before the file or its header exists."""
+def flushed_by_topic(path, message_types):
+    """{topic: messages readable so far} in the MCAP file a recorder is writing (an event
+    to wait on: the recorder flushes every --flush-period), for each topic of
+    `message_types` ({topic: message class, or None for raw records}), read in one pass;
+    every list empty before the file or its header exists."""
     from rclpy.serialization import deserialize_message
     from push_bringup.bag_reader import BagError, BagReader
+    by_topic = {topic: [] for topic in message_types}
     try:
         with BagReader(path) as reader:
-            records = [record for _, record in reader.messages(topics=[topic])]
+            for channel, record in reader.messages(topics=list(message_types)):
+                by_topic[channel.topic].append(record)
     except (OSError, BagError):     # not created yet, or its header not flushed yet
-        return []
-    return [deserialize_message(r.data, message_type) for r in records] if message_type else records
+        return {topic: [] for topic in message_types}
+    return {topic: [deserialize_message(r.data, message_types[topic]) for r in records]
+            if message_types[topic] else records for topic, records in by_topic.items()}
+
+
+def flushed(path, topic, message_type=None):
+    """The messages on `topic` readable so far in a recorder's file (see `flushed_by_topic`)."""
+    return flushed_by_topic(path, {topic: message_type})[topic]
+
+
+def wait_for_file(process, path, describe):
+    """Wait until `path` exists (a started process says it is ready by creating it),
+    failing with describe() if the process exits first."""
+    while not path.exists():
+        assert process.poll() is None, describe()
+        try:
+            process.wait(0.05)      # it exits, or 50 ms pass, until the file is there
+        except subprocess.TimeoutExpired:
+            pass
 
 
 def flushed_messages(path, topic):

@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from ros_helpers import wait_for_file
+
 HERE = Path(__file__).resolve().parent
 
 
@@ -20,12 +22,7 @@ def start(tmp_path, timeout):
 def test_a_teardown_that_hangs_ends_in_exit_1_with_the_stacks(tmp_path):
     process, ready = start(tmp_path, '1')
     try:
-        while not ready.exists():
-            assert process.poll() is None, process.stdout.read()
-            try:
-                process.wait(0.05)      # it exits, or 50 ms pass, until the node is built
-            except subprocess.TimeoutExpired:
-                pass
+        wait_for_file(process, ready, process.stdout.read)
         process.send_signal(signal.SIGINT)
         code = process.wait(30)     # 1 s after the teardown began; 30 s only bounds a failure
         output = process.stdout.read()
