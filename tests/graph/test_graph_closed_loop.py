@@ -19,6 +19,7 @@ from visualization_msgs.msg import MarkerArray
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
 
 from graph_client import GraphClient, pose_goal  # noqa: E402
+from ros_helpers import over_udp  # noqa: E402
 from push_bringup.graph import graph_nodes  # noqa: E402
 from push_bringup.launcher import Launcher  # noqa: E402
 from push_common.qos import STATE  # noqa: E402
@@ -39,7 +40,8 @@ def graph(tmp_path_factory):
     log = open(tmp_path_factory.mktemp('graph') / 'graph.log', 'w')
     nodes = graph_nodes(sim_parameters={'publish_rate': 0.0},
                         planner_parameters={'pcom_timeout': 5.0, 'observation_timeout': 5.0})
-    launcher = Launcher(nodes, output=log).start()
+    # A test SIGKILLs the PPE: it stays off shared memory (over_udp).
+    launcher = Launcher(over_udp(nodes, {'ppe'}), output=log).start()
     client = GraphClient()
     assert client.wait_graph(), open(log.name).read()
     yield launcher, client, log

@@ -28,6 +28,7 @@ from push_bringup.launcher import Launcher  # noqa: E402
 from push_msgs.action import PushToPose  # noqa: E402
 from push_msgs.msg import ObjectObservation  # noqa: E402
 from push_perception.messages import mask_from_image, mask_to_image_fields  # noqa: E402
+from ros_helpers import over_udp, shared_memory_segments  # noqa: E402
 
 TRANSLATE = 2
 # An endpoint of each node, to see it go and come back in the graph.
@@ -39,9 +40,10 @@ ENDPOINTS = {'planner': '/push_to_pose/_action/status', 'ppe': '/pcom', 'sim': '
 def graph(tmp_path_factory):
     log_path = tmp_path_factory.mktemp('faults') / 'graph.log'
     log = open(log_path, 'w')
-    launcher = Launcher(graph_nodes(sim_parameters={'publish_rate': 0.0},
-                                    planner_parameters={'pcom_timeout': 10.0, 'observation_timeout': 10.0}),
-                        output=log).start()
+    nodes = graph_nodes(sim_parameters={'publish_rate': 0.0},
+                        planner_parameters={'pcom_timeout': 10.0, 'observation_timeout': 10.0})
+    # The tests SIGKILL the sim and the planner: those two stay off shared memory (over_udp).
+    launcher = Launcher(over_udp(nodes, {'sim', 'planner'}), output=log).start()
     client = GraphClient()
     observations = []
     client.node.create_subscription(
@@ -99,6 +101,13 @@ def test_one_node_per_executable_and_no_rcl_warnings(graph):
         assert names.count(name) == 1, names
     log = log_path.read_text()
     assert 'Publisher already registered' not in log, log
+
+
+def test_the_nodes_the_module_kills_use_no_shared_memory(graph):
+    launcher, _, _ = graph
+    assert shared_memory_segments(launcher.process('ppe').pid)     # the others do: the check can see one
+    for name in ('sim', 'planner'):
+        assert shared_memory_segments(launcher.process(name).pid) == {}, name
 
 
 def test_a_goal_after_extra_camera_frames_works(graph):

@@ -122,6 +122,25 @@ UP_WHEN = {
 }
 
 
+def over_udp(nodes, names):
+    """The graph's NodeSpecs `nodes`, those named in `names` reading and writing over UDP
+    on loopback only, no shared memory (push_common.dds_profile.recorder_profile_variables).
+
+    A test that SIGKILLs a node gives it this. Twice in the full suite a node did not
+    finish its own DDS teardown after the test module had SIGKILLed a sim and a planner
+    (the sim in destroy_participant at 8c68e97, the PPE in destroy_node at 1d6c674, both
+    in test_graph_faults); the likely cause (inferred, not shown) is a shared-memory port
+    of a killed participant: its lock lives in shared memory, and a peer that writes to a
+    port whose reader died holding it waits forever (docs/graph_performance.md)."""
+    import dataclasses
+    from push_common.dds_profile import recorder_profile_variables
+    udp = recorder_profile_variables({**os.environ, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'})
+    assert udp, 'the graph profile does not apply here (RMW or profile variables set): nothing to change'
+    unknown = set(names) - {spec.name for spec in nodes}
+    assert not unknown, f'no such nodes: {sorted(unknown)}'
+    return [dataclasses.replace(spec, env={**spec.env, **udp}) if spec.name in names else spec for spec in nodes]
+
+
 def wait_for_endpoints(endpoints, timeout, alive=lambda: True):
     """Watch the graph from a probe node of our own until `endpoints` appear (True), the
     timeout passes or alive() turns false (False)."""

@@ -21,7 +21,7 @@ def nodes(context):
     # of the process: see push_bringup.launcher.node_name_remap).
     config = LaunchConfiguration('config').perform(context) or None
     return [Node(package=spec.package, executable=spec.executable, ros_arguments=['-r', node_name_remap(spec)],
-                 parameters=[spec.parameters], output='screen', emulate_tty=True)
+                 parameters=[spec.parameters], additional_env=spec.env, output='screen', emulate_tty=True)
             for spec in graph_nodes(config=config)]
 
 

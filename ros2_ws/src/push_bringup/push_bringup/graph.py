@@ -20,6 +20,8 @@ class NodeSpec:
     executable: str
     name: str
     parameters: dict = field(default_factory=dict)
+    #: variables added to this node's process environment (launch_ros Node's additional_env)
+    env: dict = field(default_factory=dict)
 
 
 def default_config_path() -> Path:

@@ -80,7 +80,8 @@ class Launcher:
         width = max(len(n.name) for n in self.nodes)
         command = [str(find_executable(spec.package, spec.executable)), '--ros-args',
                    '-r', node_name_remap(spec), *parameter_arguments(spec.parameters)]
-        process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=self.env,
+        process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                   env={**self.env, **spec.env},
                                    text=True, bufsize=1)
         relay = threading.Thread(target=self._relay, args=(f'[{spec.name:<{width}}] ', process), daemon=True)
         relay.start()
