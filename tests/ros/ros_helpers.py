@@ -134,7 +134,7 @@ def over_udp(nodes, names):
     port whose reader died holding it waits forever (docs/graph_performance.md)."""
     import dataclasses
     from push_common.dds_profile import recorder_profile_variables
-    udp = recorder_profile_variables({**os.environ, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'})
+    udp = recorder_profile_variables(os.environ)     # (tests/conftest.py sets LOCALHOST)
     assert udp, 'the graph profile does not apply here (RMW or profile variables set): nothing to change'
     unknown = set(names) - {spec.name for spec in nodes}
     assert not unknown, f'no such nodes: {sorted(unknown)}'
@@ -212,6 +212,11 @@ def flushed(path, topic, message_type=None):
     return flushed_by_topic(path, {topic: message_type})[topic]
 
 
+def flushed_messages(path, topic):
+    """How many messages on `topic` the recorder's file holds so far (see `flushed`)."""
+    return len(flushed(path, topic))
+
+
 def wait_for_file(process, path, describe):
     """Wait until `path` exists (a started process says it is ready by creating it),
     failing with describe() if the process exits first."""
@@ -221,11 +226,6 @@ def wait_for_file(process, path, describe):
             process.wait(0.05)      # it exits, or 50 ms pass, until the file is there
         except subprocess.TimeoutExpired:
             pass
-
-
-def flushed_messages(path, topic):
-    """How many messages on `topic` the recorder's file holds so far (see `flushed`)."""
-    return len(flushed(path, topic))
 
 
 def spin_until(node, predicate, timeout=10.0):
