@@ -49,3 +49,24 @@ def test_an_entry_from_a_checkpoint_does_not_replace_a_logged_one(tmp_path):
     assert json.loads(log_path.read_text()) == {'cap': {'command': 'trained', 'seconds': 1.0},
                                                  'ppe': {'command': 'trained', 'seconds': 2.0}}
     assert not log_path.with_suffix('.json.tmp').exists()
+
+
+def test_cap_encoder_channels_reach_cap_and_ppe(dataset_dir, tmp_path):
+    out = tmp_path / 'weights'
+    assert train_all.main(['--data', str(dataset_dir), '--out', str(out), '--threads', '1', '--no-progress',
+                           '--models', 'cap', 'ppe', '--cap-epochs', '1', '--ppe-epochs', '1',
+                           '--cap-encoder-channels', '8', '16']) == 0
+    for name in ('cap', 'ppe'):
+        assert load_checkpoint(out / f'{name}.pt')['model_config']['encoder']['channels'] == [8, 16], name
+    log = json.loads((out / 'training_log.json').read_text())
+    assert '--encoder-channels 8 16' in log['cap']['command']
+
+
+@pytest.mark.parametrize('extra, message', [(['--encoder-channels', '0', '16'], 'must be >= 1'),
+                                            (['--encoder', 'resnet18', '--encoder-channels', '8'], 'resnet18')])
+def test_bad_encoder_channels_are_refused_before_training(tmp_path, capsys, extra, message):
+    from push_learning.training import train_cap
+    with pytest.raises(SystemExit):
+        train_cap.main(['--data', str(tmp_path / 'data'), '--out', str(tmp_path / 'cap.pt'), *extra])
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / 'cap.pt').exists()

@@ -34,6 +34,9 @@ def main(argv=None):
                         help='train only these (PPE needs cap.pt in --out, trained here or before); two runs '
                              'with disjoint --models can share --out, e.g. FDE beside CAP on a spare core')
     parser.add_argument('--patience', type=int, default=5)
+    parser.add_argument('--cap-encoder-channels', type=int, nargs='+', default=None, metavar='C',
+                        help="CAP's small mask encoder's conv widths (train_cap --encoder-channels; PPE "
+                             "reuses that encoder); default: the shipped architecture's")
     parser.add_argument('--no-progress', action='store_true')
     parser.add_argument('--force', action='store_true',
                         help='retrain models whose checkpoint exists (default: keep them, so an interrupted '
@@ -54,7 +57,8 @@ def main(argv=None):
     common = ['--data', args.data, '--seed', str(args.seed), '--threads', str(args.threads),
               '--patience', str(args.patience)] + (['--no-progress'] if args.no_progress else [])
     runs = [
-        ('cap', train_cap.main, ['--out', str(out / 'cap.pt'), '--epochs', str(args.cap_epochs)]),
+        ('cap', train_cap.main, ['--out', str(out / 'cap.pt'), '--epochs', str(args.cap_epochs)]
+         + (['--encoder-channels', *map(str, args.cap_encoder_channels)] if args.cap_encoder_channels else [])),
         ('ppe', train_ppe.main, ['--out', str(out / 'ppe.pt'), '--cap', str(out / 'cap.pt'),
                                  '--epochs', str(args.ppe_epochs)]),
         ('fde', train_fde.main, ['--out', str(out / 'fde.pt'), '--epochs', str(args.fde_epochs)]),

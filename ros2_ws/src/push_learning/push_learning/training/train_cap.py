@@ -47,9 +47,18 @@ def main(argv=None) -> TrainResult:
     parser.add_argument("--components", type=int, default=8, help="mixture components C")
     parser.add_argument("--encoder", choices=("small", "resnet18"), default="small")
     parser.add_argument("--feature-dim", type=int, default=128, help="encoder feature size")
+    parser.add_argument("--encoder-channels", type=int, nargs="+", default=None, metavar="C",
+                        help="conv widths of the small encoder, one per layer (default: MaskEncoder's, "
+                             "32 64 64 128); fewer or narrower layers make a decision faster")
     args = parser.parse_args(argv)
-    model_config = {"num_components": args.components,
-                    "encoder": {"arch": args.encoder, "feature_dim": args.feature_dim}}
+    encoder = {"arch": args.encoder, "feature_dim": args.feature_dim}
+    if args.encoder_channels is not None:
+        if args.encoder != "small":
+            parser.error("--encoder-channels sets the small encoder's widths; --encoder resnet18 has its own")
+        if any(width < 1 for width in args.encoder_channels):
+            parser.error(f"--encoder-channels: widths must be >= 1, got {args.encoder_channels}")
+        encoder["channels"] = args.encoder_channels
+    model_config = {"num_components": args.components, "encoder": encoder}
     return train_cap(args.data, args.out, config_from_args(args), val_fraction=args.val_fraction,
                      model_config=model_config)
 
