@@ -58,3 +58,26 @@ def test_bad_point_arrays_are_rejected():
         cam.table_to_pixel(np.zeros((3, 3)))
     with pytest.raises(ValueError, match="uv"):
         cam.pixel_to_table([np.nan, 1.0])
+
+
+def test_plane_homographies_are_kept_read_only_and_per_plane():
+    cam = synthetic.camera(64)
+    forward, inverse = cam.pixel_from_table_homography(0.02), cam.table_from_pixel_homography(0.02)
+    assert cam.pixel_from_table_homography(0.02) is forward      # computed once per plane
+    np.testing.assert_allclose(forward @ inverse, np.eye(3), atol=1e-9)
+    assert not cam.pixel_from_table_homography(0.0) is forward
+    with pytest.raises(ValueError, match="read-only"):
+        forward[0, 0] = 1.0
+    # The same numbers as mapping points one by one.
+    points = np.array([[0.1, -0.05], [0.0, 0.2]])
+    homogeneous = np.column_stack([points, np.ones(2)]) @ forward.T
+    np.testing.assert_allclose(cam.table_to_pixel(points, 0.02), homogeneous[:, :2] / homogeneous[:, 2:])
+
+
+def test_a_plane_seen_edge_on_has_no_inverse():
+    # A camera at height 1 looking horizontally sees the plane z = 1 edge-on.
+    quat = np.array([-0.5, 0.5, -0.5, 0.5])     # optical z along table x
+    cam = CameraModel(np.diag([100.0, 100.0, 1.0]), 64, 64, [0.0, 0.0, 1.0], quat)
+    cam.pixel_from_table_homography(1.0)
+    with pytest.raises(ValueError, match="edge-on"):
+        cam.table_from_pixel_homography(1.0)

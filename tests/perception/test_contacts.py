@@ -90,6 +90,22 @@ def test_a_start_overlapping_the_object_is_flagged():
     np.testing.assert_allclose(result.point[0], [-0.02, 0.0])
 
 
+def test_a_batch_gives_each_push_what_it_gets_alone():
+    # Only starts near the polygon's bounding box take the overlap test: a batch that
+    # mixes far, near and overlapping starts must give every row its own answer.
+    rng = np.random.default_rng(5)
+    polygon = synthetic.random_shape(rng)
+    starts = np.vstack([rng.uniform(-0.3, 0.3, (30, 2)), rng.uniform(-0.03, 0.03, (30, 2)),
+                        polygon[:4] + 0.004])
+    ends = starts + rng.uniform(-0.05, 0.05, starts.shape)
+    batch = contact_features(polygon, starts, ends)
+    assert batch.overlapping_start.any() and not batch.overlapping_start.all()
+    for index in range(len(starts)):
+        alone = contact_features(polygon, starts[index:index + 1], ends[index:index + 1])
+        for field in ("in_contact", "point", "normal", "distance", "overlapping_start", "length"):
+            np.testing.assert_array_equal(getattr(batch, field)[index], getattr(alone, field)[0], err_msg=field)
+
+
 def test_five_hundred_pushes_are_fast():
     rng = np.random.default_rng(0)
     angles = np.linspace(0, 2 * np.pi, 64, endpoint=False)

@@ -95,6 +95,9 @@ class CameraModel:
         object.__setattr__(self, "position", position)
         object.__setattr__(self, "quaternion_xyzw", np.asarray(self.quaternion_xyzw, dtype=float))
         object.__setattr__(self, "rotation", rotation)  # optical -> table
+        # plane_z -> (pixel_from_table, table_from_pixel) homographies, read-only: the
+        # planner warps and crops masks with them several times a decision.
+        object.__setattr__(self, "_homographies", {})
 
     @classmethod
     def from_camera_info(cls, k_flat9, width, height, position, quaternion_xyzw) -> "CameraModel":
@@ -111,20 +114,36 @@ class CameraModel:
                 f"{name} must be {self.height}x{self.width} (height x width of the camera), "
                 f"got shape {np.shape(image)}")
 
+    def _plane_homographies(self, plane_z: float):
+        """(pixel_from_table, table_from_pixel or None if edge-on) of plane z = plane_z,
+        computed once per plane and read-only."""
+        plane_z = float(plane_z)
+        cached = self._homographies.get(plane_z)
+        if cached is None:
+            # Table point (x, y, plane_z) in the optical frame: R^T (p - t).
+            r_t = self.rotation.T
+            offset = r_t @ (np.array([0.0, 0.0, plane_z]) - self.position)
+            camera_from_plane = np.column_stack([r_t[:, 0], r_t[:, 1], offset])
+            forward = self.K @ camera_from_plane
+            inverse = np.linalg.inv(forward) if abs(np.linalg.det(forward)) >= 1e-12 else None
+            for matrix in (forward, inverse):
+                if matrix is not None:
+                    matrix.flags.writeable = False
+            cached = self._homographies[plane_z] = (forward, inverse)
+        return cached
+
     def pixel_from_table_homography(self, plane_z: float = DEFAULT_PLANE_Z) -> np.ndarray:
-        """3x3 homography mapping (x, y, 1) on plane z = plane_z to pixel (u, v, 1)."""
-        # Table point (x, y, plane_z) in the optical frame: R^T (p - t).
-        r_t = self.rotation.T
-        offset = r_t @ (np.array([0.0, 0.0, plane_z]) - self.position)
-        camera_from_plane = np.column_stack([r_t[:, 0], r_t[:, 1], offset])
-        return self.K @ camera_from_plane
+        """3x3 homography mapping (x, y, 1) on plane z = plane_z to pixel (u, v, 1)
+        (read-only: copy it to change it)."""
+        return self._plane_homographies(plane_z)[0]
 
     def table_from_pixel_homography(self, plane_z: float = DEFAULT_PLANE_Z) -> np.ndarray:
-        """3x3 homography mapping pixel (u, v, 1) to (x, y, 1) on plane z = plane_z."""
-        matrix = self.pixel_from_table_homography(plane_z)
-        if abs(np.linalg.det(matrix)) < 1e-12:
+        """3x3 homography mapping pixel (u, v, 1) to (x, y, 1) on plane z = plane_z
+        (read-only: copy it to change it)."""
+        inverse = self._plane_homographies(plane_z)[1]
+        if inverse is None:
             raise ValueError(f"plane_z={plane_z} is seen edge-on by the camera (no 1:1 mapping)")
-        return np.linalg.inv(matrix)
+        return inverse
 
     def table_to_pixel(self, xy, plane_z: float = DEFAULT_PLANE_Z) -> np.ndarray:
         """Project (N, 2) table points on plane z = plane_z to (N, 2) pixel coordinates."""

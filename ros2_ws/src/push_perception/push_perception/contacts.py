@@ -130,12 +130,19 @@ def contact_features(polygon, starts, ends, pusher_radius: float = PUSHER_RADIUS
     point = np.where(use_vertex[:, None], vertex_point, centre - r * normals[best_edge])
     normal = np.where(use_vertex[:, None], (centre - vertex_point) / r, normals[best_edge])
 
-    # A disc that already overlaps the polygon is in contact at the start.
-    dist_sq, closest, edge_index = closest_points_on_segments(starts, vertices, edge_vectors)
-    overlapping = (dist_sq < r * r - 1e-18) | points_in_polygon(starts, polygon)
-    distance = np.where(overlapping, 0.0, distance)
-    point = np.where(overlapping[:, None], closest, point)
-    normal = np.where(overlapping[:, None], normals[edge_index], normal)
+    # A disc that already overlaps the polygon is in contact at the start. Only a start
+    # within r of the polygon's bounding box can: the others (the planner casts its
+    # lines from far behind the object) skip the per-edge test, row by row the same.
+    overlapping = np.zeros(len(starts), bool)
+    near = np.flatnonzero(np.all((starts >= polygon.min(axis=0) - r) & (starts <= polygon.max(axis=0) + r), axis=1))
+    if len(near):
+        dist_sq, closest, edge_index = closest_points_on_segments(starts[near], vertices, edge_vectors)
+        overlapping_near = (dist_sq < r * r - 1e-18) | points_in_polygon(starts[near], polygon)
+        overlapping[near] = overlapping_near
+        hit = near[overlapping_near]
+        distance[hit] = 0.0
+        point[hit] = closest[overlapping_near]
+        normal[hit] = normals[edge_index[overlapping_near]]
 
     in_contact = distance <= length
     return ContactFeatures(in_contact=in_contact, point=point, normal=normal, distance=distance,

@@ -473,6 +473,7 @@ class TwoStagePlanner:
         cfg = self.config
         clock = StageClock(timings)
         vcom = np.asarray(features.vcom, dtype=float)
+        vcom_twice = np.concatenate([vcom, vcom])        # an action's start and end are both relative to it
         contour = self.planning_contour(features.contour, contour_offset)
         subgoal = subgoal_change(vcom, yaw, target_xy, target_yaw, cfg)
         pcom_rel = (np.asarray(pcom, dtype=float) - vcom)[None]
@@ -481,7 +482,7 @@ class TwoStagePlanner:
             rng = np.random.default_rng(int(torch.randint(2 ** 62, (1,), generator=generator)))
             starts, ends = contour_pushes(contour, num_samples, rng, cfg.push_length,
                                           pusher_radius=cfg.pusher_radius)
-            action_rel = np.hstack([starts, ends]) - np.tile(vcom, 2)
+            action_rel = np.hstack([starts, ends]) - vcom_twice
         else:
             subgoal_mask = transform_mask(mask, self.camera, subgoal[0], subgoal[1], subgoal[2], vcom, self.plane_z)
             crops = torch.as_tensor(self.crop(mask, subgoal_mask, vcom)[None])
@@ -493,12 +494,12 @@ class TwoStagePlanner:
                 sampled = torch.cat([sampled, mixture.component_means()[0][0]])
             action_rel = cap.normalizer.denormalize('action_rel', sampled).double().numpy()
         clock.lap('CAP forward + sampling')
-        actions = action_rel + np.tile(vcom, 2)
+        actions = action_rel + vcom_twice
         if cfg.candidate_gap is not None and cfg.proposal == Proposal.CAP:
             snapped = snap_starts(contour, actions[:, :2], actions[:, 2:], cfg.candidate_gap,
                                   cfg.push_length, cfg.start_clearance, cfg.pusher_radius)
             actions = np.hstack([snapped.starts, snapped.ends])
-            action_rel = actions - np.tile(vcom, 2)
+            action_rel = actions - vcom_twice
             contact, clearance = snapped.contact, snapped.clearance
         else:
             contact = contact_features(contour, actions[:, :2], actions[:, 2:], cfg.pusher_radius)
@@ -519,7 +520,7 @@ class TwoStagePlanner:
             fde = self.bundle.fde
             x = fde_inputs(fde.normalizer, action_rel=action_rel, contact_rel=contact_point - vcom,
                            normal=np.where(valid[:, None], contact.normal, 0.0),
-                           vcom=np.tile(vcom, (count, 1)), pcom_rel=np.tile(pcom_rel, (count, 1)),
+                           vcom=np.broadcast_to(vcom, (count, 2)), pcom_rel=np.broadcast_to(pcom_rel, (count, 2)),
                            area=np.full((count, 1), features.area))
             predicted = fde.normalizer.denormalize('delta_pose', fde.model(x)).double().numpy()
             scale = np.array([cfg.score_translation_scale, cfg.score_translation_scale, cfg.subgoal_rotation])

@@ -51,14 +51,24 @@ def crops_tensor(crops: np.ndarray) -> torch.Tensor:
 
 
 def assemble(normalizer: Normalizer, fields, values: Mapping[str, np.ndarray]) -> torch.Tensor:
-    """Concatenate normalised features in `fields` order ((name, width) pairs) -> (N, sum widths)."""
-    columns = []
+    """Concatenate normalised features in `fields` order ((name, width) pairs) -> (N, sum widths).
+
+    The raw columns are joined first and normalised in one pass with the features' joined
+    statistics: the same float32 numbers as normalising each feature on its own, in one
+    conversion instead of one per feature (the planner does this every decision)."""
+    names = tuple(name for name, _ in fields)
+    arrays = []
     for name, width in fields:
-        column = normalizer.normalize(name, as_tensor(values[name]))
-        if column.shape[1] != width:
-            raise ValueError(f"feature {name!r}: width {column.shape[1]}, expected {width}")
-        columns.append(column)
-    return torch.cat(columns, dim=1)
+        array = np.asarray(values[name])
+        array = array.reshape(len(array), -1) if array.ndim == 1 else array
+        if array.ndim != 2 or array.shape[1] != width:
+            raise ValueError(f"feature {name!r}: shape {array.shape}, expected (N, {width})")
+        arrays.append(array)
+    mean, std = normalizer.joined(names)
+    if mean.shape[0] != sum(width for _, width in fields):
+        widths = {name: normalizer.stats[name][0].shape[0] for name in names}
+        raise ValueError(f"normaliser widths {widths} do not match the fields {dict(fields)}")
+    return (as_tensor(np.concatenate(arrays, axis=1)) - mean) / std
 
 
 # ---------------------------------------------------------------- CAP

@@ -24,6 +24,7 @@ class Normalizer:
             if mean.shape != std.shape or not torch.all(std > 0):
                 raise ValueError(f"Normalizer[{name!r}]: mean/std must have one shape and std > 0")
             self.stats[name] = (mean, std)
+        self._joined: dict[tuple, tuple[torch.Tensor, torch.Tensor]] = {}
 
     @classmethod
     def fit(cls, features: Mapping[str, np.ndarray], std_floor: float = 1e-6) -> "Normalizer":
@@ -52,6 +53,15 @@ class Normalizer:
         mean, std = self._get(name, values)
         values = values.reshape(values.shape[0], -1) if values.ndim == 1 else values
         return (values - mean) / std
+
+    def joined(self, names) -> tuple[torch.Tensor, torch.Tensor]:
+        """(mean, std) of several features side by side, in `names` order (kept: the
+        statistics do not change after construction)."""
+        names = tuple(names)
+        if names not in self._joined:
+            pairs = [self._get(name, torch.empty(0)) for name in names]
+            self._joined[names] = (torch.cat([mean for mean, _ in pairs]), torch.cat([std for _, std in pairs]))
+        return self._joined[names]
 
     def denormalize(self, name: str, values):
         mean, std = self._get(name, values)
