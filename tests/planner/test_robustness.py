@@ -140,12 +140,21 @@ def test_the_suite_runs_reports_and_resumes(weights_dir, tmp_path, capsys):
     report = (tmp_path / 'robustness.md').read_text()
     assert '| Gaussian image noise [0..255] | 0* |' in report and (tmp_path / 'image_noise.png').stat().st_size > 0
     block = '\n'.join(robustness.readme_lines(list(robustness.read_levels(tmp_path).values())))
-    assert '| Gaussian image noise [0..255] | 0*: ' in block and 'Below 0.9 with these weights: ' in block
+    assert '| Gaussian image noise [0..255] | 0*: ' in block and 'Below 0.9 with these weights' in block
     assert f'weights {weights_dir}' in block
     written = {path.name: path.read_text() for path in levels}
     capsys.readouterr()
     assert robustness.main(args) == 0         # resumes: every level is read back, none run again
     assert {path.name: path.read_text() for path in levels} == written
+    # --report rewrites the same report from the level files alone, with its split and
+    # trials (its factors in the suite's order, not --factors' order).
+    (tmp_path / 'robustness.md').unlink()
+    assert robustness.main(['--report', '--out', str(tmp_path)]) == 0
+    rewritten = (tmp_path / 'robustness.md').read_text()
+    assert sorted(rewritten.splitlines()) == sorted(report.splitlines()) and rewritten != report
+    with pytest.raises(SystemExit):
+        robustness.main(['--report', '--out', str(tmp_path / 'nothing')])
+    assert 'no level results' in capsys.readouterr().err
 
 
 def test_two_runs_compare_level_by_level_and_refuse_different_trials(weights_dir, tmp_path, capsys):

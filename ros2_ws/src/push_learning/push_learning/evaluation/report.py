@@ -16,7 +16,7 @@ import sys
 
 import numpy as np
 
-from push_learning.evaluation import paper_results
+from push_learning.evaluation import failures, paper_results
 from push_learning.evaluation.plan import CELLS
 from push_learning.evaluation.provenance import runnable_today
 
@@ -155,6 +155,16 @@ def comparison_table(cells, title, intro, keys):
                      f'{np.mean([t["stage2_fallbacks"] for t in trials]):.2f} | '
                      f'{np.mean([t["stage1_steps"] for t in trials]):.1f} |')
     return lines + ['']
+
+
+def failures_section(cells):
+    """How each cell's failed trials ended (push_learning.evaluation.failures)."""
+    table = failures.table_lines([(key, cell['trials']) for key, cell in cells.items()])
+    if not table:
+        return []
+    return ['## Why trials failed', '', 'Every failed trial of each cell, by how it ended '
+            '(`python -m push_learning.evaluation.failures cells/CELL.json`):', '', *table, '',
+            *failures.legend_lines(), '']
 
 
 def fig10_section(cells):
@@ -316,6 +326,7 @@ def render(results):
                               'stage 1 push up to 10 cm while the target is far (`stage1_max_travel`); here each '
                               'is switched off in turn. Both were chosen on the dev split (docs/evaluation.md).',
                               ABLATION_KEYS)
+    lines += failures_section(trial_cells)
     lines += fig10_section(cells)
     lines += provenance_section(trial_cells, results)
     return '\n'.join(lines) + '\n', cells

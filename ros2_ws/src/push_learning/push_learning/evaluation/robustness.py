@@ -31,7 +31,7 @@ import numpy as np
 from tqdm import tqdm
 
 from push_common.dataclass_parameters import plain_config
-from push_learning.evaluation import closed_loop
+from push_learning.evaluation import closed_loop, failures
 from push_learning.evaluation.provenance import run_record
 from push_learning.evaluation.shifts import SensingShift, shifted_trial
 from push_learning.evaluation.trials import ALL_SHIPPED, SPLITS, check_seed
@@ -213,8 +213,22 @@ def report(out, documents, split, trials_per_shape):
             lines.append(f"| {document['label']} | {document['level']:g}{'*' if document['training'] else ''} | "
                          f"{summary['success_rate']:.2f} | {median} | {summary['stage1_mean']:.1f} | {pcom} |")
         plot_factor(out / f'{name}.png', levels)
+    why = failures.table_lines([(f"{d['label']}: {d['level']:g}{'*' if d['training'] else ''}", d['trials'])
+                                for d in documents])
+    if why:
+        lines += ['', '## Why trials failed', '', *why, '', *failures.legend_lines()]
     (out / 'robustness.md').write_text('\n'.join(lines) + '\n')
     return out / 'robustness.md'
+
+
+def report_from_levels(out):
+    """`report` of the level files already in OUT, with the split and the trials per
+    shape they were run with (their provenance's command line)."""
+    documents = levels_in_order(out)
+    argv = documents[0]['provenance']['argv']
+    split = argv[argv.index('--split') + 1] if '--split' in argv else 'dev'
+    shapes = {trial['shape'] for trial in documents[0]['trials']}
+    return report(out, documents, split, documents[0]['summary']['trials'] // len(shapes))
 
 
 def plot_factor(path, levels):
@@ -260,9 +274,14 @@ def readme_lines(documents) -> list:
         pushes = [f"{d['summary']['stage2_median']:g}" if d['summary']['stage2_median'] is not None else '-'
                   for d in levels]
         lines.append(f"| {levels[0]['label']} | {', '.join(cells)} | {', '.join(pushes)} |")
-        weak += [f"{d['label']} at {d['level']:g} ({d['summary']['success_rate']:.2f})" for d in levels
-                 if d['summary']['success_rate'] < WEAK]
-    lines += ['', f'Below {WEAK} with these weights: ' + ('; '.join(weak) if weak else 'none') + '.']
+        weak += [f"- {d['label']} at {d['level']:g} ({d['summary']['success_rate']:.2f}): "
+                 f"{failures.describe(d['trials'])}" for d in levels if d['summary']['success_rate'] < WEAK]
+    if weak:
+        lines += ['', f'Below {WEAK} with these weights, with how their trials failed (`python -m '
+                      'push_learning.evaluation.failures FILE`, the level\'s file; the shapes failing most last):',
+                  '', *weak]
+    else:
+        lines += ['', f'Below {WEAK} with these weights: none.']
     return lines
 
 
@@ -320,9 +339,17 @@ def main(argv=None):
                         help="run nothing: write the README's robustness block from OUT's results (with "
                              '--compare: the comparison block)')
     parser.add_argument('--check', action='store_true', help='with --publish: exit 1 if the README is out of date')
+    parser.add_argument('--report', action='store_true',
+                        help="run nothing: rewrite OUT/robustness.md and OUT/<factor>.png from OUT's level files")
     args = parser.parse_args(argv)
     if args.unshifted and not args.compare:
         parser.error('--unshifted goes with --compare')
+    if args.report:
+        try:
+            print(f'report: {report_from_levels(args.out)}')
+        except ValueError as error:
+            parser.error(f'--report: {error}')
+        return 0
     if args.publish and not args.compare:
         from push_learning.evaluation.publish import find_repo
         return publish(args.out, find_repo() / 'README.md', args.check)
