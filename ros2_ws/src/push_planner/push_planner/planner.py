@@ -462,7 +462,9 @@ class TwoStagePlanner:
         return None
 
     # ------------------------------------------------------------ stage 2
-    @torch.no_grad()
+    # inference_mode, not no_grad: no autograd bookkeeping at all (about 0.1 ms of a
+    # 3 ms decision); nothing this returns is ever differentiated.
+    @torch.inference_mode()
     def choose_push(self, mask, features, yaw, pcom, target_xy, target_yaw, num_samples,
                     generator, use_fde=True, timings=None, contour_offset=None):
         """Stage-2 decision (see module docstring); None if no candidate is executable.
