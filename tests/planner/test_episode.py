@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from push_planner.episode import Goal, Mode, PushRejected, Stage, next_greedy_travel, run_episode
+from push_perception.geometry import wrap_angle
+from push_planner.episode import Goal, Mode, PushRejected, Stage, drift_correction, next_greedy_travel, run_episode
 from push_planner.planner import Configuration, PlannerConfig, TwoStagePlanner
 
 from planner_support import FakeEnvironment, TARGET_XY, reset_scene
@@ -188,3 +189,62 @@ def test_stage_1_lengthens_its_pushes_only_while_the_object_goes_straight():
     assert next_greedy_travel(config, 0.09, straight) == pytest.approx(config.max_push_length)   # capped
     assert next_greedy_travel(config, 0.09, turned) == config.stage1_max_travel                  # back to the base
     assert next_greedy_travel(dataclasses.replace(config, stage1_max_travel=None), None, straight) is None
+
+
+def test_the_drift_correction_integrates_the_heading_error():
+    config = dataclasses.replace(PlannerConfig(), stage1_drift_gain=0.5, stage1_drift_max_deg=40.0)
+    left = (math.cos(math.radians(30)), math.sin(math.radians(30)))          # moved 30 deg left of heading 0
+    assert drift_correction(PlannerConfig(), 0.1, 0.0, (0, 0), left) == 0.1   # off: the aim stays
+    assert drift_correction(config, 0.0, 0.0, (0, 0), (0.004, 0.0)) == 0.0   # moved under 5 mm: says nothing
+    assert drift_correction(config, 0.0, 0.0, (0, 0), left) == pytest.approx(math.radians(-15))
+    assert drift_correction(config, math.radians(-15), 0.0, (0, 0), left) == pytest.approx(math.radians(-30))
+    assert drift_correction(config, math.radians(-30), 0.0, (0, 0), left) == pytest.approx(math.radians(-40))  # capped
+    # The error is an angle: a motion just across +-pi from the heading is a small one.
+    assert drift_correction(config, 0.0, math.pi - 0.01, (0, 0), (-1.0, -0.01)) == pytest.approx(-0.5 * 0.02, abs=1e-4)
+
+
+class SlidingEnvironment(FakeEnvironment):
+    """The object moves half of each push's travel, turned `slide` rad to its left (a
+    pusher sliding along a slanted face), and PPE's estimate moves with it."""
+
+    def __init__(self, observation, slide):
+        super().__init__(observation)
+        self.slide = slide
+        self.moves = []
+
+    def execute(self, start, end):
+        self.executed.append((tuple(start), tuple(end)))
+        c, s = math.cos(self.slide), math.sin(self.slide)
+        push = 0.5 * (np.asarray(end) - np.asarray(start))
+        motion = np.array([c * push[0] - s * push[1], s * push[0] + c * push[1]])
+        before = self._observation
+        features = dataclasses.replace(before.features, vcom=before.features.vcom + motion,
+                                       contour=before.features.contour + motion)
+        self._observation = dataclasses.replace(before, features=features,
+                                                pose=(before.pose[0] + motion[0], before.pose[1] + motion[1],
+                                                      before.pose[2]))
+        self.moves.append((before.features.vcom, motion))
+        return self._observation
+
+    def estimated_pcom(self):
+        return self._observation.features.vcom
+
+
+@pytest.mark.parametrize("gain", [None, 0.5])
+def test_stage_1_steers_an_object_that_slides_off_the_line_back_toward_the_target(planner, observation, gain):
+    planner = TwoStagePlanner(planner.bundle, planner.camera,
+                              dataclasses.replace(planner.config, stage1_drift_gain=gain))
+    environment = SlidingEnvironment(observation, math.radians(35))
+    target = tuple(np.asarray(observation.features.vcom) + (0.25, 0.0))
+    result = run_episode(environment, planner, Goal(mode=Mode.FULL, target_xy=target, **UNREACHABLE),
+                         should_stop=lambda: 'enough' if len(environment.executed) >= 8 else None)
+    assert result.message == 'enough' and result.stage1_steps == 8
+    # How far each push's motion turned from the direction to the target (from the VCOM,
+    # where the estimate is).
+    errors = [math.degrees(wrap_angle(math.atan2(m[1], m[0])
+                                      - math.atan2(target[1] - v[1], target[0] - v[0])))
+              for v, m in environment.moves]
+    if gain is None:
+        assert all(abs(e - 35) < 1.0 for e in errors)        # the paper's aim: every push slides 35 deg off
+    else:
+        assert abs(errors[0] - 35) < 1.0 and all(abs(e) < 3.0 for e in errors[-3:])

@@ -161,6 +161,23 @@ def next_greedy_travel(config, travel, turned):
     return config.stage1_max_travel
 
 
+def drift_correction(config, correction, heading, vcom_before, vcom_after):
+    """The next greedy push's aim correction (rad, PlannerConfig.stage1_drift_gain) after
+    a push aimed with `correction` at a target in direction `heading` (rad, from the
+    PCOM it was planned with) moved the VCOM from vcom_before to vcom_after: the
+    correction less the gain times the signed angle from the heading to the motion (an
+    integral controller on the heading error), within stage1_drift_max_deg. Unchanged
+    when the push says nothing (off: None; the object hardly moved)."""
+    if config.stage1_drift_gain is None:
+        return correction
+    motion = np.subtract(vcom_after, vcom_before)
+    if float(np.hypot(*motion)) < config.stage1_drift_min_motion:
+        return correction
+    error = wrap_angle(math.atan2(motion[1], motion[0]) - heading)
+    limit = math.radians(config.stage1_drift_max_deg)
+    return float(np.clip(correction - config.stage1_drift_gain * error, -limit, limit))
+
+
 def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, seed: int = 0,
                 on_step: Callable[[StepRecord], None] = None,
                 should_stop: Callable[[], Optional[str]] = None) -> EpisodeResult:
@@ -234,6 +251,7 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
         # Stage 1 (full pose only): greedy through PCOM until close to the target position.
         if goal.mode == Mode.FULL:
             max_travel = planner.config.stage1_max_travel
+            aim_correction = 0.0
             while counts[Stage.GREEDY] < planner.config.stage1_max_steps:
                 remaining = errors(observation, target_xy, target_yaw, goal.mode)[0]
                 if remaining <= planner.config.stage1_switch_distance:
@@ -250,13 +268,16 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
                 started = time.perf_counter()
                 decision = planner.greedy_push(observation.features.contour, pcom, target_xy, remaining,
                                                vcom=observation.features.vcom, max_travel=max_travel,
-                                               contour_offset=contour_offset())
+                                               contour_offset=contour_offset(), aim_correction=aim_correction)
                 if decision is None:
                     break       # no greedy push starts on the table: stage 2 takes over
-                yaw_before = observation.pose[2]
+                yaw_before, vcom_before = observation.pose[2], observation.features.vcom
                 execute(Stage.GREEDY, decision, pcom, time.perf_counter() - started)
                 max_travel = next_greedy_travel(planner.config, max_travel,
                                                 abs(wrap_angle(observation.pose[2] - yaw_before)))
+                aim_correction = drift_correction(planner.config, aim_correction,
+                                                  math.atan2(target_xy[1] - pcom[1], target_xy[0] - pcom[0]),
+                                                  vcom_before, observation.features.vcom)
         # Stage 2: CAP + FDE through sub-goals.
         while not within_tolerance():
             if counts[Stage.CAP_FDE] >= goal.max_steps:

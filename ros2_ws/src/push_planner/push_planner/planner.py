@@ -102,6 +102,18 @@ class PlannerConfig:
     # deg: a face push leans from the face's normal toward the target by up to this,
     # inside the friction cone (see stage1_face_turn_deg).
     stage1_face_lean_deg: float = 5.0
+    # None aims every greedy push through PCOM at the target (the paper's stage 1). A
+    # number g steers by what the greedy pushes did: after each, the angle between the
+    # object's perceived motion and the direction to the target (it slid along a slanted
+    # face, or turned about a PCOM that is off) turns the next pushes' aim g times that
+    # angle the other way, summed over the pushes (an integral controller), at most
+    # stage1_drift_max_deg, so that the object's motion, not the pusher's, heads for the
+    # target. (Dev traces: greedy pushes toward a target in +x carried a thin triangle
+    # 30 cm along -y, to the table edge.)
+    stage1_drift_gain: float | None = None
+    stage1_drift_max_deg: float = 45.0              # deg: see stage1_drift_gain
+    # m: a greedy push that moved the object less than this says nothing of its drift.
+    stage1_drift_min_motion: float = 0.005
     # m: the executor's longest push (push_sim WorldConfig.max_push_length, the
     # ExecutePush limit); a long greedy push is capped to it (the episode's back-offs of
     # a refused push then move its end back too).
@@ -172,7 +184,8 @@ class PlannerConfig:
         stage1_switch_distance=(0.0, 0.3), score_translation_scale=(1e-3, 1.0), stage1_max_steps=(1, 1000),
         stage1_edge_margin=(0.0, 0.2), stage1_gap=(0.0, 0.05), stage1_travel=(0.001, 0.1),
         stage1_straight_turn_deg=(0.0, 180.0), stage1_travel_step=(0.0, 0.1),
-        stage1_face_turn_deg=(0.0, 90.0), stage1_face_lean_deg=(0.0, 45.0),
+        stage1_face_turn_deg=(0.0, 90.0), stage1_face_lean_deg=(0.0, 45.0), stage1_drift_gain=(0.0, 2.0),
+        stage1_drift_max_deg=(0.0, 90.0), stage1_drift_min_motion=(0.0, 0.1),
         stage1_max_travel=(0.001, 0.2), max_push_length=(0.01, 1.0), stop_margin_position=(0.0, 0.05),
         stop_margin_orientation=(0.0, 0.5), sample_rounds=(1, 100), start_clearance=(0.0, 0.02),
         pusher_radius=(0.001, 0.05), table_half_size=(0.05, 5.0), pusher_reach_beyond_table=(0.0, 0.5),
@@ -416,7 +429,7 @@ class TwoStagePlanner:
         return directions[on_face][order]
 
     def greedy_push(self, contour, pcom, target_xy, remaining, vcom=None, long_pushes=True, max_travel=None,
-                    contour_offset=None, face_pushes=True):
+                    contour_offset=None, face_pushes=True, aim_correction=0.0):
         """Push through `pcom` toward `target_xy`: start just before the contour on the
         line through PCOM, travel at most the remaining distance (and at most
         stage1_max_travel, or `max_travel` if given, with `long_pushes`, shrunk until the
@@ -424,21 +437,25 @@ class TwoStagePlanner:
         stage1_travel without). None if no such push starts on the table (then the
         direction is turned by up to 40 degrees). With `face_pushes` and
         stage1_face_turn_deg set, the face pushes are tried first (face_push_directions).
-        `contour_offset`: see planning_contour."""
+        `contour_offset`: see planning_contour. `aim_correction` (rad) turns the pushes'
+        line from the one toward the target (stage1_drift_gain), while the object is
+        still expected to move toward the target (the edge check)."""
         cfg = self.config
         contour = self.planning_contour(contour, contour_offset)
         heading = math.atan2(target_xy[1] - pcom[1], target_xy[0] - pcom[0])
-        directions = [np.array([math.cos(heading + turn), math.sin(heading + turn)])
-                      for turn in np.radians([0, 10, -10, 20, -20, 30, -30, 40, -40])]
+        turns = np.radians([0, 10, -10, 20, -20, 30, -30, 40, -40])
+        # (push direction, the object's expected motion direction) pairs.
+        directions = [(np.array([math.cos(heading + aim_correction + turn), math.sin(heading + aim_correction + turn)]),
+                       np.array([math.cos(heading + turn), math.sin(heading + turn)])) for turn in turns]
         if face_pushes and cfg.stage1_face_turn_deg is not None:
-            directions = list(self.face_push_directions(contour, pcom, heading)) + directions
+            directions = [(d, d) for d in self.face_push_directions(contour, pcom, heading)] + directions
         longest = (cfg.stage1_travel if cfg.stage1_max_travel is None or not long_pushes
                    else max(cfg.stage1_max_travel if max_travel is None else max_travel, cfg.stage1_travel))
         travels = [min(longest, max(remaining, 0.002))]
         while travels[-1] > cfg.stage1_travel + 1e-9:
             travels.append(max(travels[-1] / 2, min(cfg.stage1_travel, travels[0])))
         centre = np.asarray(pcom if vcom is None else vcom, dtype=float)
-        for direction in directions:
+        for direction, motion in directions:
             far, contact = line_contacts(contour, np.asarray(pcom, dtype=float)[None], direction[None],
                                          cfg.pusher_radius)
             if not contact.in_contact[0]:
@@ -454,7 +471,7 @@ class TwoStagePlanner:
                 travel = min(travel, max(longest_stroke, min(cfg.stage1_travel, travel)))
                 end = start + direction * (cfg.stage1_gap + travel)
                 # A push expected to carry the VCOM within expected_edge_margin of the edge is not taken.
-                expected = centre + direction * travel
+                expected = centre + motion * travel
                 if self.within_reach([start - direction * back, end]) and np.all(
                         np.abs(expected) <= cfg.table_half_size - cfg.expected_edge_margin):
                     return Decision(start - direction * back, end,
