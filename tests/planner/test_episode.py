@@ -194,7 +194,8 @@ def test_stage_1_lengthens_its_pushes_only_while_the_object_goes_straight():
 def test_the_drift_correction_integrates_the_heading_error():
     config = dataclasses.replace(PlannerConfig(), stage1_drift_gain=0.5, stage1_drift_max_deg=40.0)
     left = (math.cos(math.radians(30)), math.sin(math.radians(30)))          # moved 30 deg left of heading 0
-    assert drift_correction(PlannerConfig(), 0.1, 0.0, (0, 0), left) == 0.1   # off: the aim stays
+    off = dataclasses.replace(PlannerConfig(), stage1_drift_gain=None)
+    assert drift_correction(off, 0.1, 0.0, (0, 0), left) == 0.1               # off: the aim stays
     assert drift_correction(config, 0.0, 0.0, (0, 0), (0.004, 0.0)) == 0.0   # moved under 5 mm: says nothing
     assert drift_correction(config, 0.0, 0.0, (0, 0), left) == pytest.approx(math.radians(-15))
     assert drift_correction(config, math.radians(-15), 0.0, (0, 0), left) == pytest.approx(math.radians(-30))

@@ -102,15 +102,17 @@ class PlannerConfig:
     # deg: a face push leans from the face's normal toward the target by up to this,
     # inside the friction cone (see stage1_face_turn_deg).
     stage1_face_lean_deg: float = 5.0
-    # None aims every greedy push through PCOM at the target (the paper's stage 1). A
+    # None aims every greedy push through PCOM at the target (the paper's direction). A
     # number g steers by what the greedy pushes did: after each, the angle between the
     # object's perceived motion and the direction to the target (it slid along a slanted
     # face, or turned about a PCOM that is off) turns the next pushes' aim g times that
     # angle the other way, summed over the pushes (an integral controller), at most
     # stage1_drift_max_deg, so that the object's motion, not the pusher's, heads for the
     # target. (Dev traces: greedy pushes toward a target in +x carried a thin triangle
-    # 30 cm along -y, to the table edge.)
-    stage1_drift_gain: float | None = None
+    # 30 cm along -y, to the table edge.) Chosen on the dev split against off, 0.5 and 1
+    # (docs/diagnosis/stage1_drift): off 0.973 with 15 falls, 0.3 0.987 with 4 (14 trials
+    # won, 4 lost) and the fewest greedy pushes (8.39 a trial against 8.65).
+    stage1_drift_gain: float | None = 0.3
     stage1_drift_max_deg: float = 45.0              # deg: see stage1_drift_gain
     # m: a greedy push that moved the object less than this says nothing of its drift.
     stage1_drift_min_motion: float = 0.005
