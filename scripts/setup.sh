@@ -125,7 +125,10 @@ fi
 
 # --- 4. the workspace ----------------------------------------------------------------
 ws_hash="$( (find ros2_ws/src -type f -not -name '*.pyc' -print0 | sort -z | xargs -0 sha256sum; echo "$req_hash") | sha256sum | cut -c1-16)"
-if up_to_date workspace "$ws_hash" && [ -f ros2_ws/install/setup.bash ]; then
+# The workspace's stamp lives in its install folder, not in the venv: two checkouts that
+# share one venv (or a checkout moved to another) must each build their own install.
+ws_stamp="ros2_ws/install/.push-setup-workspace"
+if [ "$force" = 0 ] && [ -f ros2_ws/install/setup.bash ] && [ -f "$ws_stamp" ] && [ "$(cat "$ws_stamp")" = "$ws_hash" ]; then
   say "workspace: up to date"
 else
   say "colcon build of ros2_ws"
@@ -139,7 +142,7 @@ else
       --event-handlers console_direct- console_cohesion- console_stderr- summary+ status- \
       --cmake-args -DPython3_EXECUTABLE="$vpy" -DBUILD_TESTING=OFF -Wno-dev
   ) || die "colcon build failed; the log is in ros2_ws/log/latest_build"
-  mark_done workspace "$ws_hash"
+  echo "$ws_hash" > "$ws_stamp"
 fi
 
 # --- 5. the environment file ---------------------------------------------------------

@@ -9,7 +9,8 @@
 #     ros2 param dump /planner          ros2 param describe /planner planner.candidate_gap
 # The planner's tuned constants are parameters planner.<field> of push_planner's
 # PlannerConfig (the dataclass holds each default, with its reason, once); an optional
-# length (candidate_gap, stage1_max_travel) is switched off with a negative value.
+# length (candidate_gap, stage1_max_travel) or gain (stage1_drift_gain) is switched off
+# with a negative value.
 # The simulated world's are parameters world.<field> of the sim (push_sim's WorldConfig:
 # friction, mass, push speed, camera, settling), and the evaluation commands read them
 # from here too (--config FILE).
@@ -24,6 +25,8 @@ ppe:
   ros__parameters: {}
 planner:
   ros__parameters: {}
-    # For example, the paper's CAP samples as drawn and 2 cm greedy pushes:
+    # For example, the paper's CAP samples as drawn and 2 cm greedy pushes aimed at the
+    # target:
     #   planner.candidate_gap: -1.0
     #   planner.stage1_max_travel: -1.0
+    #   planner.stage1_drift_gain: -1.0
