@@ -106,6 +106,23 @@ def test_results_of_another_split_are_not_mixed_in(quick, weights_dir):
                         '--weights', str(weights_dir), '--processes', '1', '--no-fig10'])
 
 
+def test_partial_trials_of_other_code_are_not_resumed(quick, weights_dir, tmp_path):
+    # A cell interrupted mid-run leaves OUT/trials/KEY.jsonl; a run at another commit
+    # must not finish it with its own trials.
+    source, args = quick
+    cell = json.loads((source / 'cells' / 'translate-proposed-n50.json').read_text())
+    out = tmp_path / 'results'
+    (out / 'trials').mkdir(parents=True)
+    stored_run = dict(cell['provenance']['runs'][0], code={'version': '0.1.0+gdeadbee', 'commit': 'deadbee' * 5 + 'dead',
+                                                          'clean': True})
+    (out / 'trials' / 'translate-proposed-n50.jsonl').write_text(
+        json.dumps({'run': stored_run, 'context': cell['context']}) + '\n' + json.dumps(cell['trials'][0]) + '\n')
+    resumed = [a if a != str(source) else str(out) for a in args] + ['--cells', 'translate-proposed-n50', '--no-fig10']
+    with pytest.raises(SystemExit, match='mix two code versions'):
+        reproduce.main(resumed)
+    assert not (out / 'cells' / 'translate-proposed-n50.json').exists()
+
+
 def test_wilson_interval():
     low, high = wilson_interval(0, 10)
     assert low == 0.0 and abs(high - 0.2775) < 1e-4

@@ -84,6 +84,7 @@ class CellStore:
             for record in records:
                 if 'run' in record:
                     self._check(record['context'], self.partial)
+                    self._check_code(record['run'], run)
                     self.runs.append(record['run'])
                 else:
                     self.results[trial_id(record)] = record
@@ -98,6 +99,15 @@ class CellStore:
         if mismatch:
             raise SystemExit(f'{path} holds results of another run ({", ".join(f"{k}: {a!r} here, {b!r} asked" for k, (a, b) in mismatch.items())}); '
                              f'use another --out, or --restart to discard them')
+
+    def _check_code(self, stored_run, run):
+        """Trials of a partly run cell are resumed only by the same code: a cell whose
+        trials two versions of the planner ran would say neither's result."""
+        stored, now_code = stored_run.get('code', {}), run.get('code', {})
+        if (stored.get('commit'), stored.get('clean')) != (now_code.get('commit'), now_code.get('clean')):
+            raise SystemExit(f'{self.partial} holds trials run by other code ({stored.get("version")}, this run: '
+                             f'{now_code.get("version")}): resuming would mix two code versions in one cell; '
+                             'use another --out, or --restart to discard them')
 
     def _append(self, record):
         with open(self.partial, 'a') as handle:
