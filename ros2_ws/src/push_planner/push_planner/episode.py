@@ -19,7 +19,7 @@ from push_common import protocol
 from push_common.workspace import TABLE_HALF_SIZE
 from push_perception.geometry import wrap_angle
 from push_planner.contour_calibration import ContourCalibration
-from push_planner.planner import PUSH_LENGTH_ROUNDING, Configuration, Decision, Stage2, TwoStagePlanner
+from push_planner.planner import PUSH_LENGTH_ROUNDING, Configuration, Decision, Stage2, TwoStagePlanner, heading_to
 
 MAX_SAMPLES = 5000
 
@@ -276,7 +276,7 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
                 max_travel = next_greedy_travel(planner.config, max_travel,
                                                 abs(wrap_angle(observation.pose[2] - yaw_before)))
                 aim_correction = drift_correction(planner.config, aim_correction,
-                                                  math.atan2(target_xy[1] - pcom[1], target_xy[0] - pcom[0]),
+                                                  heading_to(pcom, target_xy),
                                                   vcom_before, observation.features.vcom)
         # Stage 2: CAP + FDE through sub-goals.
         while not within_tolerance():

@@ -240,6 +240,11 @@ def subgoal_change(vcom, yaw, target_xy, target_yaw, config):
     return float(delta[0]), float(delta[1]), turn
 
 
+def heading_to(point, target_xy) -> float:
+    """rad: the direction from `point` to `target_xy` (a greedy push's aim, through PCOM)."""
+    return math.atan2(target_xy[1] - point[1], target_xy[0] - point[0])
+
+
 def start_clearance(contour, starts, pusher_radius):
     """(N,) gap between the pusher disc at each start and the contour, metres (negative
     when the disc overlaps the outline). The gap itself, not the travel to the first
@@ -444,7 +449,7 @@ class TwoStagePlanner:
         still expected to move toward the target (the edge check)."""
         cfg = self.config
         contour = self.planning_contour(contour, contour_offset)
-        heading = math.atan2(target_xy[1] - pcom[1], target_xy[0] - pcom[0])
+        heading = heading_to(pcom, target_xy)
         turns = np.radians([0, 10, -10, 20, -20, 30, -30, 40, -40])
         # (push direction, the object's expected motion direction) pairs.
         directions = [(np.array([math.cos(heading + aim_correction + turn), math.sin(heading + aim_correction + turn)]),

@@ -20,20 +20,18 @@ import json
 import pathlib
 import sys
 
-# (kind, what it means), in the order tables list them.
+# (kind, its column label, what it means), in the order tables list them.
 FAILURE_KINDS = (
-    ('perceived_at_goal', 'stopped at the goal as perceived, outside it by ground truth'),
-    ('out_of_pushes', 'not within tolerance after the stage-2 pushes allowed'),
-    ('fell_off', 'the object fell off the table'),
-    ('perception', 'perception failed (object split into regions, or at the image border)'),
-    ('push_refused', 'the executor refused a push (its start on the object) after every back-off'),
-    ('no_push', 'no sampled push, nor a greedy one, could be executed'),
-    ('other', 'any other ending (cancelled, an error)'),
+    ('perceived_at_goal', 'stopped at a perceived goal', 'stopped at the goal as perceived, outside it by ground truth'),
+    ('out_of_pushes', 'out of pushes', 'not within tolerance after the stage-2 pushes allowed'),
+    ('fell_off', 'fell off', 'the object fell off the table'),
+    ('perception', 'perception failed', 'perception failed (object split into regions, or at the image border)'),
+    ('push_refused', 'push refused', 'the executor refused a push (its start on the object) after every back-off'),
+    ('no_push', 'no executable push', 'no sampled push, nor a greedy one, could be executed'),
+    ('other', 'other', 'any other ending (cancelled, an error)'),
 )
-KIND_NAMES = tuple(kind for kind, _ in FAILURE_KINDS)
-SHORT = {'perceived_at_goal': 'stopped at a perceived goal', 'out_of_pushes': 'out of pushes',
-         'fell_off': 'fell off', 'perception': 'perception failed', 'push_refused': 'push refused',
-         'no_push': 'no executable push', 'other': 'other'}
+KIND_NAMES = tuple(kind for kind, _, _ in FAILURE_KINDS)
+SHORT = {kind: label for kind, label, _ in FAILURE_KINDS}
 
 
 def failure_kind(trial) -> str | None:
@@ -97,7 +95,7 @@ def table_lines(rows) -> list:
 
 
 def legend_lines() -> list:
-    return ['Kinds: ' + '; '.join(f'*{SHORT[kind]}*: {meaning}' for kind, meaning in FAILURE_KINDS) + '.']
+    return ['Kinds: ' + '; '.join(f'*{label}*: {meaning}' for _, label, meaning in FAILURE_KINDS) + '.']
 
 
 def read_trials(path) -> tuple[str, list]:

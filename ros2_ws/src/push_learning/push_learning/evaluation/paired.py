@@ -36,17 +36,15 @@ def won_lost(reference, other) -> tuple[int, int]:
 
 def table_lines(rows) -> list:
     """`rows`: (label, trials) pairs, the reference first."""
-    runs = [(label, by_trial(trials)) for label, trials in rows]
+    runs = [(label, by_trial(trials), failures.failure_counts(trials)) for label, trials in rows]
     reference = runs[0][1]
-    kinds = [kind for kind in failures.KIND_NAMES
-             if any(failures.failure_counts(run.values()).get(kind) for _, run in runs)]
+    kinds = [kind for kind in failures.KIND_NAMES if any(kind in counts for _, _, counts in runs)]
     lines = ['| run | success | stage-1 pushes, mean | stage-2 pushes of successes, median | '
              + ''.join(f'{failures.SHORT[kind]} | ' for kind in kinds) + 'against the first: won / lost |',
              '| --- | --- | --- | --- | ' + '--- | ' * len(kinds) + '--- |']
-    for label, run in runs:
+    for label, run, counts in runs:
         trials = list(run.values())
         wins = [trial for trial in trials if trial['success']]
-        counts = failures.failure_counts(trials)
         won, lost = won_lost(reference, run)
         median = f"{statistics.median(t['stage2_steps'] for t in wins):g}" if wins else '-'
         lines.append(f'| {label} | {len(wins)}/{len(trials)} = {len(wins) / len(trials):.3f} | '
