@@ -64,6 +64,22 @@ def test_the_plan_has_the_papers_cells():
     assert not any(c.variant.component_means for c in CELLS.values() if c.table.startswith('table'))
 
 
+def test_long_stage2_pushes_are_an_extension_apart_from_the_papers_rows():
+    from push_learning.evaluation.plan import LONG_STAGE2_PUSH
+    long_push = CELLS['translate-proposed-n50-push35mm']
+    assert long_push.table == 'extensions' and long_push.variant.stage2_push_length == LONG_STAGE2_PUSH
+    config = long_push.variant.planner_config()
+    assert config.push_length == config.subgoal_translation == LONG_STAGE2_PUSH
+    assert '3.5 cm stage-2 pushes' in long_push.variant.label
+    assert long_push.variant.as_dict()['stage2_push_length'] == LONG_STAGE2_PUSH
+    # every paper row keeps the paper's 2.5 cm push and sub-goal step, and its cell files their old form
+    for cell in CELLS.values():
+        if cell.table.startswith('table'):
+            assert cell.variant.stage2_push_length is None and 'stage2_push_length' not in cell.variant.as_dict()
+            assert cell.variant.planner_config().push_length == 0.025
+            assert cell.variant.planner_config().subgoal_translation == 0.025
+
+
 USER_SET = {'name': 'workshop', 'units': 'cm',
             'shapes': {'block': [[0, 0], [6, 0], [6, 3], [0, 3]],
                        'ell': [[0, 0], [5, 0], [5, 2], [2, 2], [2, 5], [0, 5]]}}

@@ -5,7 +5,9 @@
   test models 1-3 at N = 50;
 * baselines on `full`: uniform pushes around the perceived contour + FDE at N = 50, 200,
   1000 (Push-Net-style sampling), and stage 1 alone continued to the end;
-* an extension row: the proposed model with CAP's component means added to N = 50;
+* extension rows: the proposed model with CAP's component means added to N = 50; and
+  with 3.5 cm stage-2 pushes and sub-goal steps instead of the paper's 2.5 cm (a change
+  of the paper's protocol, so never in its tables);
 * ablations of issue 10's planner changes on the same trials: CAP's samples as drawn
   (not moved along their lines to the contact), and 2 cm greedy pushes in stage 1.
 """
@@ -19,6 +21,9 @@ from push_planner.planner import Configuration, Proposal, Stage2
 TABLE1_SAMPLES = (3, 10, 50, 100, 200, 300, 400, 500)     # paper Table I's columns
 PAPER_TRIALS = 100                                          # per shape and cell (paper §IV)
 UNIFORM_SAMPLES = (50, 200, 1000)
+# m: the extension's stage-2 push and sub-goal step, chosen on the dev split in translation
+# (docs/diagnosis/stage2_push_length: 2.5 cm 0.927, 3.5 cm 0.981, 4.5 cm 0.949).
+LONG_STAGE2_PUSH = 0.035
 
 
 @dataclasses.dataclass(frozen=True)
@@ -40,6 +45,8 @@ def all_cells():
     cells += [Cell('baselines', 'full', Variant(num_samples=n, proposal=Proposal.UNIFORM)) for n in UNIFORM_SAMPLES]
     cells.append(Cell('baselines', 'full', Variant(stage2=Stage2.GREEDY)))
     cells.append(Cell('extensions', 'full', Variant(component_means=True)))
+    cells += [Cell('extensions', experiment, Variant(stage2_push_length=LONG_STAGE2_PUSH))
+              for experiment in ('translate',)]
     cells += [Cell('ablations', 'full', Variant(snapped_candidates=False)),
               Cell('ablations', 'full', Variant(long_stage1=False)),
               Cell('ablations', 'translate', Variant(snapped_candidates=False))]

@@ -76,20 +76,37 @@ RATE_HEADER = ['| | trials | success | 95 % Wilson | paper | difference | stage-
                'median (p10–p90) | stage-1 pushes, mean |', '| --- | --- | --- | --- | --- | --- | --- | --- |']
 
 
-def compact_matrix(cells, table, row_name):
-    """Markdown rows: success ours / paper per shape and pooled, one row per cell of `table`."""
-    chosen = [c for c in cells.values() if c['cell']['table'] == table]
+# The paper's table whose rows a cell of each experiment is compared with.
+EXPERIMENT_TABLES = {'full': 'table1', 'rotate': 'table2', 'translate': 'table3'}
+
+
+def paper_reference(cell):
+    """(paper table, row key) of the paper's row a cell compares with: its own table's, or
+    for a baseline or extension cell the row of its experiment's table with its N or
+    configuration (an extension's rate beside the paper's, protocol aside)."""
+    table = cell['cell']['table']
+    if not table.startswith('table'):
+        table = EXPERIMENT_TABLES[cell['cell']['experiment']]
+    variant = cell['cell']['variant']
+    return table, (variant['num_samples'] if table == 'table1' else variant['configuration'])
+
+
+def compact_matrix(cells, table, row_name, keys=None):
+    """Markdown rows: success ours / paper per shape and pooled, one row per cell of `table`
+    (or per cell of `keys`, in that order)."""
+    chosen = ([c for c in cells.values() if c['cell']['table'] == table] if keys is None
+              else [cells[key] for key in keys if key in cells])
     shapes = sorted({t['shape'] for c in chosen for t in c['trials']})
     lines = [f'| {row_name} | ' + ' | '.join(shapes) + ' | pooled (95 % Wilson) |',
              '| --- |' + ' --- |' * (len(shapes) + 1)]
     for cell in chosen:
-        key = row_key(cell)
+        paper_table, key = paper_reference(cell)
         cols = []
         for shape in shapes:
             rows = [t for t in cell['trials'] if t['shape'] == shape]
-            paper = paper_results.paper_rate(table, key, shape)
+            paper = paper_results.paper_rate(paper_table, key, shape)
             cols.append(f'{pooled(rows)[0] / len(rows):.2f} / ' + ('–' if paper is None else f'{paper:.2f}'))
-        papers = [paper_results.paper_rate(table, key, s) for s in shapes]
+        papers = [paper_results.paper_rate(paper_table, key, s) for s in shapes]
         paper_pool = None if None in papers else float(np.mean(papers))
         s, n = pooled(cell['trials'])
         low, high = wilson_interval(s, n)
@@ -97,6 +114,20 @@ def compact_matrix(cells, table, row_name):
                     + f' ({low:.2f}–{high:.2f})')
         lines.append(f'| {cell["cell"]["label"]} | ' + ' | '.join(cols) + ' |')
     return lines
+
+
+def long_push_section(cells, heading='##'):
+    """The 3.5 cm stage-2 push extension beside the paper-protocol rows, by object."""
+    if not any(key in cells for key in LONG_PUSH_KEYS[1:]):
+        return []
+    table = comparison_table(cells, 'Extension: 3.5 cm stage-2 pushes',
+                             'Not the paper\'s protocol, which pushes 2.5 cm and steps the sub-goal 2.5 cm: here '
+                             'both are 3.5 cm (`PlannerConfig.push_length` and `subgoal_translation`; FDE, '
+                             'trained on 2.5 cm pushes, predicts the longer ones). The success rule and the 20 '
+                             'pushes are the paper\'s. Chosen on the dev split (docs/evaluation.md).', LONG_PUSH_KEYS)
+    return [f'{heading} ' + table[0].lstrip('# '), *table[1:],
+            'By object, ours / the paper\'s row for the experiment (its protocol, 2.5 cm):', '',
+            *compact_matrix(cells, None, 'variant', keys=LONG_PUSH_KEYS), '']
 
 
 def trials_phrase(cells, table):
@@ -193,14 +224,21 @@ def provenance_section(cells, results):
     for cell in cells.values():
         for run in cell['provenance']['runs']:
             runs.setdefault((run['command'], run['started']), run)
+    # Each weights file's hashes, with the cells each ran in: cells that do not use a model
+    # (uniform proposals use no CAP) need not be rerun when that model is replaced.
     weights = {}
-    for run in runs.values():
-        weights.update(run['weights_sha256'])
+    for key, cell in cells.items():
+        for name, digest in cell['context']['weights_sha256'].items():
+            weights.setdefault(name, {}).setdefault(digest, []).append(key)
     commits = sorted({(r['code']['commit'], r['code']['clean']) for r in runs.values()}, key=str)
     machines = sorted({(r['machine']['cpu_model'], r['machine']['cores'], r['machine']['processes'],
                         r['machine']['torch_threads_per_process']) for r in runs.values()})
     lines += [f'- code: ' + ', '.join(f'`{c}` ({"clean tree" if clean else "DIRTY tree"})' for c, clean in commits)]
-    lines += ['- weights (SHA-256): ' + ', '.join(f'`{k}` {v[:16]}…' for k, v in sorted(weights.items()))]
+    lines += ['- weights (SHA-256): ' + ', '.join(
+        f'`{name}` ' + ('; '.join(f'{digest[:16]}… ({len(keys)} cells: {", ".join(keys)})'
+                                  for digest, keys in digests.items()) if len(digests) > 1
+                        else f'{next(iter(digests))[:16]}…')
+        for name, digests in sorted(weights.items()))]
     lines += [f'- machine: {m[0]}, {m[1]} cores, {m[2]} worker processes of {m[3]} torch thread(s)' for m in machines]
     runs_file = pathlib.Path(results) / 'runs.json'
     if runs_file.is_file():
@@ -294,6 +332,7 @@ def fig10_figure(cells, path):
 BASELINE_KEYS = ('full-proposed-n50', 'full-uniform-fde-n50', 'full-uniform-fde-n200', 'full-uniform-fde-n1000',
                  'full-stage1-only', 'rotate-no_fde-n50', 'translate-no_fde-n50')
 EXTENSION_KEYS = ('full-proposed-n50', 'full-proposed-n50-means')
+LONG_PUSH_KEYS = ('translate-proposed-n50', 'translate-proposed-n50-push35mm')
 ABLATION_KEYS = ('full-proposed-n50', 'full-proposed-n50-asdrawn', 'full-proposed-n50-short-stage1',
                  'translate-proposed-n50', 'translate-proposed-n50-asdrawn')
 
@@ -320,10 +359,11 @@ def render(results):
                               'step, one torch thread per worker process.', BASELINE_KEYS)
     lines += comparison_table(trial_cells, 'Extension: CAP\'s component means added to the N samples',
                               'Not the paper\'s N: each step scores N + 8 candidates.', EXTENSION_KEYS)
+    lines += long_push_section(trial_cells)
     lines += comparison_table(trial_cells, 'Ablations of the planner\'s changes (issue 10), same trials',
                               'The proposed rows move each CAP sample along its own line to start 4 mm of '
                               'pusher travel before the perceived contour (`PlannerConfig.candidate_gap`) and let '
-                              'stage 1 push up to 10 cm while the target is far (`stage1_max_travel`); here each '
+                              'stage 1 push up to 5 cm while the target is far (`stage1_max_travel`); here each '
                               'is switched off in turn. Both were chosen on the dev split (docs/evaluation.md).',
                               ABLATION_KEYS)
     lines += failures_section(trial_cells)

@@ -27,6 +27,9 @@ class Variant:
     # and long greedy pushes in stage 1 (PlannerConfig.stage1_max_travel).
     snapped_candidates: bool = True
     long_stage1: bool = True
+    # An extension of the paper's protocol, never in its tables' rows: stage 2's pushes and
+    # the sub-goal's translation step both this long (m); None keeps the paper's 2.5 cm.
+    stage2_push_length: float | None = None
 
     @property
     def key(self):
@@ -40,7 +43,8 @@ class Variant:
 
     @property
     def ablation_suffix(self):
-        return ('' if self.snapped_candidates else '-asdrawn') + ('' if self.long_stage1 else '-short-stage1')
+        return (('' if self.snapped_candidates else '-asdrawn') + ('' if self.long_stage1 else '-short-stage1')
+                + ('' if self.stage2_push_length is None else f'-push{round(self.stage2_push_length * 1000)}mm'))
 
     @property
     def label(self):
@@ -55,13 +59,19 @@ class Variant:
         return (f'{names[self.configuration]}, N = {self.num_samples}'
                 + (' + the 8 component means' if self.component_means else '')
                 + ('' if self.snapped_candidates else ', CAP samples as drawn (not moved to the contact)')
-                + ('' if self.long_stage1 else ', 2 cm greedy pushes in stage 1'))
+                + ('' if self.long_stage1 else ', 2 cm greedy pushes in stage 1')
+                + ('' if self.stage2_push_length is None else
+                   f', {self.stage2_push_length * 100:g} cm stage-2 pushes and sub-goal steps (paper: 2.5 cm)'))
 
     def planner_config(self, base: PlannerConfig = PlannerConfig()) -> PlannerConfig:
-        return dataclasses.replace(base, include_component_means=self.component_means,
-                                   proposal=self.proposal, stage2=self.stage2,
-                                   candidate_gap=base.candidate_gap if self.snapped_candidates else None,
-                                   stage1_max_travel=base.stage1_max_travel if self.long_stage1 else None)
+        config = dataclasses.replace(base, include_component_means=self.component_means,
+                                     proposal=self.proposal, stage2=self.stage2,
+                                     candidate_gap=base.candidate_gap if self.snapped_candidates else None,
+                                     stage1_max_travel=base.stage1_max_travel if self.long_stage1 else None)
+        if self.stage2_push_length is not None:
+            config = dataclasses.replace(config, push_length=self.stage2_push_length,
+                                         subgoal_translation=self.stage2_push_length)
+        return config
 
     def goal(self, mode: Mode) -> Goal:
         """The paper's goal for the experiment: 180 degrees (none in translation), 5 cm / 10 deg, 20 pushes."""
@@ -72,7 +82,9 @@ class Variant:
         return {'key': self.key, 'configuration': self.configuration.name.lower(), 'num_samples': self.num_samples,
                 'proposal': self.proposal.value, 'stage2': self.stage2.value,
                 'component_means': self.component_means, 'snapped_candidates': self.snapped_candidates,
-                'long_stage1': self.long_stage1}
+                'long_stage1': self.long_stage1,
+                # only where set: the cell files written before the option existed stay as they are
+                **({} if self.stage2_push_length is None else {'stage2_push_length': self.stage2_push_length})}
 
 
 def parse_overrides(pairs):

@@ -1,0 +1,3 @@
+planner:
+  ros__parameters:
+    planner.stage1_switch_distance: 0.10

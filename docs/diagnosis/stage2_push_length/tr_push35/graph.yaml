@@ -1,0 +1,3 @@
+planner:
+  ros__parameters:
+    planner.push_length: 0.035
