@@ -65,6 +65,19 @@ def test_benchmark_runs_and_prints_its_table(weights_dir, capsys, tmp_path):
     assert "Stage-2 decision time" in section and f"| 120 | {results[120]['median_ms']:.2f} |" in section
 
 
+def test_benchmark_times_other_weights_interleaved_on_the_same_calls(weights_dir, capsys, tmp_path):
+    out = tmp_path / "benchmark_decision.json"
+    benchmark_decision.main(["--weights", str(weights_dir), "--repeats", "6", "--warmup", "1", "--samples", "50",
+                             "--against", str(weights_dir), "--out", str(out)])
+    row = json.loads(out.read_text())["against"]["results"]["50"]
+    assert row["median_ms"] > 0 and row["against_median_ms"] > 0
+    # the paired difference is a median of per-call differences, so it lies within their spread
+    assert abs(row["paired_difference_ms"]) < row["median_ms"] + row["against_median_ms"]
+    assert f"against {weights_dir}, N=50, interleaved" in capsys.readouterr().out
+    from push_learning.evaluation.model_card import decision_benchmark_section
+    assert f"paired difference {row['paired_difference_ms']:+.2f} ms" in "\n".join(decision_benchmark_section(tmp_path))
+
+
 def test_closed_loop_runs_and_records_the_planner_configuration_of_a_graph_file(weights_dir, tmp_path):
     config = tmp_path / "graph.yaml"
     config.write_text("planner:\n  ros__parameters:\n    planner.stage1_travel: 0.03\n    planner.candidate_gap: -1.0\n")

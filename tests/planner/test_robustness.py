@@ -217,3 +217,12 @@ def test_the_readmes_comparison_block_is_the_committed_comparison():
                                          (results / cell, results / 'randomised' / cell), check=True,
                                          readme=repo / 'README.md') == 0, \
         'run python -m push_learning.evaluation.robustness --compare ... --publish (README: "Weights trained on randomised data")'
+
+
+def test_levels_run_with_other_weights_files_are_flagged():
+    from push_learning.evaluation.robustness import other_weights_lines
+    level = {'provenance': {'weights_sha256': {'cap.pt': 'a' * 64, 'fde.pt': 'f' * 64}}}
+    assert other_weights_lines([level], {'cap.pt': 'a' * 64, 'fde.pt': 'f' * 64}) == []
+    warning = ' '.join(other_weights_lines([level], {'cap.pt': 'b' * 64, 'fde.pt': 'f' * 64}))
+    assert 'Measured with other weights' in warning and 'cap.pt' in warning and 'fde.pt' not in warning
+    assert 'a' * 16 in warning and 'b' * 16 in warning

@@ -10,6 +10,12 @@ stage by stage and checks that it picks the same push as choose_push. Target (is
 generated from).
 
     python -m push_learning.evaluation.benchmark_decision [--weights DIR] [--samples 50 500] [--repeats 50] [--out FILE]
+        [--against DIR]
+
+`--against DIR` also times another weights directory on the same scene, in the same
+process, calls interleaved in blocks (the order flipped each block), and prints the
+paired difference at each N: on a shared machine whose speed drifts by tens of percent
+between minutes, the one figure that separates two weights' decision times.
 
 Without --weights it uses the shipped weights; where there are none yet it trains
 throwaway models of the default architectures for a few steps on a small collected
@@ -108,6 +114,28 @@ def benchmark(planner, observation, pcom, samples, repeats, warmup):
     return results
 
 
+def interleaved(planner, other, observation, pcom, samples, repeats, warmup, block=5):
+    """{N: {'median_ms', 'against_median_ms', 'paired_difference_ms' (against - this)}}: both
+    planners on the same calls (same seeds), alternating blocks of `block` calls."""
+    results = {}
+    for n in samples:
+        for seed in range(warmup):
+            decide(planner, observation, pcom, n, seed)
+            decide(other, observation, pcom, n, seed)
+        times = {id(planner): [], id(other): []}
+        for index in range(0, repeats, block):
+            pair = (planner, other) if (index // block) % 2 == 0 else (other, planner)
+            for timed in pair:
+                for seed in range(warmup + index, warmup + min(index + block, repeats)):
+                    started = time.perf_counter()
+                    decide(timed, observation, pcom, n, seed)
+                    times[id(timed)].append(time.perf_counter() - started)
+        this, that = (np.asarray(times[id(p)]) * 1e3 for p in (planner, other))
+        results[n] = {'median_ms': float(np.median(this)), 'against_median_ms': float(np.median(that)),
+                      'paired_difference_ms': float(np.median(that - this))}
+    return results
+
+
 def format_table(results, header):
     widths = [max(len(s), 8) for s in STAGES]
     lines = [header, f'{"N":>5} {"median ms":>10} {"p90 ms":>8} | '
@@ -134,6 +162,8 @@ def main(argv=None):
     parser.add_argument('--warmup', type=int, default=5, help='untimed calls per N first')
     parser.add_argument('--shape', default='object3', help='novel shape of the scene')
     parser.add_argument('--out', default=None, help='write the figures and their provenance as JSON here')
+    parser.add_argument('--against', default=None, metavar='DIR',
+                        help='another weights directory, timed interleaved with these on the same scene')
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
     if args.repeats < 1 or args.warmup < 0 or any(n < 1 for n in args.samples):
@@ -150,6 +180,10 @@ def main(argv=None):
             bundle, source = load_bundle(throwaway_weights(scratch)), 'throwaway default-architecture models'
         world, planner, observation, pcom = build_scene(bundle, args.shape)
         results = benchmark(planner, observation, pcom, args.samples, args.repeats, args.warmup)
+        against = None
+        if args.against:
+            other = TwoStagePlanner(load_bundle(args.against), planner.camera, planner.config)
+            against = interleaved(planner, other, observation, pcom, args.samples, args.repeats, args.warmup)
         world.close()
     encoder = bundle.cap.info['model_config']['encoder']
     header = (f'choose_push, one core (torch threads {torch.get_num_threads()}), {args.shape} '
@@ -157,6 +191,10 @@ def main(argv=None):
               f'{args.warmup} warm-up; weights: {source}; CAP encoder {encoder.get("arch")} '
               f'{encoder.get("channels")} -> {encoder.get("feature_dim")}; load {os.getloadavg()[0]:.1f}')
     print(format_table(results, header))
+    for n, row in (against or {}).items():
+        print(f'against {args.against}, N={n}, interleaved: {row["median_ms"]:.2f} ms median with {source}, '
+              f'{row["against_median_ms"]:.2f} ms with {args.against}; paired difference '
+              f'{row["paired_difference_ms"]:+.2f} ms')
     if args.out:
         document = {'provenance': run_record('push_learning.evaluation.benchmark_decision', argv, 1,
                                              args.weights if source != 'throwaway default-architecture models'
@@ -165,7 +203,9 @@ def main(argv=None):
                     'header': header, 'weights': source, 'shape': args.shape, 'scene': SCENE,
                     'repeats': args.repeats, 'warmup': args.warmup, 'load_average': os.getloadavg()[0],
                     'target_ms': TARGET_MS, 'target_samples': TARGET_SAMPLES, 'stages': list(STAGES),
-                    'results': {str(n): row for n, row in results.items()}}
+                    'results': {str(n): row for n, row in results.items()},
+                    **({'against': {'weights': args.against, 'results': {str(n): row for n, row in against.items()}}}
+                       if against else {})}
         pathlib.Path(args.out).write_text(json.dumps(document, indent=1) + '\n')
     return results
 

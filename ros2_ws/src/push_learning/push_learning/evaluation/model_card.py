@@ -164,15 +164,17 @@ def model_card(weights, results=None, reference=None):
         lines += ['', *results_summary(results, heading='##')]
     robustness = pathlib.Path(results) / 'robustness' if results is not None else None
     if robustness is not None and robustness.is_dir():
-        lines += [*([''] if lines[-1] else []), *robustness_section(robustness, results, reference)]
+        hashes = {f'{name}.pt': c['_sha256'] for name, c in checkpoints.items()}
+        lines += [*([''] if lines[-1] else []), *robustness_section(robustness, results, reference, hashes)]
     return '\n'.join(lines).rstrip('\n') + '\n'
 
 
-def robustness_section(robustness, results, reference=None):
+def robustness_section(robustness, results, reference=None, hashes=None):
     """The robustness suite's table for these weights and, with `reference`, the
-    comparison with the reference weights on the same shifted and unshifted trials."""
+    comparison with the reference weights on the same shifted and unshifted trials.
+    `hashes`: the card's weights files ({name: SHA-256}), to flag levels run with others."""
     lines = ['## Robustness (an extension: one-factor shifts of the world and the sensing)', '',
-             *robustness_suite.readme_lines(robustness_suite.levels_in_order(robustness))]
+             *robustness_suite.readme_lines(robustness_suite.levels_in_order(robustness), hashes)]
     if reference is None or not (pathlib.Path(reference) / 'robustness').is_dir():
         return lines
     cell = 'cells/full-proposed-n50.json'
@@ -240,6 +242,12 @@ def decision_benchmark_section(results, heading='###'):
         lines.append(f'| {n} | {row["median_ms"]:.2f} | {row["p90_ms"]:.2f} | '
                      + ' | '.join(f'{row["stages_ms"][stage]:.2f}' for stage in stages)
                      + f' | {row["valid_fraction"]:.2f} |')
+    if 'against' in document:
+        against = document['against']
+        lines += ['', f'Beside `{against["weights"]}` (`--against`), the calls interleaved in the same process: '
+                  + '; '.join(f'N = {n}: {row["median_ms"]:.2f} against {row["against_median_ms"]:.2f} ms median, '
+                              f'paired difference {row["paired_difference_ms"]:+.2f} ms'
+                              for n, row in against['results'].items()) + '.']
     return lines + ['']
 
 

@@ -17,6 +17,7 @@ import json
 import pathlib
 
 from push_learning.evaluation.report import pooled, wilson_interval
+from push_learning.evaluation import robustness
 from push_learning.evaluation.robustness import FACTORS, level_key, level_order, read_levels
 
 GOAL = 0.95         # success at every level within the ranges trained on (issue 15)
@@ -120,6 +121,10 @@ def comparison_lines(reference, other, unshifted=None):
              *table, '',
              f'Within the trained ranges, {within - len(below)} of {within} levels reach {GOAL} with '
              f'{names[1]}' + (': below it, ' + '; '.join(below) if below else '') + '.']
+    for order, name, folder in (('first', names[0], reference), ('second', names[1], other)):
+        documents = list(read_levels(folder).values())
+        lines += robustness.other_weights_lines(documents, robustness.current_weights_hashes(documents[0]),
+                                                f"the {order} run's levels ({name})")
     if unshifted:
         lines += ['', *unshifted_lines(*unshifted, names)]
     return lines
