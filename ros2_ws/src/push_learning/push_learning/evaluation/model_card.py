@@ -82,6 +82,14 @@ def dataset_lines(checkpoints):
     return lines + ['']
 
 
+def collect_lines(datasets):
+    """One collection command per dataset; where the models were trained on several, each
+    names the code that collected it (the same command at another commit collects other data)."""
+    if len(datasets) == 1:
+        return [collect_command(datasets[0])]
+    return [f'{collect_command(data)}   # at {data.get("dataset_code_version")}' for data in datasets]
+
+
 def untrained_here_lines(checkpoints, log):
     """A comment for each checkpoint that the training log's commands did not make."""
     shipped = default_weights_dir()
@@ -130,7 +138,7 @@ def model_card(weights, results=None, reference=None):
         *dataset_lines(checkpoints),
         *(randomisation_lines(ranges) if ranges else []),
         '## Commands', '', '```',
-        *[collect_command(data) for data in datasets],
+        *collect_lines(datasets),
         *untrained_here_lines(checkpoints, log),
         *[runnable_today(entry['command']) for entry in log.values()],
         *shipped,
