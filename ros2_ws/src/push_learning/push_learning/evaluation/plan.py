@@ -45,8 +45,7 @@ def all_cells():
     cells += [Cell('baselines', 'full', Variant(num_samples=n, proposal=Proposal.UNIFORM)) for n in UNIFORM_SAMPLES]
     cells.append(Cell('baselines', 'full', Variant(stage2=Stage2.GREEDY)))
     cells.append(Cell('extensions', 'full', Variant(component_means=True)))
-    cells += [Cell('extensions', experiment, Variant(stage2_push_length=LONG_STAGE2_PUSH))
-              for experiment in ('translate',)]
+    cells.append(Cell('extensions', 'translate', Variant(stage2_push_length=LONG_STAGE2_PUSH)))
     cells += [Cell('ablations', 'full', Variant(snapped_candidates=False)),
               Cell('ablations', 'full', Variant(long_stage1=False)),
               Cell('ablations', 'translate', Variant(snapped_candidates=False))]

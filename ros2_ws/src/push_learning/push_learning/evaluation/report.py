@@ -17,7 +17,8 @@ import sys
 import numpy as np
 
 from push_learning.evaluation import failures, paper_results
-from push_learning.evaluation.plan import CELLS
+from push_learning.evaluation.plan import CELLS, LONG_STAGE2_PUSH
+from push_learning.evaluation.variants import Variant
 from push_learning.evaluation.provenance import runnable_today
 
 Z_95 = 1.959964
@@ -45,8 +46,7 @@ def load_cells(results):
 
 def row_key(cell):
     """Table I rows are keyed by N, Tables II/III by configuration."""
-    variant = cell['cell']['variant']
-    return variant['num_samples'] if cell['cell']['table'] == 'table1' else variant['configuration']
+    return paper_reference(cell)[1]
 
 
 def pooled(trials):
@@ -117,12 +117,13 @@ def compact_matrix(cells, table, row_name, keys=None):
 
 
 def long_push_section(cells, heading='##'):
-    """The 3.5 cm stage-2 push extension beside the paper-protocol rows, by object."""
+    """The long stage-2 push extension (plan.LONG_STAGE2_PUSH) beside the paper-protocol rows, by object."""
     if not any(key in cells for key in LONG_PUSH_KEYS[1:]):
         return []
-    table = comparison_table(cells, 'Extension: 3.5 cm stage-2 pushes',
+    length = f'{LONG_STAGE2_PUSH * 100:g} cm'
+    table = comparison_table(cells, f'Extension: {length} stage-2 pushes',
                              'Not the paper\'s protocol, which pushes 2.5 cm and steps the sub-goal 2.5 cm: here '
-                             'both are 3.5 cm (`PlannerConfig.push_length` and `subgoal_translation`; FDE, '
+                             f'both are {length} (`PlannerConfig.push_length` and `subgoal_translation`; FDE, '
                              'trained on 2.5 cm pushes, predicts the longer ones). The success rule and the 20 '
                              'pushes are the paper\'s. Chosen on the dev split (docs/evaluation.md).', LONG_PUSH_KEYS)
     return [f'{heading} ' + table[0].lstrip('# '), *table[1:],
@@ -332,7 +333,7 @@ def fig10_figure(cells, path):
 BASELINE_KEYS = ('full-proposed-n50', 'full-uniform-fde-n50', 'full-uniform-fde-n200', 'full-uniform-fde-n1000',
                  'full-stage1-only', 'rotate-no_fde-n50', 'translate-no_fde-n50')
 EXTENSION_KEYS = ('full-proposed-n50', 'full-proposed-n50-means')
-LONG_PUSH_KEYS = ('translate-proposed-n50', 'translate-proposed-n50-push35mm')
+LONG_PUSH_KEYS = ('translate-proposed-n50', f'translate-{Variant(stage2_push_length=LONG_STAGE2_PUSH).key}')
 ABLATION_KEYS = ('full-proposed-n50', 'full-proposed-n50-asdrawn', 'full-proposed-n50-short-stage1',
                  'translate-proposed-n50', 'translate-proposed-n50-asdrawn')
 
