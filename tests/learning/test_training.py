@@ -4,14 +4,17 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 import torch
 
 from learning_support import SMALL_ENCODER
 
-from push_learning.dataset.transitions import camera_from_metadata, crop_fn_for_camera, make_crop_fn
+from push_learning.dataset.transitions import (build_transitions, camera_from_metadata, crop_fn_for_camera,
+                                               make_crop_fn, mask_plane)
 from push_learning.metrics import fde_pcom_vs_vcom
 from push_planner.models.checkpoint import load_model
+from push_planner.models.inputs import fde_batch, fde_predict, fde_values
 from push_learning.training.data import load_split_transitions
 from push_learning.training import train_cap, train_fde, train_ppe
 from push_learning.training.loop import TrainConfig
@@ -71,3 +74,32 @@ def test_fde_network_options_reach_the_checkpoint(dataset_dir, tmp_path):
     for bad in (["--hidden", "0"], ["--dropout", "1"]):
         with pytest.raises(SystemExit):
             train_fde.main(["--data", str(dataset_dir), "--out", str(tmp_path / "bad.pt"), *bad, *COMMON])
+
+
+def test_push_frame_footprint_fde_trains_and_predicts_like_its_training(dataset_dir, reader, tmp_path):
+    """The extension FDE (push frame, footprint inputs): the options reach the checkpoint,
+    and fde_predict in `table` axes (the planner's and the metrics' way) gives back what
+    the network was trained on, rotated out of each push's frame."""
+    path = tmp_path / "fde_footprint.pt"
+    train_fde.main(["--data", str(dataset_dir), "--out", str(path), "--frame", "push", "--footprint", *COMMON])
+    fde, normalizer, info = load_model(path)
+    assert fde.frame == "push" and fde.config["footprint"] and fde.config["input_dim"] == 16
+    assert "footprint" in normalizer.stats and math.isfinite(info["metrics"]["validation"]["pcom"]["position_mm_mean"])
+    data = build_transitions(reader.load_all(), None, footprint_plane=mask_plane(reader.metadata))
+    fde.eval()
+    x, target = fde_batch(data, normalizer, model=fde)
+    with torch.no_grad():
+        in_push_frame = normalizer.denormalize("delta_pose", fde(x)).double().numpy()
+    predicted = fde_predict(fde, normalizer, **fde_values(data, footprint=True))
+    angle = np.arctan2(data.action_rel[:, 3] - data.action_rel[:, 1], data.action_rel[:, 2] - data.action_rel[:, 0])
+    c, s = np.cos(angle), np.sin(angle)
+    np.testing.assert_allclose(predicted[:, 0], c * in_push_frame[:, 0] - s * in_push_frame[:, 1], atol=1e-9)
+    np.testing.assert_allclose(predicted[:, 1], s * in_push_frame[:, 0] + c * in_push_frame[:, 1], atol=1e-9)
+    np.testing.assert_array_equal(predicted[:, 2], in_push_frame[:, 2])
+    # The target the network learnt is the true change in the push's frame: rotated back, the truth.
+    truth = normalizer.denormalize("delta_pose", target).double().numpy()
+    np.testing.assert_allclose(c * truth[:, 0] - s * truth[:, 1], data.delta_pose[:, 0], atol=1e-6)
+    # Without footprints in the transitions, a footprint FDE says what is missing.
+    bare = build_transitions(reader.load_all(), None)
+    with pytest.raises(ValueError, match="footprint"):
+        fde_batch(bare, normalizer, model=fde)

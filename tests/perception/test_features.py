@@ -1,9 +1,12 @@
+import math
+
 import numpy as np
 import pytest
 from shapely.geometry import Polygon
 
 from push_perception.crops import polygon_mask
-from push_perception.features import compute_features
+from push_perception.camera import overhead_camera
+from push_perception.features import compute_features, mask_second_moments
 from push_perception.geometry import signed_area
 from push_perception.segmentation import segment_object
 
@@ -57,3 +60,20 @@ def test_contour_of_a_rectangle_has_straight_edges_with_the_right_normals(size):
     long_edges = lengths > 0.015
     assert np.count_nonzero(long_edges) == 4
     assert np.all(deviation[long_edges] < 6.0)
+
+
+def test_second_moments_of_a_rectangle_are_its_own():
+    """A 10 x 4 cm rectangle turned 30 deg: Sxx, Syy, Sxy of its top face about the centre
+    are the rectangle's (a^2/12 and b^2/12 along its axes, turned), to within the pixels."""
+    camera = overhead_camera(400, view_width_m=0.6)
+    angle = math.radians(30)
+    c, s = math.cos(angle), math.sin(angle)
+    corners = np.array([[0.05, 0.02], [-0.05, 0.02], [-0.05, -0.02], [0.05, -0.02]]) @ np.array([[c, s], [-s, c]])
+    mask = polygon_mask(corners + [0.03, -0.01], camera)
+    sxx, syy, sxy = mask_second_moments(mask, camera)
+    along, across = 0.1 ** 2 / 12, 0.04 ** 2 / 12
+    expected = (c * c * along + s * s * across, s * s * along + c * c * across, c * s * (along - across))
+    np.testing.assert_allclose([sxx, syy, sxy], expected, atol=0.03 * along)
+    # about the centre: moving the object leaves them as they were
+    moved = mask_second_moments(polygon_mask(corners + [-0.1, 0.08], camera), camera)
+    np.testing.assert_allclose(moved, [sxx, syy, sxy], atol=0.03 * along)

@@ -10,8 +10,12 @@ import torch
 from shapely.geometry import Point, Polygon
 
 from push_perception.contacts import contact_features
+from push_perception.features import mask_second_moments
+from push_planner.models.bundle import load_bundle
 from push_planner.models.fde import FDE_INPUT_FIELDS
 from push_planner.planner import PlannerConfig, TwoStagePlanner, subgoal_change
+from push_learning.training.loop import TrainConfig
+from push_learning.training.train_fde import train_fde
 
 from planner_support import TARGET_ROTATION, TARGET_XY, square
 
@@ -158,6 +162,46 @@ def test_chosen_push_minimises_the_scaled_error(planner, bundle, scene):
     assert decision.chosen == best
     assert error[decision.chosen] <= error[valid].min() + 1e-9
     assert error[decision.chosen] > error.min() or valid[np.argmin(error)]   # invalid ones may score better
+
+
+def test_a_push_frame_footprint_fde_is_fed_the_turned_inputs_and_its_output_turned_back(weights_dir, environment,
+                                                                                        scene, tmp_path):
+    """The extension FDE in the planner: each candidate's vectors turned into its push's
+    frame, the mask's second moments with them, and the predicted (dx, dy) turned back;
+    recomputed here with rotation matrices."""
+    path = tmp_path / "fde_footprint.pt"
+    train_fde(weights_dir / "data", path, TrainConfig(epochs=1, max_steps=3, batch_size=200, progress=False),
+              val_fraction=0.25, model_config={"frame": "push", "footprint": True})
+    bundle = load_bundle(weights_dir, fde=path)
+    planner = TwoStagePlanner(bundle, environment.perceiver.camera)
+    features, pcom = scene.features, scene.features.vcom + np.array([0.004, -0.003])
+    decision = decide(planner, scene, seed=1, pcom=pcom)
+    vcom, valid, cfg = features.vcom, decision.valid, planner.config
+    actions = decision.candidates
+    contact = contact_features(features.contour, actions[:, :2], actions[:, 2:], cfg.pusher_radius)
+    sxx, syy, sxy = mask_second_moments(scene.mask, planner.camera, planner.plane_z)
+    normalizer, columns = bundle.fde.normalizer, []
+    expected = np.empty((len(actions), 3))
+    for i, action in enumerate(actions):
+        travel = action[2:] - action[:2]
+        angle = math.atan2(travel[1], travel[0])
+        turn = np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])   # push -> table
+        into = turn.T
+        tensor = into @ np.array([[sxx, sxy], [sxy, syy]]) @ into.T
+        raw = {"action_rel": np.concatenate([into @ (action[:2] - vcom), into @ (action[2:] - vcom)]),
+               "contact_rel": into @ (contact.point[i] - vcom) if valid[i] else np.zeros(2),
+               "normal": into @ contact.normal[i] if valid[i] else np.zeros(2),
+               "vcom": vcom, "pcom_rel": into @ (pcom - vcom), "area": np.array([features.area]),
+               "footprint": np.array([tensor[0, 0], tensor[1, 1], tensor[0, 1]])}
+        row = np.concatenate([(raw[name] - normalizer.stats[name][0].numpy()) / normalizer.stats[name][1].numpy()
+                              for name, _ in bundle.fde.model.input_fields])
+        with torch.no_grad():
+            out = bundle.fde.model(torch.as_tensor(row[None], dtype=torch.float32)).double().numpy()[0]
+        mean, std = (t.double().numpy() for t in normalizer.stats["delta_pose"])
+        change = out * std + mean
+        expected[i] = [*(turn @ change[:2]), change[2]]
+    assert bundle.fde.model.input_fields[-1][0] == "footprint"
+    assert np.allclose(decision.predicted, expected, atol=1e-6)
 
 
 def test_no_fde_picks_a_valid_candidate_at_random(planner, scene):

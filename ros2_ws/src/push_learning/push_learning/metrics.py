@@ -15,7 +15,7 @@ from push_perception.geometry import wrap_angle
 from push_learning.dataset.transitions import TransitionSet
 from push_planner.models.cap import CoarseActionPredictor
 from push_planner.models.fde import ForwardDynamicsEstimator
-from push_planner.models.inputs import cap_batch, crops_tensor, fde_batch, ppe_sequences
+from push_planner.models.inputs import cap_batch, crops_tensor, fde_predict, fde_values, ppe_sequences
 from push_planner.models.normalization import Normalizer
 from push_planner.models.ppe import PhysicalPropertyEstimator
 
@@ -30,8 +30,8 @@ def fde_error_arrays(model: ForwardDynamicsEstimator, normalizer: Normalizer, tr
                      pcom_source: str = "pcom") -> tuple[np.ndarray, np.ndarray]:
     """Per push: (position error in mm, orientation error in deg) of the predicted pose change."""
     model.eval()
-    x, _ = fde_batch(transitions, normalizer, pcom_source=pcom_source)
-    predicted = normalizer.denormalize("delta_pose", model(x)).numpy().astype(np.float64)
+    values = fde_values(transitions, pcom_source=pcom_source, footprint=model.config.get("footprint", False))
+    predicted = fde_predict(model, normalizer, **values)
     truth = transitions.delta_pose
     position_mm = 1000.0 * np.linalg.norm(predicted[:, :2] - truth[:, :2], axis=1)
     orientation_deg = np.degrees(np.abs(wrap_angle(predicted[:, 2] - truth[:, 2])))

@@ -68,12 +68,30 @@ def mask_vcom_and_area(mask, camera: CameraModel, plane_z: float = DEFAULT_PLANE
     plane is not); for a camera looking straight down the weights are equal and this is
     the projected pixel centroid. Sub-pixel accurate: the mean of many pixel centres.
     """
-    mask = check_mask("mask", mask, camera)
-    pixels = mask_pixel_centres(mask)
-    weights = camera.pixel_area_m2(pixels, plane_z)
-    points = camera.pixel_to_table(pixels, plane_z)
+    points, weights = _mask_points_and_areas(mask, camera, plane_z)
     area = float(weights.sum())
     return (weights @ points) / area, area
+
+
+def mask_second_moments(mask, camera: CameraModel, plane_z: float = DEFAULT_PLANE_Z) -> np.ndarray:
+    """(3,) second moments of a mask's top face about its area centroid, per unit area:
+    (Sxx, Syy, Sxy) in m^2, `table` axes (Sxx + Syy is the squared radius of gyration).
+
+    Weighted as `mask_vcom_and_area`. What FDE's footprint input is (the paper's area
+    says how big the face is; these say how its area spreads about the centre, which is
+    what the table's friction torque on a turning object depends on).
+    """
+    points, weights = _mask_points_and_areas(mask, camera, plane_z)
+    centred = points - (weights @ points) / weights.sum()
+    x, y = centred[:, 0], centred[:, 1]
+    return np.array([weights @ (x * x), weights @ (y * y), weights @ (x * y)]) / weights.sum()
+
+
+def _mask_points_and_areas(mask, camera: CameraModel, plane_z: float):
+    """(N, 2) `table` points of a mask's pixel centres and (N,) the plane area of each pixel."""
+    mask = check_mask("mask", mask, camera)
+    pixels = mask_pixel_centres(mask)
+    return camera.pixel_to_table(pixels, plane_z), camera.pixel_area_m2(pixels, plane_z)
 
 
 def mask_contour_pixels(mask: np.ndarray, simplify_px: float = 0.1, blur_sigma_px: float = 0.7) -> np.ndarray:

@@ -24,11 +24,11 @@ from push_common import protocol, workspace
 from push_common.dataclass_parameters import check_ranges, config_from_file
 from push_perception.contacts import ContactFeatures, contact_features
 from push_perception.crops import polygon_mask, transform_mask
-from push_perception.features import compute_features
+from push_perception.features import compute_features, mask_second_moments
 from push_perception.geometry import (offset_polygon, points_in_polygon, polygon_edges, right_unit_normals, signed_area,
                                       squared_distance_to_segments, wrap_angle)
 from push_planner.model_crops import crop_fn_for_camera
-from push_planner.models.inputs import as_tensor, crops_tensor, fde_inputs
+from push_planner.models.inputs import as_tensor, crops_tensor, fde_predict
 from push_planner.proposals import contour_pushes
 
 
@@ -544,11 +544,14 @@ class TwoStagePlanner:
             count = len(actions)
             contact_point = np.where(valid[:, None], contact.point, vcom)
             fde = self.bundle.fde
-            x = fde_inputs(fde.normalizer, action_rel=action_rel, contact_rel=contact_point - vcom,
-                           normal=np.where(valid[:, None], contact.normal, 0.0),
-                           vcom=np.broadcast_to(vcom, (count, 2)), pcom_rel=np.broadcast_to(pcom_rel, (count, 2)),
-                           area=np.full((count, 1), features.area))
-            predicted = fde.normalizer.denormalize('delta_pose', fde.model(x)).double().numpy()
+            footprint = (mask_second_moments(mask, self.camera, self.plane_z)[None]
+                         if fde.model.config.get('footprint') else None)
+            predicted = fde_predict(fde.model, fde.normalizer, action_rel=action_rel, contact_rel=contact_point - vcom,
+                                    normal=np.where(valid[:, None], contact.normal, 0.0),
+                                    vcom=np.broadcast_to(vcom, (count, 2)),
+                                    pcom_rel=np.broadcast_to(pcom_rel, (count, 2)),
+                                    area=np.full((count, 1), features.area),
+                                    footprint=None if footprint is None else np.broadcast_to(footprint, (count, 3)))
             scale = np.array([cfg.score_translation_scale, cfg.score_translation_scale, cfg.subgoal_rotation])
             error = np.sum(((predicted - np.array(subgoal)) / scale) ** 2, axis=1)
             # Never choose a push FDE expects to take the object's centre within

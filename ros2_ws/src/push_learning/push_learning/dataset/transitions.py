@@ -23,6 +23,8 @@ normal          (N,2)      surface normal at the contact (unit)
 vcom            (N,2)      VCOM_t, absolute (table)
 dvcom           (N,2)      vcom_{t+1} - vcom_t
 area            (N,)       mask area at t (m^2)
+footprint       (N,3)      second moments Sxx, Syy, Sxy of mask t about its centroid
+                           (m^2, `mask_second_moments`); (N, 0) unless asked for
 pcom_rel_t      (N,2)      PCOM at t relative to vcom_t (table axes)
 pcom_rel_t1     (N,2)      PCOM at t+1 relative to vcom_{t+1} (table axes)
 delta_pose      (N,3)      ground-truth pose change dx, dy, wrapped dyaw
@@ -39,6 +41,7 @@ from typing import Callable, Iterable, Mapping
 import numpy as np
 
 from push_perception.camera import CameraModel
+from push_perception.features import mask_second_moments
 from push_perception.geometry import wrap_angle
 from push_learning.dataset.format import CAMERA_KEYS, DatasetArrays, Sequence
 # The crop is the runtime's (push_planner.model_crops); training cuts the same one.
@@ -48,7 +51,7 @@ from push_planner.model_crops import (CROP_CONFIG_KEYS, CROP_SCALE, CROP_SIZE, C
 # (mask_t, mask_t1, centre_xy) -> (2, S, S) float32 in [0, 1]; `MaskPairCrop` is the one in use.
 CropFn = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
-TRANSITION_FIELDS = ("crops", "action_rel", "contact_rel", "normal", "vcom", "dvcom", "area",
+TRANSITION_FIELDS = ("crops", "action_rel", "contact_rel", "normal", "vcom", "dvcom", "area", "footprint",
                      "pcom_rel_t", "pcom_rel_t1", "delta_pose", "in_contact", "sequence", "step")
 
 
@@ -77,15 +80,22 @@ def camera_from_metadata(camera: Mapping) -> CameraModel:
                        np.asarray(camera["position"], dtype=float), np.asarray(camera["quaternion_xyzw"], dtype=float))
 
 
-def make_crop_fn(metadata: Mapping, width_m: float = CROP_WIDTH_M, size: int = CROP_SIZE) -> MaskPairCrop:
-    """The training crop of a dataset: its camera, and plane z = the objects' top face
-    (`metadata['simulator']['object_thickness']`), since the masks are of that face."""
+def mask_plane(metadata: Mapping) -> tuple[CameraModel, float]:
+    """(camera, plane_z) a dataset's masks were seen on: its camera, and plane z = the
+    objects' top face (`metadata['simulator']['object_thickness']`), since the masks are
+    of that face."""
     try:
         camera, plane_z = metadata["camera"], metadata["simulator"]["object_thickness"]
     except (KeyError, TypeError) as error:
-        raise ValueError(f"metadata: needs 'camera' and 'simulator.object_thickness' to build the crop; "
+        raise ValueError(f"metadata: needs 'camera' and 'simulator.object_thickness' to place its masks; "
                          f"missing {error}") from None
-    return crop_fn_for_camera(camera_from_metadata(camera), {"width_m": width_m, "size": size, "plane_z": plane_z})
+    return camera_from_metadata(camera), float(plane_z)
+
+
+def make_crop_fn(metadata: Mapping, width_m: float = CROP_WIDTH_M, size: int = CROP_SIZE) -> MaskPairCrop:
+    """The training crop of a dataset, on its masks' plane (`mask_plane`)."""
+    camera, plane_z = mask_plane(metadata)
+    return crop_fn_for_camera(camera, {"width_m": width_m, "size": size, "plane_z": plane_z})
 
 
 def pcom_relative_to_vcom(gt_pose: np.ndarray, pcom_offset: np.ndarray, vcom: np.ndarray) -> np.ndarray:
@@ -93,9 +103,11 @@ def pcom_relative_to_vcom(gt_pose: np.ndarray, pcom_offset: np.ndarray, vcom: np
     return rotate(gt_pose[..., 2], np.broadcast_to(pcom_offset, vcom.shape)) + gt_pose[..., :2] - vcom
 
 
-def sequence_transitions(sequence: Sequence, crop_fn: CropFn | None, sequence_index: int = 0) -> dict[str, np.ndarray]:
+def sequence_transitions(sequence: Sequence, crop_fn: CropFn | None, sequence_index: int = 0,
+                         footprint_plane: tuple[CameraModel, float] | None = None) -> dict[str, np.ndarray]:
     """The T samples of one sequence, as a dict of the `TRANSITION_FIELDS` arrays (no
-    crops if crop_fn is None)."""
+    crops if crop_fn is None; footprints only with `footprint_plane`, the (camera,
+    plane_z) of `mask_plane`)."""
     vcom, gt_pose = sequence.vcom, sequence.gt_pose
     vcom_t, vcom_t1 = vcom[:-1], vcom[1:]
     crops = []
@@ -117,6 +129,8 @@ def sequence_transitions(sequence: Sequence, crop_fn: CropFn | None, sequence_in
         "vcom": vcom_t,
         "dvcom": vcom_t1 - vcom_t,
         "area": sequence.area[:-1],
+        "footprint": (np.array([mask_second_moments(mask, *footprint_plane) for mask in sequence.mask[:-1]])
+                      if footprint_plane is not None else np.zeros((count, 0))),
         "pcom_rel_t": pcom_rel[:-1],
         "pcom_rel_t1": pcom_rel[1:],
         "delta_pose": delta_pose,
@@ -137,6 +151,7 @@ class TransitionSet:
     vcom: np.ndarray
     dvcom: np.ndarray
     area: np.ndarray
+    footprint: np.ndarray
     pcom_rel_t: np.ndarray
     pcom_rel_t1: np.ndarray
     delta_pose: np.ndarray
@@ -162,11 +177,14 @@ class TransitionSet:
 
 
 def build_transitions(data: DatasetArrays | Iterable[Sequence], crop_fn: CropFn,
-                      sequence_indices: Iterable[int] | None = None) -> TransitionSet:
+                      sequence_indices: Iterable[int] | None = None,
+                      footprint_plane: tuple[CameraModel, float] | None = None) -> TransitionSet:
     """Samples of every push of the chosen sequences (default: all).
 
     `data` is a `DatasetArrays` (from `DatasetReader.load_all()`, then `sequence_indices`
     picks the train or validation sequences) or any iterable of `Sequence`.
+    `footprint_plane`: (camera, plane_z) of the masks (`mask_plane(metadata)`) to fill
+    `footprint` (an FDE with footprint inputs needs it; about 40 us a push).
     """
     if isinstance(data, DatasetArrays):
         indices = range(len(data)) if sequence_indices is None else sequence_indices
@@ -175,7 +193,7 @@ def build_transitions(data: DatasetArrays | Iterable[Sequence], crop_fn: CropFn,
         if sequence_indices is not None:
             raise ValueError("sequence_indices: only valid when data is a DatasetArrays")
         pairs = enumerate(data)
-    parts = [sequence_transitions(sequence, crop_fn, index) for index, sequence in pairs]
+    parts = [sequence_transitions(sequence, crop_fn, index, footprint_plane) for index, sequence in pairs]
     if not parts:
         raise ValueError("build_transitions: no sequences selected")
     return TransitionSet(**{name: np.concatenate([p[name] for p in parts]) for name in TRANSITION_FIELDS})

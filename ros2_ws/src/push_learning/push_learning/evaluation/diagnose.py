@@ -26,7 +26,6 @@ import math
 import sys
 
 import numpy as np
-import torch
 from tqdm import tqdm
 
 from push_perception.contacts import contact_features
@@ -36,7 +35,8 @@ from push_common.dataclass_parameters import plain_config
 from push_learning.evaluation.provenance import run_record
 from push_learning.evaluation.trials import SPLITS, check_seed, split_with_shape_set, task_for
 from push_learning.evaluation.variants import Variant, parse_overrides
-from push_planner.models.inputs import fde_inputs
+from push_perception.features import mask_second_moments
+from push_planner.models.inputs import fde_predict
 from push_learning.parallel import add_backend_arguments, backend_from_args
 from push_planner.planner import Configuration, PlannerConfig
 from push_learning.run_configuration import RunConfiguration
@@ -59,7 +59,8 @@ class RecordedPushes:
         before_pose, polygon = np.array(world.object_pose()), world.object_polygon_world()
         true_pcom = np.array(world.pcom_world())
         estimate = np.array(self.environment.estimated_pcom(), dtype=float)
-        perceived = self.environment.observation().features
+        observation = self.environment.observation()
+        perceived = observation.features
         after = self.environment.execute(start, end)   # PushRejected propagates: nothing moved
         after_pose = np.array(world.object_pose())
         start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
@@ -73,7 +74,10 @@ class RecordedPushes:
             'moved': float(np.hypot(*delta[:2])), 'turned_deg': math.degrees(abs(delta[2])),
             'delta_pose': delta.tolist(), 'ppe_error': float(np.linalg.norm(estimate - true_pcom)),
             'vcom': np.asarray(perceived.vcom, dtype=float), 'contour': perceived.contour,
-            'area': float(perceived.area), 'true_pcom': true_pcom, 'start': start, 'end': end})
+            'area': float(perceived.area), 'true_pcom': true_pcom, 'start': start, 'end': end,
+            # (what a footprint FDE reads; the paper's FDE does not)
+            'footprint': mask_second_moments(observation.mask, self.environment.perceiver.camera,
+                                             self.environment.perceiver.plane_z)})
         return after
 
 
@@ -82,13 +86,12 @@ def fde_prediction(bundle, features_row, pcom, config):
     vcom, start, end = features_row['vcom'], features_row['start'], features_row['end']
     contact = contact_features(features_row['contour'], start[None], end[None], config.pusher_radius)
     touched = bool(contact.in_contact[0])
-    fde = bundle.fde
-    x = fde_inputs(fde.normalizer, action_rel=(np.concatenate([start, end]) - np.tile(vcom, 2))[None],
-                   contact_rel=(contact.point if touched else vcom[None]) - vcom,
-                   normal=contact.normal if touched else np.zeros((1, 2)), vcom=vcom[None],
-                   pcom_rel=(np.asarray(pcom, dtype=float) - vcom)[None], area=np.array([[features_row['area']]]))
-    with torch.no_grad():
-        return fde.normalizer.denormalize('delta_pose', fde.model(x)).double().numpy()[0]
+    return fde_predict(bundle.fde.model, bundle.fde.normalizer,
+                       action_rel=(np.concatenate([start, end]) - np.tile(vcom, 2))[None],
+                       contact_rel=(contact.point if touched else vcom[None]) - vcom,
+                       normal=contact.normal if touched else np.zeros((1, 2)), vcom=vcom[None],
+                       pcom_rel=(np.asarray(pcom, dtype=float) - vcom)[None], area=np.array([[features_row['area']]]),
+                       footprint=features_row['footprint'][None])[0]
 
 
 def diagnose_trial(world, environment, planner, trial, goal):

@@ -22,7 +22,7 @@ import numpy as np
 
 from push_learning.dataset.collect import collect
 from push_learning.dataset.format import DatasetReader
-from push_learning.dataset.transitions import build_transitions
+from push_learning.dataset.transitions import build_transitions, mask_plane
 from push_learning.metrics import fde_error_arrays
 from push_planner.models.bundle import default_weights_dir
 from push_planner.models.checkpoint import load_model
@@ -55,7 +55,8 @@ def run(out, sequences=HELDOUT_SEQUENCES, processes=None, weights=None, argv=(),
     data = out / 'heldout_data'
     collect(data, sequences, seed=HELDOUT_SEED, processes=processes, progress=progress, backend=backend)
     reader = DatasetReader(data)
-    transitions = build_transitions(reader.load_all(), None)
+    # Footprints too, for an FDE that reads them (the extension's; the paper's does not).
+    transitions = build_transitions(reader.load_all(), None, footprint_plane=mask_plane(reader.metadata))
     weights_dir = pathlib.Path(weights) if weights else default_weights_dir()
     series = []
     for file, source, label in SERIES:

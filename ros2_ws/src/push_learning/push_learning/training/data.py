@@ -4,12 +4,13 @@ from __future__ import annotations
 import pathlib
 
 from push_learning.dataset.format import DatasetReader
-from push_learning.dataset.transitions import MaskPairCrop, TransitionSet, build_transitions, make_crop_fn
+from push_learning.dataset.transitions import MaskPairCrop, TransitionSet, build_transitions, make_crop_fn, mask_plane
 
 
 def load_split_transitions(data_dir, val_fraction: float, seed: int,
                            crop_fn: MaskPairCrop | None = None,
-                           with_crops: bool = True) -> tuple[TransitionSet, TransitionSet, dict]:
+                           with_crops: bool = True,
+                           with_footprint: bool = False) -> tuple[TransitionSet, TransitionSet, dict]:
     """(train, val, dataset_info) with whole sequences held out for validation.
 
     crop_fn defaults to `make_crop_fn(metadata)` (the dataset's camera, the standard
@@ -17,6 +18,7 @@ def load_split_transitions(data_dir, val_fraction: float, seed: int,
     its config so the planner and the PPE node rebuild the same crop at run time with
     `crop_fn_for_camera(camera, dataset_info['crop'])`. `with_crops=False` (FDE, which
     sees no masks) skips cutting them: minutes on the paper-scale dataset.
+    `with_footprint` fills the masks' second moments (an FDE with footprint inputs).
     """
     reader = DatasetReader(data_dir)
     if not with_crops:
@@ -28,8 +30,9 @@ def load_split_transitions(data_dir, val_fraction: float, seed: int,
                         f"{type(crop_fn).__name__}; a checkpoint must record the crop it was trained with")
     train_ids, val_ids = reader.split(val_fraction, seed)
     arrays = reader.load_all()
-    train = build_transitions(arrays, crop_fn, train_ids)
-    val = build_transitions(arrays, crop_fn, val_ids)
+    plane = mask_plane(reader.metadata) if with_footprint else None
+    train = build_transitions(arrays, crop_fn, train_ids, plane)
+    val = build_transitions(arrays, crop_fn, val_ids, plane)
     info = {"path": str(pathlib.Path(data_dir).resolve()), "dataset_code_version": reader.metadata.get("code_version"),
             "dataset_seed": reader.metadata.get("seed"), "counts": reader.metadata.get("counts", {}),
             "split_seed": seed, "val_fraction": val_fraction, "train_sequences": len(train_ids),

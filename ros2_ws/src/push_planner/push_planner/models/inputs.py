@@ -11,7 +11,7 @@ import numpy as np
 import torch
 
 from push_planner.model_crops import CROP_SCALE
-from push_planner.models.fde import FDE_INPUT_FIELDS
+from push_planner.models.fde import FDE_INPUT_FIELDS, FOOTPRINT_FIELD
 from push_planner.models.normalization import Normalizer
 from push_planner.models.ppe import PPE_LOWDIM_FIELDS, PhysicalPropertyEstimator
 
@@ -87,17 +87,65 @@ def cap_batch(transitions, normalizer: Normalizer, rows=slice(None)):
 # ---------------------------------------------------------------- FDE
 
 
-def fde_inputs(normalizer: Normalizer, **values) -> torch.Tensor:
-    """Normalised FDE input (N, 13) from raw fields named as in FDE_INPUT_FIELDS.
+def fde_inputs(normalizer: Normalizer, fields=FDE_INPUT_FIELDS, **values) -> torch.Tensor:
+    """Normalised FDE input (N, sum of widths) from raw fields named as in `fields`
+    (the paper's FDE_INPUT_FIELDS unless told; a model's own are `model.input_fields`).
 
     The planner calls this with N candidate actions for one object state (broadcast the
     state fields to N rows first).
     """
-    return assemble(normalizer, FDE_INPUT_FIELDS, values)
+    return assemble(normalizer, fields, values)
 
 
-def fde_batch(transitions, normalizer: Normalizer, rows=slice(None), pcom_source: str = "pcom"):
-    """(x (N,13), target (N,3)), normalised.
+# Fields that are 2-D vectors (an action is two points) or the footprint's symmetric
+# tensor: the ones a push-frame FDE sees turned into the push's frame. VCOM (where the
+# object is on the table) and the area are not directions and stay as they are.
+_FRAME_VECTORS = ("contact_rel", "normal", "pcom_rel")
+
+
+def push_frame_rotation(action_rel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(cos, sin) (N,) of each push's direction in `table` (a zero-length push: +x)."""
+    action_rel = np.asarray(action_rel, dtype=np.float64)
+    travel = action_rel[:, 2:4] - action_rel[:, 0:2]
+    angle = np.arctan2(travel[:, 1], travel[:, 0])
+    return np.cos(angle), np.sin(angle)
+
+
+def _rotate(vectors, cos, sin, sign: float):
+    """(N, 2) vectors turned by sign * the push angle."""
+    vectors = np.asarray(vectors, dtype=np.float64)
+    x, y = vectors[:, 0], vectors[:, 1]
+    return np.column_stack([cos * x - sign * sin * y, sign * sin * x + cos * y])
+
+
+def to_push_frame(values: Mapping[str, np.ndarray]) -> dict:
+    """FDE fields (and a `delta_pose` target, if present) from `table` axes into each
+    push's frame (x along the push); the other fields unchanged."""
+    cos, sin = push_frame_rotation(values["action_rel"])
+    out = dict(values)
+    action = np.asarray(values["action_rel"], dtype=np.float64)
+    out["action_rel"] = np.hstack([_rotate(action[:, 0:2], cos, sin, -1.0), _rotate(action[:, 2:4], cos, sin, -1.0)])
+    for name in _FRAME_VECTORS:
+        out[name] = _rotate(np.broadcast_to(values[name], (len(cos), 2)), cos, sin, -1.0)
+    if "footprint" in values:
+        # S' = R(-a) S R(-a)^T for S = [[Sxx, Sxy], [Sxy, Syy]].
+        sxx, syy, sxy = np.broadcast_to(np.asarray(values["footprint"], dtype=np.float64), (len(cos), 3)).T
+        out["footprint"] = np.column_stack([cos * cos * sxx + 2 * cos * sin * sxy + sin * sin * syy,
+                                            sin * sin * sxx - 2 * cos * sin * sxy + cos * cos * syy,
+                                            (cos * cos - sin * sin) * sxy + cos * sin * (syy - sxx)])
+    if "delta_pose" in values:
+        delta = np.asarray(values["delta_pose"], dtype=np.float64)
+        out["delta_pose"] = np.column_stack([_rotate(delta[:, :2], cos, sin, -1.0), delta[:, 2]])
+    return out
+
+
+def in_model_frame(model, values: Mapping[str, np.ndarray]) -> Mapping[str, np.ndarray]:
+    """`values` as `model` (an FDE) reads them: its frame, `table` for the paper's."""
+    return to_push_frame(values) if model.frame == "push" else values
+
+
+def fde_values(transitions, rows=slice(None), pcom_source: str = "pcom", footprint: bool = False) -> dict:
+    """Raw FDE fields (`table` axes) and the `delta_pose` target of `transitions[rows]`.
 
     pcom_source "vcom" sets PCOM relative to VCOM to zero, i.e. PCOM assumed at VCOM
     (the paper's Fig. 10 comparison and Test Model 2).
@@ -107,8 +155,47 @@ def fde_batch(transitions, normalizer: Normalizer, rows=slice(None), pcom_source
     pcom = transitions.pcom_rel_t[rows]
     values = {"action_rel": transitions.action_rel[rows], "contact_rel": transitions.contact_rel[rows],
               "normal": transitions.normal[rows], "vcom": transitions.vcom[rows],
-              "pcom_rel": pcom if pcom_source == "pcom" else np.zeros_like(pcom), "area": transitions.area[rows]}
-    return fde_inputs(normalizer, **values), normalizer.normalize("delta_pose", as_tensor(transitions.delta_pose[rows]))
+              "pcom_rel": pcom if pcom_source == "pcom" else np.zeros_like(pcom), "area": transitions.area[rows],
+              "delta_pose": transitions.delta_pose[rows]}
+    if footprint:
+        if transitions.footprint.ndim != 2 or transitions.footprint.shape[1] != FOOTPRINT_FIELD[1]:
+            raise ValueError("an FDE with footprint inputs: these transitions hold no footprints (build them "
+                             "with build_transitions(..., footprint_plane=mask_plane(metadata)))")
+        values["footprint"] = transitions.footprint[rows]
+    return values
+
+
+def fit_fde_normalizer(transitions, model) -> Normalizer:
+    """An FDE's statistics over (training) transitions, in the model's frame. PCOM's are
+    of the true PCOM, as `fit_normalizer` fits them for every model."""
+    fields = tuple(name for name, _ in model.input_fields) + ("delta_pose",)
+    values = in_model_frame(model, fde_values(transitions, footprint="footprint" in fields))
+    return Normalizer.fit({name: values[name] for name in fields})
+
+
+def fde_batch(transitions, normalizer: Normalizer, rows=slice(None), pcom_source: str = "pcom", model=None):
+    """(x (N, inputs), target (N, 3)), normalised, for `model` (default: the paper's FDE,
+    13 inputs in `table` axes); the target in the model's frame."""
+    fields = FDE_INPUT_FIELDS if model is None else model.input_fields
+    values = fde_values(transitions, rows, pcom_source, footprint=FOOTPRINT_FIELD in fields)
+    if model is not None:
+        values = in_model_frame(model, values)
+    return (fde_inputs(normalizer, fields, **{name: values[name] for name, _ in fields}),
+            normalizer.normalize("delta_pose", as_tensor(values["delta_pose"])))
+
+
+@torch.no_grad()
+def fde_predict(model, normalizer: Normalizer, **values) -> np.ndarray:
+    """(N, 3) float64 predicted pose change (dx, dy in `table` axes, dyaw) of an FDE from
+    its raw input fields in `table` axes: the one way every caller (planner, metrics,
+    diagnosis) runs a trained FDE, whatever its frame and inputs."""
+    fields = model.input_fields
+    inputs = in_model_frame(model, {name: values[name] for name, _ in fields})
+    predicted = normalizer.denormalize("delta_pose", model(fde_inputs(normalizer, fields, **inputs))).double().numpy()
+    if model.frame == "push":
+        cos, sin = push_frame_rotation(values["action_rel"])
+        predicted = np.column_stack([_rotate(predicted[:, :2], cos, sin, 1.0), predicted[:, 2]])
+    return predicted
 
 
 # ---------------------------------------------------------------- PPE
