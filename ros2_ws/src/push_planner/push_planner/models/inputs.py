@@ -97,9 +97,9 @@ def fde_inputs(normalizer: Normalizer, fields=FDE_INPUT_FIELDS, **values) -> tor
     return assemble(normalizer, fields, values)
 
 
-# Fields that are 2-D vectors (an action is two points) or the footprint's symmetric
-# tensor: the ones a push-frame FDE sees turned into the push's frame. VCOM (where the
-# object is on the table) and the area are not directions and stay as they are.
+# The 2-D vector fields a push-frame FDE sees turned into the push's frame (besides the
+# action's two points and the footprint's tensor, turned in `to_push_frame`). VCOM
+# (where the object is on the table) and the area are not directions and stay as they are.
 _FRAME_VECTORS = ("contact_rel", "normal", "pcom_rel")
 
 
@@ -168,9 +168,8 @@ def fde_values(transitions, rows=slice(None), pcom_source: str = "pcom", footpri
 def fit_fde_normalizer(transitions, model) -> Normalizer:
     """An FDE's statistics over (training) transitions, in the model's frame. PCOM's are
     of the true PCOM, as `fit_normalizer` fits them for every model."""
-    fields = tuple(name for name, _ in model.input_fields) + ("delta_pose",)
-    values = in_model_frame(model, fde_values(transitions, footprint="footprint" in fields))
-    return Normalizer.fit({name: values[name] for name in fields})
+    values = in_model_frame(model, fde_values(transitions, footprint=FOOTPRINT_FIELD in model.input_fields))
+    return Normalizer.fit({name: values[name] for name, _ in model.input_fields + (("delta_pose", 3),)})
 
 
 def fde_batch(transitions, normalizer: Normalizer, rows=slice(None), pcom_source: str = "pcom", model=None):
