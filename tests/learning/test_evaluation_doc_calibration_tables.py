@@ -103,9 +103,8 @@ def test_the_readme_paragraph_quotes_the_test_split_files():
               f"{rate['randomised', 2]:.2f} → {rate['randomised_calibrated', 2]:.2f} (randomised), "
               f"+1 px {rate['shipped', 1]:.2f} → {rate['shipped_calibrated', 1]:.2f} and "
               f"{rate['randomised', 1]:.2f} → {rate['randomised_calibrated', 1]:.2f}, "
-              f"the unshifted level {rate['shipped', 0]:.2f} → {rate['shipped_calibrated', 0]:.2f} for both")
+              f"the unshifted level {rate['shipped', 0]:.2f} → {rate['shipped_calibrated', 0]:.2f} and "
+              f"{rate['randomised', 0]:.2f} → {rate['randomised_calibrated', 0]:.2f}")
     assert quoted in paragraph
-    assert rate['randomised', 0] == rate['shipped', 0]
-    assert rate['randomised_calibrated', 0] == rate['shipped_calibrated', 0]
     median = final_offsets(level_file(TEST / 'shipped_calibrated', 2))[0]
     assert f'a median of {median:.1f} mm' in paragraph
