@@ -78,6 +78,28 @@ def test_benchmark_times_other_weights_interleaved_on_the_same_calls(weights_dir
     assert f"paired difference {row['paired_difference_ms']:+.2f} ms" in "\n".join(decision_benchmark_section(tmp_path))
 
 
+def test_benchmark_times_onnxruntime_against_torch_and_counts_the_same_choices(weights_dir, capsys, tmp_path):
+    benchmark_decision.main(["--weights", str(weights_dir), "--repeats", "2", "--warmup", "1", "--samples", "50",
+                             "--out", str(tmp_path / "benchmark_decision.json")])
+    out = tmp_path / "benchmark_decision_onnxruntime.json"
+    benchmark_decision.main(["--weights", str(weights_dir), "--repeats", "6", "--warmup", "1", "--samples", "50",
+                             "--runtime", "onnxruntime", "--against-runtime", "torch", "--out", str(out)])
+    document = json.loads(out.read_text())
+    assert document["configuration"]["planner"]["inference_runtime"] == "onnxruntime"
+    against = document["against"]
+    assert against["runtime"] == "torch" and against["weights"] is None
+    row = against["results"]["50"]
+    # The same graphs to float32 rounding: on this scene every call picks the same push.
+    assert row["same_choice_fraction"] == 1.0
+    printed = capsys.readouterr().out
+    assert "runtime onnxruntime" in printed and "against runtime torch, N=50" in printed
+    from push_learning.evaluation.model_card import decision_benchmark_section
+    section = "\n".join(decision_benchmark_section(tmp_path))
+    assert "forward passes in `torch`" in section and "forward passes in `onnxruntime`" in section
+    assert "Beside runtime `torch` (`--against-runtime`)" in section
+    assert "the same push chosen on 100% of the calls" in section
+
+
 def test_closed_loop_runs_and_records_the_planner_configuration_of_a_graph_file(weights_dir, tmp_path):
     config = tmp_path / "graph.yaml"
     config.write_text("planner:\n  ros__parameters:\n    planner.stage1_travel: 0.03\n    planner.candidate_gap: -1.0\n")

@@ -46,6 +46,13 @@ class Stage2(str, enum.Enum):
     GREEDY = 'greedy'       # baseline: stage 1's greedy pushes continued to the end
 
 
+class InferenceRuntime(str, enum.Enum):
+    """What runs the trained models' forward passes in a decision."""
+
+    TORCH = 'torch'                 # the models as trained (every stored result)
+    ONNXRUNTIME = 'onnxruntime'     # the same graphs in ONNX Runtime (models/onnx_runtime.py)
+
+
 class Configuration(enum.IntEnum):
     """The paper's planner configurations (values as in PushToPose.action)."""
 
@@ -133,6 +140,11 @@ class PlannerConfig:
     # evaluation's baselines.
     proposal: Proposal = Proposal.CAP
     stage2: Stage2 = Stage2.CAP_FDE                 # 'cap_fde' (the paper) or 'greedy' (baseline)
+    # What runs CAP's and FDE's forward passes: 'torch' (the models as trained; every
+    # stored result) or 'onnxruntime' (the same graphs exported to ONNX, about a third of
+    # CAP's time on one core; outputs within ~1e-7 of torch's, so a decision differs
+    # only where candidates' scores tie that closely: docs/evaluation.md).
+    inference_runtime: InferenceRuntime = InferenceRuntime.TORCH
     # Rounds of num_samples CAP samples drawn before a step gives up on stage 2 and
     # falls back to a greedy push (all candidates can be unusable near the table edge).
     sample_rounds: int = 3
@@ -198,6 +210,7 @@ class PlannerConfig:
         # Accept the enums' values ('uniform', 'greedy') as well as their members.
         object.__setattr__(self, 'proposal', Proposal(self.proposal))
         object.__setattr__(self, 'stage2', Stage2(self.stage2))
+        object.__setattr__(self, 'inference_runtime', InferenceRuntime(self.inference_runtime))
 
     @property
     def pusher_reach(self) -> float:
@@ -365,6 +378,14 @@ class TwoStagePlanner:
         self.config = config
         self.crop = crop_fn_for_camera(camera, bundle.crop_config)
         self.plane_z = float(bundle.crop_config['plane_z'])
+        self.cap_model, self.fde_model = bundle.cap.model, bundle.fde.model
+        if config.inference_runtime == InferenceRuntime.ONNXRUNTIME:
+            from push_planner.models.onnx_runtime import OnnxRuntimeModel   # (an optional package)
+            size = int(bundle.cap.model.encoder.config['input_size'])
+            self.cap_model = OnnxRuntimeModel(bundle.cap.model, (torch.zeros(1, 2, size, size), torch.zeros(1, 2)),
+                                              dynamic_batch=False)
+            self.fde_model = OnnxRuntimeModel(bundle.fde.model,
+                                              (torch.zeros(2, bundle.fde.model.config['input_dim']),))
 
     def warm_up(self, num_samples=50):
         """One stage-1 and one stage-2 decision on a synthetic 6 cm square at the table's
@@ -514,7 +535,7 @@ class TwoStagePlanner:
             crops = torch.as_tensor(self.crop(mask, subgoal_mask, vcom)[None])
             clock.lap('subgoal mask + crop')
             cap = self.bundle.cap
-            mixture = cap.model(crops_tensor(crops), cap.normalizer.normalize('pcom_rel', as_tensor(pcom_rel)))
+            mixture = self.cap_model(crops_tensor(crops), cap.normalizer.normalize('pcom_rel', as_tensor(pcom_rel)))
             sampled = mixture.sample(num_samples, generator=generator)[0]
             if cfg.include_component_means:
                 sampled = torch.cat([sampled, mixture.component_means()[0][0]])
@@ -546,7 +567,7 @@ class TwoStagePlanner:
             fde = self.bundle.fde
             footprint = (mask_second_moments(mask, self.camera, self.plane_z)[None]
                          if fde.model.config.get('footprint') else None)
-            predicted = fde_predict(fde.model, fde.normalizer, action_rel=action_rel, contact_rel=contact_point - vcom,
+            predicted = fde_predict(self.fde_model, fde.normalizer, action_rel=action_rel, contact_rel=contact_point - vcom,
                                     normal=np.where(valid[:, None], contact.normal, 0.0),
                                     vcom=np.broadcast_to(vcom, (count, 2)),
                                     pcom_rel=np.broadcast_to(pcom_rel, (count, 2)),

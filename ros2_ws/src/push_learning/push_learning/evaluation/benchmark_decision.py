@@ -10,12 +10,15 @@ stage by stage and checks that it picks the same push as choose_push. Target (is
 generated from).
 
     python -m push_learning.evaluation.benchmark_decision [--weights DIR] [--samples 50 500] [--repeats 50] [--out FILE]
-        [--against DIR]
+        [--runtime torch|onnxruntime] [--against DIR] [--against-runtime torch|onnxruntime]
 
 `--against DIR` also times another weights directory on the same scene, in the same
 process, calls interleaved in blocks (the order flipped each block), and prints the
 paired difference at each N: on a shared machine whose speed drifts by tens of percent
 between minutes, the one figure that separates two weights' decision times.
+`--runtime` picks what runs the models' forward passes (PlannerConfig.inference_runtime);
+`--against-runtime` times the other planner (the same weights unless --against) with
+another runtime, and counts the calls where both chose the same push.
 
 Without --weights it uses the shipped weights; where there are none yet it trains
 throwaway models of the default architectures for a few steps on a small collected
@@ -38,7 +41,7 @@ import torch
 from push_common.dataclass_parameters import plain_config
 from push_learning.evaluation.provenance import run_record
 from push_planner.models.bundle import load_bundle
-from push_planner.planner import TwoStagePlanner
+from push_planner.planner import InferenceRuntime, PlannerConfig, TwoStagePlanner
 from push_learning.world_environment import WorldEnvironment
 from push_sim.world import PushWorld
 
@@ -68,14 +71,14 @@ def throwaway_weights(directory, slots=40, seed=0):
     return directory
 
 
-def build_scene(bundle, shape):
+def build_scene(bundle, shape, config=PlannerConfig()):
     """(planner, observation, pcom) of a real rendered and perceived scene."""
     world = PushWorld()
     environment = WorldEnvironment(world, bundle)
     world.reset(shape, **SCENE)
     observation = environment.start()
     pcom = np.asarray(observation.features.vcom) + np.array([0.004, -0.003])
-    return world, TwoStagePlanner(bundle, environment.perceiver.camera), observation, pcom
+    return world, TwoStagePlanner(bundle, environment.perceiver.camera, config), observation, pcom
 
 
 def decide(planner, observation, pcom, num_samples, seed, timings=None):
@@ -115,24 +118,32 @@ def benchmark(planner, observation, pcom, samples, repeats, warmup):
 
 
 def interleaved(planner, other, observation, pcom, samples, repeats, warmup, block=5):
-    """{N: {'median_ms', 'against_median_ms', 'paired_difference_ms' (against - this)}}: both
-    planners on the same calls (same seeds), alternating blocks of `block` calls."""
+    """{N: {'median_ms', 'against_median_ms', 'paired_difference_ms' (against - this),
+    'same_choice_fraction'}}: both planners on the same calls (same seeds), alternating
+    blocks of `block` calls; the last is the fraction of those calls on which both chose
+    the same push (start and end within 1 um)."""
     results = {}
     for n in samples:
         for seed in range(warmup):
             decide(planner, observation, pcom, n, seed)
             decide(other, observation, pcom, n, seed)
         times = {id(planner): [], id(other): []}
+        choices = {id(planner): {}, id(other): {}}
         for index in range(0, repeats, block):
             pair = (planner, other) if (index // block) % 2 == 0 else (other, planner)
             for timed in pair:
                 for seed in range(warmup + index, warmup + min(index + block, repeats)):
                     started = time.perf_counter()
-                    decide(timed, observation, pcom, n, seed)
+                    decision = decide(timed, observation, pcom, n, seed)
                     times[id(timed)].append(time.perf_counter() - started)
+                    choices[id(timed)][seed] = None if decision is None else np.concatenate([decision.start,
+                                                                                            decision.end])
         this, that = (np.asarray(times[id(p)]) * 1e3 for p in (planner, other))
+        same = [(a is None and b is None) or (a is not None and b is not None and np.allclose(a, b, rtol=0, atol=1e-6))
+                for a, b in ((choices[id(planner)][seed], choices[id(other)][seed]) for seed in choices[id(planner)])]
         results[n] = {'median_ms': float(np.median(this)), 'against_median_ms': float(np.median(that)),
-                      'paired_difference_ms': float(np.median(that - this))}
+                      'paired_difference_ms': float(np.median(that - this)),
+                      'same_choice_fraction': float(np.mean(same))}
     return results
 
 
@@ -164,6 +175,12 @@ def main(argv=None):
     parser.add_argument('--out', default=None, help='write the figures and their provenance as JSON here')
     parser.add_argument('--against', default=None, metavar='DIR',
                         help='another weights directory, timed interleaved with these on the same scene')
+    runtimes = [r.value for r in InferenceRuntime]
+    parser.add_argument('--runtime', default=InferenceRuntime.TORCH.value, choices=runtimes,
+                        help="what runs the models' forward passes (PlannerConfig.inference_runtime)")
+    parser.add_argument('--against-runtime', default=None, choices=runtimes,
+                        help='time a planner with this runtime interleaved with --runtime (the same weights '
+                             'unless --against)')
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
     if args.repeats < 1 or args.warmup < 0 or any(n < 1 for n in args.samples):
@@ -178,23 +195,31 @@ def main(argv=None):
             print('no shipped weights: training throwaway default-architecture models (timing only)...',
                   file=sys.stderr)
             bundle, source = load_bundle(throwaway_weights(scratch)), 'throwaway default-architecture models'
-        world, planner, observation, pcom = build_scene(bundle, args.shape)
+        try:
+            world, planner, observation, pcom = build_scene(bundle, args.shape,
+                                                            PlannerConfig(inference_runtime=args.runtime))
+        except RuntimeError as error:       # an optional runtime that is not installed
+            parser.error(str(error))
         results = benchmark(planner, observation, pcom, args.samples, args.repeats, args.warmup)
         against = None
-        if args.against:
-            other = TwoStagePlanner(load_bundle(args.against), planner.camera, planner.config)
+        if args.against or args.against_runtime:
+            other_config = PlannerConfig(inference_runtime=args.against_runtime or args.runtime)
+            other = TwoStagePlanner(load_bundle(args.against) if args.against else bundle, planner.camera,
+                                    other_config)
             against = interleaved(planner, other, observation, pcom, args.samples, args.repeats, args.warmup)
         world.close()
     encoder = bundle.cap.info['model_config']['encoder']
-    header = (f'choose_push, one core (torch threads {torch.get_num_threads()}), {args.shape} '
+    header = (f'choose_push, one core (torch threads {torch.get_num_threads()}), runtime {args.runtime}, {args.shape} '
               f'({len(observation.features.contour)}-vertex contour), {args.repeats} repeats after '
               f'{args.warmup} warm-up; weights: {source}; CAP encoder {encoder.get("arch")} '
               f'{encoder.get("channels")} -> {encoder.get("feature_dim")}; load {os.getloadavg()[0]:.1f}')
     print(format_table(results, header))
+    against_label = ' '.join(filter(None, [args.against, args.against_runtime and f'runtime {args.against_runtime}']))
     for n, row in (against or {}).items():
-        print(f'against {args.against}, N={n}, interleaved: {row["median_ms"]:.2f} ms median with {source}, '
-              f'{row["against_median_ms"]:.2f} ms with {args.against}; paired difference '
-              f'{row["paired_difference_ms"]:+.2f} ms')
+        print(f'against {against_label}, N={n}, interleaved: {row["median_ms"]:.2f} ms median with {source} '
+              f'(runtime {args.runtime}), {row["against_median_ms"]:.2f} ms with {against_label}; paired difference '
+              f'{row["paired_difference_ms"]:+.2f} ms; same push chosen on {row["same_choice_fraction"]:.0%} '
+              'of the calls')
     if args.out:
         document = {'provenance': run_record('push_learning.evaluation.benchmark_decision', argv, 1,
                                              args.weights if source != 'throwaway default-architecture models'
@@ -204,7 +229,9 @@ def main(argv=None):
                     'repeats': args.repeats, 'warmup': args.warmup, 'load_average': os.getloadavg()[0],
                     'target_ms': TARGET_MS, 'target_samples': TARGET_SAMPLES, 'stages': list(STAGES),
                     'results': {str(n): row for n, row in results.items()},
-                    **({'against': {'weights': args.against, 'results': {str(n): row for n, row in against.items()}}}
+                    **({'against': {'weights': args.against,
+                                    'runtime': args.against_runtime or args.runtime,
+                                    'results': {str(n): row for n, row in against.items()}}}
                        if against else {})}
         pathlib.Path(args.out).write_text(json.dumps(document, indent=1) + '\n')
     return results

@@ -232,18 +232,27 @@ def results_summary(results, heading='###'):
 
 
 def decision_benchmark_section(results, heading='###'):
-    """Markdown from RESULTS/benchmark_decision.json (benchmark_decision --out), if there is one."""
-    path = pathlib.Path(results) / 'benchmark_decision.json' if results else None
-    if path is None or not path.is_file():
+    """Markdown from RESULTS/benchmark_decision.json (benchmark_decision --out), if there is
+    one, and from each RESULTS/benchmark_decision_*.json beside it (another runtime)."""
+    folder = pathlib.Path(results) if results else None
+    if folder is None or not (folder / 'benchmark_decision.json').is_file():
         return []
-    document = json.loads(path.read_text())
+    paths = [folder / 'benchmark_decision.json', *sorted(folder.glob('benchmark_decision_*.json'))]
+    lines = [f'{heading} Stage-2 decision time', '']
+    for path in paths:
+        lines += _decision_benchmark_lines(json.loads(path.read_text()))
+    return lines
+
+
+def _decision_benchmark_lines(document):
     stages, machine = document['stages'], document['provenance']['machine']
-    lines = [f'{heading} Stage-2 decision time', '',
-             f'`{runnable_today(document["provenance"]["command"])}`: one `choose_push` call, one core (torch threads '
-             f'{machine["torch_threads_per_process"]}), a rendered and perceived {document["shape"]}, median of '
-             f'{document["repeats"]} calls after {document["warmup"]} warm-up, on {machine["cpu_model"]} (load '
-             f'{document["load_average"]:.1f}); code `{document["provenance"]["code"]["version"]}`. Target '
-             f'<= {document["target_ms"]:g} ms at N = {document["target_samples"]}.', '',
+    runtime = document['configuration']['planner'].get('inference_runtime', 'torch')
+    lines = [f'`{runnable_today(document["provenance"]["command"])}`: one `choose_push` call, one core (torch threads '
+             f'{machine["torch_threads_per_process"]}), forward passes in `{runtime}`, a rendered and perceived '
+             f'{document["shape"]}, median of {document["repeats"]} calls after {document["warmup"]} warm-up, on '
+             f'{machine["cpu_model"]} (load {document["load_average"]:.1f}); code '
+             f'`{document["provenance"]["code"]["version"]}`. Target <= {document["target_ms"]:g} ms at N = '
+             f'{document["target_samples"]}.', '',
              '| N | median ms | p90 ms | ' + ' | '.join(stages) + ' | executable candidates |',
              '| --- | --- | --- | ' + ' | '.join('---' for _ in stages) + ' | --- |']
     for n, row in document['results'].items():
@@ -252,9 +261,15 @@ def decision_benchmark_section(results, heading='###'):
                      + f' | {row["valid_fraction"]:.2f} |')
     if 'against' in document:
         against = document['against']
-        lines += ['', f'Beside `{against["weights"]}` (`--against`), the calls interleaved in the same process: '
+        other_runtime = against.get('runtime', runtime)
+        beside = ' and '.join(filter(None, [against['weights'] and f'`{against["weights"]}` (`--against`)',
+                                            other_runtime != runtime and f'runtime `{other_runtime}` '
+                                                                         '(`--against-runtime`)']))
+        lines += ['', f'Beside {beside}, the calls interleaved in the same process: '
                   + '; '.join(f'N = {n}: {row["median_ms"]:.2f} against {row["against_median_ms"]:.2f} ms median, '
                               f'paired difference {row["paired_difference_ms"]:+.2f} ms'
+                              + (f', the same push chosen on {row["same_choice_fraction"]:.0%} of the calls'
+                                 if 'same_choice_fraction' in row else '')
                               for n, row in against['results'].items()) + '.']
     return lines + ['']
 
