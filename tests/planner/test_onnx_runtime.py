@@ -88,3 +88,10 @@ def test_a_missing_onnxruntime_says_how_to_install_it(bundle, monkeypatch):
     monkeypatch.setitem(sys.modules, 'onnxruntime', None)       # import onnxruntime -> ImportError
     with pytest.raises(RuntimeError, match='pip install onnx onnxruntime'):
         OnnxRuntimeModel(bundle.fde.model, (torch.zeros(2, bundle.fde.model.config['input_dim']),))
+
+
+def test_planners_on_the_same_models_share_their_sessions(bundle, planner):
+    config = PlannerConfig(inference_runtime='onnxruntime')
+    first, second = (TwoStagePlanner(bundle, planner.camera, config) for _ in range(2))
+    assert first.cap_model is second.cap_model and first.fde_model is second.fde_model
+    assert first.cap_model.session is second.cap_model.session

@@ -380,12 +380,12 @@ class TwoStagePlanner:
         self.plane_z = float(bundle.crop_config['plane_z'])
         self.cap_model, self.fde_model = bundle.cap.model, bundle.fde.model
         if config.inference_runtime == InferenceRuntime.ONNXRUNTIME:
-            from push_planner.models.onnx_runtime import OnnxRuntimeModel   # (an optional package)
+            from push_planner.models.onnx_runtime import onnx_runtime_model   # (an optional package)
             size = int(bundle.cap.model.encoder.config['input_size'])
-            self.cap_model = OnnxRuntimeModel(bundle.cap.model, (torch.zeros(1, 2, size, size), torch.zeros(1, 2)),
-                                              dynamic_batch=False)
-            self.fde_model = OnnxRuntimeModel(bundle.fde.model,
-                                              (torch.zeros(2, bundle.fde.model.config['input_dim']),))
+            self.cap_model = onnx_runtime_model(bundle.cap.model, (torch.zeros(1, 2, size, size), torch.zeros(1, 2)),
+                                                dynamic_batch=False)
+            self.fde_model = onnx_runtime_model(bundle.fde.model,
+                                                (torch.zeros(2, bundle.fde.model.config['input_dim']),))
 
     def warm_up(self, num_samples=50):
         """One stage-1 and one stage-2 decision on a synthetic 6 cm square at the table's

@@ -14,6 +14,9 @@ is off) to an in-memory ONNX graph once and then stands in for it: calling it ru
 graph on one intra-op thread (the planner's one-core budget) and returns what the
 module returns (a tensor, or a dataclass of tensors such as GaussianMixture); every
 other attribute (`config`, `input_fields`, `frame`, ...) is the module's own.
+`onnx_runtime_model` keeps one per module, so that planners built on the same loaded
+models (the planner node builds one to warm up, then one for its camera) share the
+session that the warm-up ran.
 """
 from __future__ import annotations
 
@@ -21,6 +24,7 @@ import contextlib
 import dataclasses
 import io
 import warnings
+import weakref
 
 import numpy as np
 import torch
@@ -118,3 +122,14 @@ class OnnxRuntimeModel:
     def __getattr__(self, name):
         # Only reached for what the wrapper lacks: the module's config, fields, frame...
         return getattr(self.__dict__['module'], name)
+
+
+_SHARED: "weakref.WeakKeyDictionary[torch.nn.Module, OnnxRuntimeModel]" = weakref.WeakKeyDictionary()
+
+
+def onnx_runtime_model(module: torch.nn.Module, example_inputs, dynamic_batch: bool = True) -> OnnxRuntimeModel:
+    """The OnnxRuntimeModel of `module`, built on the first call and shared after it (as
+    long as the module lives)."""
+    if module not in _SHARED:
+        _SHARED[module] = OnnxRuntimeModel(module, example_inputs, dynamic_batch)
+    return _SHARED[module]
