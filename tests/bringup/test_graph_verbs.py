@@ -25,7 +25,16 @@ REPO = Path(__file__).resolve().parents[2]
 NODES = ['/graph_test_client', '/perception', '/planner', '/planner_push_client', '/ppe', '/sim']
 
 
+# Seconds a `param get/set/describe/dump` waits for its node (ros2cli's --timeout, default 5 s).
+# The graph is up before any test runs, but a fresh CLI process on a loaded 2-core
+# machine was once seen to take longer than 5 s to discover /planner ("Node not found").
+PARAM_NODE_WAIT = 30
+
+
 def ros2(*args, timeout=120, stdin=None):
+    args = list(args)
+    if args[:1] == ['param'] and args[1:2] != ['list'] and '--timeout' not in args:
+        args += ['--timeout', PARAM_NODE_WAIT]
     command = [str(find_executable('push_bringup', 'ros2')), *map(str, args)]
     return subprocess.run(command, capture_output=True, text=True, timeout=timeout, input=stdin)
 
