@@ -111,3 +111,43 @@ def test_a_region_too_thin_to_outline_is_not_an_object():
         synthetic.render(cam, [line], noise=0.0))
     assert observation.status == ObservationStatus.NO_OBJECT and observation.features is None
     assert 'too thin to outline: its contour has 2 points' in observation.message
+
+
+# ------------------------------------------------------------ issue 15: a broken-up object
+
+def _broken_bar(gap_px):
+    """An orange 30 x 4 px bar on a grey table, cut across by a table-coloured gap."""
+    image = np.full((64, 64, 3), 200, np.uint8)
+    image[30:34, 15:45] = (255, 128, 0)
+    image[30:34, 30:30 + gap_px] = 200
+    return image
+
+
+def test_a_part_broken_off_is_joined_when_the_gap_is_within_join_gap_px():
+    from push_perception.segmentation import SegmentationParams
+    image = _broken_bar(2)
+    # As before by default: two regions are two objects.
+    _assert_rejected(segment_object(image), ObservationStatus.MULTIPLE_OBJECTS)
+    joined = segment_object(image, params=SegmentationParams(join_gap_px=2))
+    assert joined.ok, joined.message
+    rows, columns = np.nonzero(joined.mask)
+    # Both parts whole and a bridge between them, nothing beyond the bar's box.
+    assert (rows.min(), rows.max(), columns.min(), columns.max()) == (30, 33, 15, 44)
+    assert joined.mask[30:34, 15:30].all() and joined.mask[30:34, 32:45].all()
+    assert joined.mask[30:34, 30:32].any()
+
+
+def test_regions_further_apart_than_join_gap_px_stay_several_objects():
+    from push_perception.segmentation import SegmentationParams
+    result = segment_object(_broken_bar(6), params=SegmentationParams(join_gap_px=2))
+    _assert_rejected(result, ObservationStatus.MULTIPLE_OBJECTS)
+    assert "more than 2 px apart" in result.message
+    cam = synthetic.camera(128)
+    two = synthetic.render(cam, [SQUARE + [-0.1, 0.0], SQUARE + [0.1, 0.05]])
+    _assert_rejected(segment_object(two, params=SegmentationParams(join_gap_px=3)), ObservationStatus.MULTIPLE_OBJECTS)
+
+
+def test_join_gap_px_out_of_range_is_refused():
+    from push_perception.segmentation import SegmentationParams
+    with pytest.raises(ValueError, match="join_gap_px"):
+        SegmentationParams(join_gap_px=11)

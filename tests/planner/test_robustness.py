@@ -109,6 +109,21 @@ def test_config_and_set_reach_the_planner_and_bad_ones_are_refused(weights_dir, 
         assert '--config/--set' in capsys.readouterr().err
 
 
+def test_a_shape_set_of_ones_own_runs_on_the_dev_split_only(weights_dir, tmp_path, capsys):
+    shapes = tmp_path / 'thin.json'
+    shapes.write_text(json.dumps({'name': 'thin', 'units': 'cm', 'shapes': {
+        'thin_u': [[0, 0], [6, 0], [6, 5], [4, 5], [4, 2], [2, 2], [2, 5], [0, 5]]}}))
+    args = ['--factors', 'mask_change', '--levels', '-1', '--trials', '1', '--weights', str(weights_dir),
+            '--processes', '1', '--shape-set', str(shapes)]
+    assert robustness.main([*args, '--out', str(tmp_path / 'dev')]) == 0
+    document = json.loads((tmp_path / 'dev' / 'levels' / 'mask_change=-1.json').read_text())
+    assert [trial['shape'] for trial in document['trials']] == ['thin_u']
+    assert document['configuration']['shape_set']['name'] == 'thin'
+    with pytest.raises(SystemExit):
+        robustness.main([*args, '--split', 'test', '--out', str(tmp_path / 'test')])
+    assert '--shape-set: shape set: the test split is the novel shapes only' in capsys.readouterr().err
+
+
 def test_levels_runs_only_those_and_a_level_a_factor_lacks_is_refused(weights_dir, tmp_path, capsys):
     args = ['--factors', 'mask_change', '--trials', '1', '--shapes', 'dev_wedge', '--weights', str(weights_dir),
             '--processes', '1', '--out', str(tmp_path), '--set', 'calibrate_contour=true']

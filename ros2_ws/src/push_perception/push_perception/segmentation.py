@@ -63,10 +63,19 @@ class SegmentationParams:
     #: Components smaller than this are noise (a 14 cm^2 object seen at 4.7 mm/pixel
     #: still covers ~60 pixels).
     min_object_pixels: int = 12
+    #: Pixels: regions this close to each other are one object that the segmentation
+    #: broke up (a mask eroded by a pixel or two leaves a 2 cm wide part ~1 px wide, and
+    #: it parts), joined by a morphological closing of this radius where they would
+    #: otherwise be reported as several objects (the closing also fills the object's
+    #: notches narrower than twice this). 0 (the default): several regions are several
+    #: objects. An extension for masks that break up (issue 15; docs/evaluation.md):
+    #: on the dev split's thin-part shapes at -2 px, 2 px joined nothing (the parts
+    #: had lost 8 px), 5 px and 8 px took success from 0.47 to 0.58 and 0.65.
+    join_gap_px: int = 0
 
     def __post_init__(self):
         for name, low, high in (("min_saturation", 0, 255), ("min_value", 0, 255),
-                                ("min_object_pixels", 1, 10 ** 9)):
+                                ("min_object_pixels", 1, 10 ** 9), ("join_gap_px", 0, 10)):
             value = getattr(self, name)
             if not low <= value <= high:
                 raise ValueError(f"{name} must be in [{low}, {high}], got {value}")
@@ -128,15 +137,33 @@ def segment_object(rgb, encoding: str = "rgb8",
         return Segmentation(ObservationStatus.NO_OBJECT, None,
                             f"no saturated region of at least {params.min_object_pixels} pixels")
     if len(large) > 1:
-        sizes = sorted(areas[large - 1].tolist(), reverse=True)
-        return Segmentation(ObservationStatus.MULTIPLE_OBJECTS, None,
-                            f"{len(large)} saturated regions of {sizes} pixels; expected one object")
-
-    label = large[0]
-    left, top, width, height = stats[label, :4]
+        region = _joined(np.isin(labels, large), params.join_gap_px)
+        if region is None:
+            sizes = sorted(areas[large - 1].tolist(), reverse=True)
+            return Segmentation(ObservationStatus.MULTIPLE_OBJECTS, None,
+                                f"{len(large)} saturated regions of {sizes} pixels; expected one object"
+                                + (f" (more than {params.join_gap_px} px apart)" if params.join_gap_px else ""))
+        left, top, width, height = cv2.boundingRect(region.astype(np.uint8))
+    else:
+        region = labels == large[0]
+        left, top, width, height = stats[large[0], :4]
     image_height, image_width = candidates.shape
     if left == 0 or top == 0 or left + width == image_width or top + height == image_height:
         return Segmentation(ObservationStatus.TOUCHES_BORDER, None,
                             "the object touches the image border: it may be partly out of view")
-    mask = _fill_holes(labels == label)
+    mask = _fill_holes(region)
     return Segmentation(ObservationStatus.OK, mask, "")
+
+
+def _joined(regions: np.ndarray, gap_px: int) -> Optional[np.ndarray]:
+    """`regions` (several) as one object: closed by a disc of radius `gap_px`, if that
+    makes them one connected region (None if it does not, or if `gap_px` is 0)."""
+    if gap_px == 0:
+        return None
+    size = 2 * gap_px + 1
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
+    # Padded first: a closing near the image border would otherwise erode from it.
+    padded = cv2.copyMakeBorder(regions.astype(np.uint8), gap_px, gap_px, gap_px, gap_px, cv2.BORDER_CONSTANT, 0)
+    closed = cv2.morphologyEx(padded, cv2.MORPH_CLOSE, kernel)[gap_px:-gap_px, gap_px:-gap_px].astype(bool)
+    count, labels = cv2.connectedComponents(closed.astype(np.uint8), connectivity=8)
+    return closed if count == 2 else None

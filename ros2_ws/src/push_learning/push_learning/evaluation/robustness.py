@@ -34,7 +34,7 @@ from push_common.dataclass_parameters import plain_config
 from push_learning.evaluation import closed_loop, failures
 from push_learning.evaluation.provenance import run_record, weights_hashes
 from push_learning.evaluation.shifts import SensingShift, shifted_trial
-from push_learning.evaluation.trials import ALL_SHIPPED, SPLITS, check_seed
+from push_learning.evaluation.trials import ALL_SHIPPED, SPLITS, check_seed, split_with_shape_set
 from push_learning.evaluation.variants import Variant, parse_overrides
 from push_learning.parallel import add_backend_arguments, backend_from_args
 from push_learning.run_configuration import PerceptionSettings, RunConfiguration
@@ -152,14 +152,16 @@ def summarise_level(results) -> dict:
 
 
 def run_level(out, factor, level, trials, goal, planner_config, weights, backend, run, progress=True,
-              base=None):
+              base=None, shape_set=None):
     """Run (or read back) one level's trials, in `base` (a RunConfiguration; default:
-    the shipped) shifted to the level; returns its result document."""
+    the shipped) shifted to the level, on the objects of `shape_set` (a ShapeSet;
+    default: the shipped ones); returns its result document."""
     path = pathlib.Path(out) / 'levels' / f'{level_key(factor, level)}.json'
     if path.is_file():
         return json.loads(path.read_text())
     configuration, shift = factor.configure(level, base)
-    jobs = [(None, shifted_trial(trial, shift, ALL_SHIPPED.polygon(trial.shape)), goal, planner_config)
+    shapes = shape_set or ALL_SHIPPED
+    jobs = [(None, shifted_trial(trial, shift, shapes.polygon(trial.shape)), goal, planner_config)
             for trial in trials]
     started = time.monotonic()
     results = list(tqdm(backend.imap(_run_tracking_pcom, jobs, closed_loop._init, (weights, configuration, shift)),
@@ -168,7 +170,8 @@ def run_level(out, factor, level, trials, goal, planner_config, weights, backend
                 'weights_randomisation': weights_randomisation(weights),
                 'provenance': {**run, 'seconds': round(time.monotonic() - started, 1)},
                 'configuration': {**configuration.record(), 'shift': dataclasses.asdict(shift),
-                                  'planner': plain_config(planner_config)},
+                                  'planner': plain_config(planner_config),
+                                  **({'shape_set': shape_set.record()} if shape_set is not None else {})},
                 'summary': summarise_level(results), 'trials': results}
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(document, indent=1) + '\n')
@@ -349,6 +352,9 @@ def main(argv=None):
     parser.add_argument('--trials', type=int, default=20, help='trials per shape (paper: 100)')
     parser.add_argument('--levels', nargs='+', type=float, default=None,
                         help="only these levels of each factor (each must be one of the factor's levels)")
+    parser.add_argument('--shape-set', default=None, metavar='SET',
+                        help="the objects: a shipped set (train, novel, dev) or a JSON file of polygons "
+                             "(push_sim.shape_sets; dev split only; default: the split's)")
     parser.add_argument('--shapes', nargs='+', default=None, help="a subset of the split's shapes")
     parser.add_argument('--weights', default=None, help='default: shipped')
     parser.add_argument('--processes', type=int, default=None, help='workers (default: all cores)')
@@ -389,7 +395,10 @@ def main(argv=None):
         except ValueError as error:
             parser.error(f'--compare: {error}')
         return 0
-    split = SPLITS[args.split]
+    try:
+        split = split_with_shape_set(args.split, args.shape_set)
+    except ValueError as error:
+        parser.error(f'--shape-set: {error}')
     check_seed(split.name, split.seed)
     unknown = set(args.shapes or []) - set(split.shapes)
     if unknown:
@@ -406,7 +415,8 @@ def main(argv=None):
         unknown_levels = set(args.levels or []) - set(FACTORS[name].levels)
         if unknown_levels:
             parser.error(f'--levels: {sorted(unknown_levels)} are not levels of {name} ({list(FACTORS[name].levels)})')
-    trials = closed_loop.trials_for(EXPERIMENT, split.name, args.trials, args.shapes)
+    trials = closed_loop.trials_for(EXPERIMENT, split.name, args.trials, args.shapes, shape_set=args.shape_set)
+    shape_set = split.shape_set if args.shape_set else None
     goal = Variant().goal(closed_loop.EXPERIMENTS[EXPERIMENT])
     documents = []
     with backend_from_args(parser, args) as backend:
@@ -415,7 +425,7 @@ def main(argv=None):
             factor = FACTORS[name]
             for level in factor.levels if args.levels is None else [v for v in factor.levels if v in args.levels]:
                 document = run_level(args.out, factor, level, trials, goal, planner_config, args.weights, backend, run,
-                                     base=base)
+                                     base=base, shape_set=shape_set)
                 summary = document['summary']
                 print(f"{level_key(factor, level)}: success {summary['success_rate']:.2f}, stage-2 median "
                       f"{summary['stage2_median']}", flush=True)
