@@ -1,0 +1,3 @@
+perception:
+  ros__parameters:
+    segmentation.join_gap_px: 8
