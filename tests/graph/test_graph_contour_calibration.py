@@ -1,6 +1,8 @@
 """Contour calibration through the graph: the sim's ExecutePush results carry where the
 pusher met the object, and a planner with calibrate_contour plans on what they measured,
-push for push as the in-process loop does on the same trial."""
+push for push as the in-process loop does on the same trial. The planner runs its models
+in ONNX Runtime here (planner.inference_runtime), so the same episode also checks that
+option through the node's parameters (the other graph tests run torch, the default)."""
 import sys
 from pathlib import Path
 
@@ -26,7 +28,8 @@ TRIAL = make_trial('object3', 1, Mode.FULL)
 def graph(tmp_path_factory):
     log = open(tmp_path_factory.mktemp('calibration') / 'graph.log', 'w')
     nodes = graph_nodes(sim_parameters={'publish_rate': 0.0},
-                        planner_parameters={'planner.calibrate_contour': True})
+                        planner_parameters={'planner.calibrate_contour': True,
+                                            'planner.inference_runtime': 'onnxruntime'})
     launcher = Launcher(nodes, output=log).start()
     client = GraphClient()
     assert client.wait_graph(), open(log.name).read()
@@ -41,7 +44,8 @@ def in_process_offsets():
     world = PushWorld()
     bundle = load_bundle()
     environment = WorldEnvironment(world, bundle)
-    planner = TwoStagePlanner(bundle, environment.perceiver.camera, PlannerConfig(calibrate_contour=True))
+    planner = TwoStagePlanner(bundle, environment.perceiver.camera,
+                              PlannerConfig(calibrate_contour=True, inference_runtime='onnxruntime'))
     result = run_trial(world, environment, planner, TRIAL, Goal(), SEED)
     world.close()
     return result['contour_offset_mm'], result
