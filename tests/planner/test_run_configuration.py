@@ -31,6 +31,9 @@ def test_a_graph_file_gives_the_planner_world_and_perception_settings(tmp_path):
     assert record['perception'] == {'segmentation': {'min_saturation': 180, 'min_value': 40, 'min_object_pixels': 12},
                                     'plane_height': 0.021, 'max_step_rotation_deg': 60.0}
     json.dumps(record)
+    # The join of a broken-up mask (an extension) is recorded when it is set, only.
+    joined = PerceptionSettings(SegmentationParams(join_gap_px=8)).record()
+    assert joined['segmentation']['join_gap_px'] == 8
 
 
 @pytest.mark.parametrize('lines, message', [

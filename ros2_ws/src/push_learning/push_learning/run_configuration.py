@@ -46,7 +46,12 @@ class PerceptionSettings:
                          track=track, segmentation=self.segmentation)
 
     def record(self) -> dict:
-        return {'segmentation': plain_config(self.segmentation), 'plane_height': self.plane_height,
+        segmentation = plain_config(self.segmentation)
+        if not segmentation['join_gap_px']:
+            # An extension records its option only when set: a run without it records
+            # what every stored result did (SegmentationParams.join_gap_px).
+            del segmentation['join_gap_px']
+        return {'segmentation': segmentation, 'plane_height': self.plane_height,
                 'max_step_rotation_deg': self.max_step_rotation_deg}
 
 
