@@ -141,7 +141,7 @@ class PlannerConfig:
     proposal: Proposal = Proposal.CAP
     stage2: Stage2 = Stage2.CAP_FDE                 # 'cap_fde' (the paper) or 'greedy' (baseline)
     # What runs CAP's and FDE's forward passes: 'torch' (the models as trained; every
-    # stored result) or 'onnxruntime' (the same graphs exported to ONNX, about a third of
+    # stored result) or 'onnxruntime' (the same graphs exported to ONNX, a quarter of
     # CAP's time on one core; outputs within ~1e-7 of torch's, so a decision differs
     # only where candidates' scores tie that closely: docs/evaluation.md).
     inference_runtime: InferenceRuntime = InferenceRuntime.TORCH

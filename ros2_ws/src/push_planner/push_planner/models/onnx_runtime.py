@@ -3,11 +3,13 @@ off by default: PlannerConfig.inference_runtime).
 
 Why: a stage-2 decision runs CAP once on a (1, 2, 64, 64) crop pair and FDE once on N
 candidates. At those sizes torch's per-operator dispatch, not the arithmetic, is most
-of CAP's time (0.67 ms on one core of the AMD EPYC against 0.16 ms for the same graph
-in ONNX Runtime, measured by benchmark_decision with `--runtime onnxruntime`). The
-outputs are the same function evaluated in float32 by other kernels: they differ from
-torch's by ~1e-7, so a decision can differ only where two candidates' scores tie that
-closely (docs/evaluation.md measures how often, trial by trial).
+of CAP's time (the shipped CAP, batch 1, one thread of the AMD EPYC: 0.67 ms in torch,
+0.16 ms for the same graph in ONNX Runtime; benchmark_decision's "CAP forward +
+sampling" stage falls from ~1.1 to ~0.4 ms). The outputs are the same function
+evaluated in float32 by other kernels: they differ from torch's by ~1e-7, so one
+decision picks another candidate only where two scores tie that closely; over an
+episode the chosen pushes' 1e-7 m differences part the simulated trajectories, which
+docs/evaluation.md measures trial by trial.
 
 `OnnxRuntimeModel(module, example_inputs)` exports `module` (in eval mode, so dropout
 is off) to an in-memory ONNX graph once and then stands in for it: calling it runs the
