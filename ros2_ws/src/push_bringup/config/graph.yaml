@@ -21,6 +21,9 @@ sim:
     #   world.table_friction: 0.25
 perception:
   ros__parameters: {}
+    # For example, a segmentation whose thin parts break up (an extension, off by
+    # default): regions within 8 px joined as one object (docs/evaluation.md):
+    #   segmentation.join_gap_px: 8
 ppe:
   ros__parameters: {}
 planner:
@@ -30,3 +33,6 @@ planner:
     #   planner.candidate_gap: -1.0
     #   planner.stage1_max_travel: -1.0
     #   planner.stage1_drift_gain: -1.0
+    # Or CAP's and FDE's forward passes in ONNX Runtime (an extension; the same graphs,
+    # about 1 ms less a decision on one core):
+    #   planner.inference_runtime: onnxruntime
