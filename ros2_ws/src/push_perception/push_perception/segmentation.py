@@ -162,8 +162,9 @@ def _joined(regions: np.ndarray, gap_px: int) -> Optional[np.ndarray]:
         return None
     size = 2 * gap_px + 1
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
-    # Padded first: a closing near the image border would otherwise erode from it.
+    # Padded with table first: OpenCV's default border would let the erosion keep, at
+    # the image's edge, what the dilation put there.
     padded = cv2.copyMakeBorder(regions.astype(np.uint8), gap_px, gap_px, gap_px, gap_px, cv2.BORDER_CONSTANT, 0)
     closed = cv2.morphologyEx(padded, cv2.MORPH_CLOSE, kernel)[gap_px:-gap_px, gap_px:-gap_px].astype(bool)
-    count, labels = cv2.connectedComponents(closed.astype(np.uint8), connectivity=8)
+    count = cv2.connectedComponents(closed.astype(np.uint8), connectivity=8)[0]
     return closed if count == 2 else None

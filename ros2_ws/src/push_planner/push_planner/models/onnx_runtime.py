@@ -69,28 +69,30 @@ def _evaluating(module: torch.nn.Module):
         module.train(was_training)
 
 
-def export_onnx(module: torch.nn.Module, example_inputs, dynamic_batch: bool = True) -> bytes:
-    """The ONNX graph (bytes) of `module` in eval mode; `dynamic_batch`: the first axis
-    of every input and output may change size between calls."""
+def export_onnx(module: torch.nn.Module, example_inputs, dynamic_batch: bool = True):
+    """(the ONNX graph as bytes, the dataclass type the module returns or None for a
+    tensor) of `module` in eval mode; `dynamic_batch`: the first axis of every input and
+    output may change size between calls."""
     flat = _FlatOutputs(module).eval()
     with _evaluating(module):
-        probe = flat(*example_inputs)
-    outputs = probe if isinstance(probe, tuple) else (probe,)
-    input_names = [f'input{i}' for i in range(len(example_inputs))]
-    output_names = [f'output{i}' for i in range(len(outputs))]
-    axes = {name: {0: 'batch'} for name in input_names + output_names} if dynamic_batch else None
-    buffer = io.BytesIO()
-    try:
-        with _evaluating(module), warnings.catch_warnings():
-            # The models' shape checks are Python conditions on the example's shape; the
-            # tracer warns that they become constants, which is what they are meant to be.
-            warnings.simplefilter('ignore')
-            torch.onnx.export(flat, tuple(example_inputs), buffer, input_names=input_names,
-                              output_names=output_names, dynamic_axes=axes, opset_version=17, dynamo=False)
-    except (ImportError, torch.onnx.OnnxExporterError) as error:
-        raise RuntimeError(f'exporting {type(module).__name__} to ONNX needs the onnx package: {INSTALL_HINT} '
-                           f'({error})') from None
-    return buffer.getvalue()
+        probe = module(*example_inputs)
+        output_type = type(probe) if dataclasses.is_dataclass(probe) else None
+        count = len(dataclasses.fields(probe)) if output_type else 1
+        input_names = [f'input{i}' for i in range(len(example_inputs))]
+        output_names = [f'output{i}' for i in range(count)]
+        axes = {name: {0: 'batch'} for name in input_names + output_names} if dynamic_batch else None
+        buffer = io.BytesIO()
+        try:
+            with warnings.catch_warnings():
+                # The models' shape checks are Python conditions on the example's shape; the
+                # tracer warns that they become constants, which is what they are meant to be.
+                warnings.simplefilter('ignore')
+                torch.onnx.export(flat, tuple(example_inputs), buffer, input_names=input_names,
+                                  output_names=output_names, dynamic_axes=axes, opset_version=17, dynamo=False)
+        except (ImportError, torch.onnx.OnnxExporterError) as error:
+            raise RuntimeError(f'exporting {type(module).__name__} to ONNX needs the onnx package: {INSTALL_HINT} '
+                               f'({error})') from None
+    return buffer.getvalue(), output_type
 
 
 class OnnxRuntimeModel:
@@ -102,15 +104,12 @@ class OnnxRuntimeModel:
         if threads < 1:
             raise ValueError(f'threads must be >= 1, got {threads}')
         self.module = module
-        with _evaluating(module):
-            probe = module(*example_inputs)
-        self._output_type = type(probe) if dataclasses.is_dataclass(probe) else None
+        graph, self._output_type = export_onnx(module, example_inputs, dynamic_batch)
         options = onnxruntime.SessionOptions()
         options.intra_op_num_threads = threads
         options.inter_op_num_threads = 1
         options.graph_optimization_level = onnxruntime.GraphOptimizationLevel.ORT_ENABLE_ALL
-        self.session = onnxruntime.InferenceSession(export_onnx(module, example_inputs, dynamic_batch), options,
-                                                    providers=['CPUExecutionProvider'])
+        self.session = onnxruntime.InferenceSession(graph, options, providers=['CPUExecutionProvider'])
         self._input_names = [i.name for i in self.session.get_inputs()]
 
     def __call__(self, *inputs):

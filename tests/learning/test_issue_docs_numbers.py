@@ -1,0 +1,83 @@
+"""Typed prose numbers of the ONNX Runtime, segmentation-join and tracker-window notes
+(README.md, docs/evaluation.md), each checked against the result files they name."""
+import json
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+README = (REPO / 'README.md').read_text()
+EVALUATION = ' '.join((REPO / 'docs/evaluation.md').read_text().split())    # prose reflowed
+
+
+def trials(path):
+    return {(t['shape'], t['trial']): t['success'] for t in json.loads((REPO / path).read_text())['trials']}
+
+
+def successes(path):
+    return sum(trials(path).values())
+
+
+def rate(path):
+    return f'{successes(path) / len(trials(path)):.2f}'
+
+
+def won_lost(first, second):
+    a, b = trials(first), trials(second)
+    assert a.keys() == b.keys()
+    return sum(b[k] and not a[k] for k in a), sum(a[k] and not b[k] for k in a)
+
+
+ORT_DEV, ORT_TEST = 'docs/diagnosis/onnxruntime_dev', 'docs/results/onnxruntime'
+
+
+@pytest.mark.parametrize('torch_cell, ort_cell, words', [
+    (f'{ORT_DEV}/torch/full-proposed-n50.json', f'{ORT_DEV}/onnxruntime/full-proposed-n50.json',
+     'full task {a} -> {b} of 700 ({w} won, {l} lost)'),
+    (f'{ORT_DEV}/torch/rotate-proposed-n50.json', f'{ORT_DEV}/onnxruntime/rotate-proposed-n50.json',
+     'rotation {a} -> {b} ({w} / {l})'),
+    (f'{ORT_DEV}/torch/translate-proposed-n50.json', f'{ORT_DEV}/onnxruntime/translate-proposed-n50.json',
+     'translation {a} -> {b} ({w} / {l})'),
+    ('docs/results/cells/full-proposed-n50.json', f'{ORT_TEST}/cells/full-proposed-n50.json',
+     'Table I N = 50 {a} -> {b} ({w} / {l})'),
+    ('docs/results/cells/rotate-proposed-n50.json', f'{ORT_TEST}/cells/rotate-proposed-n50.json',
+     'rotation {a} -> {b} ({w} / {l})'),
+    ('docs/results/cells/translate-proposed-n50.json', f'{ORT_TEST}/cells/translate-proposed-n50.json',
+     'translation {a} -> {b} ({w} / {l})'),
+])
+def test_onnxruntime_closed_loop_numbers_are_the_cells(torch_cell, ort_cell, words):
+    won, lost = won_lost(torch_cell, ort_cell)
+    assert words.format(a=successes(torch_cell), b=successes(ort_cell), w=won, l=lost) in EVALUATION
+
+
+JOIN_DEV, JOIN_TEST = 'docs/diagnosis/segmentation_join', 'docs/results/segmentation_join'
+M2 = 'levels/mask_change=-2.json'
+
+
+def test_join_dev_choice_numbers_are_the_level_files():
+    plain, join8 = f'{JOIN_DEV}/plain/{M2}', f'{JOIN_DEV}/join8/{M2}'
+    assert (f'at -2 px {rate(plain)} without, {rate(f"{JOIN_DEV}/join2/{M2}")} with 2 px'
+            in EVALUATION)
+    assert f'{rate(f"{JOIN_DEV}/join5/{M2}")} with 5 px, {rate(join8)} with 8 px' in EVALUATION
+    assert won_lost(plain, join8) == (11, 0) and '(11 trials won, none lost;' in EVALUATION
+    assert successes(f'{JOIN_DEV}/dev_shapes_plain/{M2}') == successes(f'{JOIN_DEV}/dev_shapes_join8/{M2}') == 124
+
+
+@pytest.mark.parametrize('weights, readme_words', [
+    ('randomised', 'from {a} to {b} (randomised weights, calibrated)'),
+    ('shipped', 'from {a} to {b} (shipped)'),
+])
+def test_join_test_split_numbers_are_the_level_files(weights, readme_words):
+    before = f'docs/results/contour_calibration/{weights}_calibrated/{M2}'
+    after = f'{JOIN_TEST}/{weights}_calibrated/{M2}'
+    won, lost = won_lost(before, after)
+    assert readme_words.format(a=rate(before), b=rate(after)) in ' '.join(README.split())
+    assert f'{weights} weights {rate(before)} -> {rate(after)} ({won}' in EVALUATION
+    assert (f'{won} won, {lost} lost' if weights == 'randomised' else f'({won} / {lost})') in EVALUATION
+
+
+def test_tracker_window_numbers_are_the_level_files():
+    def at(level, window):
+        return rate(f'docs/diagnosis/tracker_window_dev/{window}/levels/mask_change={level}.json')
+    assert (f'-2 px {at(-2, "window90")} -> {at(-2, "window60")}, the unshifted level '
+            f'{at(0, "window90")} -> {at(0, "window60")}') in ' '.join(README.split())
