@@ -195,6 +195,17 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
     cfg = planner.config
     calibration = (ContourCalibration(cfg.contour_offset, max(abs(v) for v in cfg.RANGES['contour_offset']),
                                       cfg.pusher_radius) if cfg.calibrate_contour else None)
+    refiner = None
+    if cfg.refine_pcom and goal.configuration == Configuration.PROPOSED:
+        refiner = planner.pcom_refiner()
+        refiner.reset(observation.features.contour, observation.features.vcom, observation.pose[2])
+
+    def current_pcom():
+        """The PCOM to plan with now (PlannerConfig.refine_pcom: PPE's, refined by FDE)."""
+        pcom = pcom_for(goal.configuration, environment, observation)
+        if refiner is None:
+            return pcom
+        return refiner.refine(pcom, observation.features.vcom, observation.pose[2])
 
     def contour_offset():
         """The offset pushes are planned with now (m outward of the perceived contour)."""
@@ -226,6 +237,10 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
                 if float(np.linalg.norm(end - start)) > planner.config.max_push_length - PUSH_LENGTH_ROUNDING:
                     end = end - direction * step
         decision.start, decision.end = start, end
+        if refiner is not None:
+            seen = np.r_[np.subtract(observation.features.vcom, before.features.vcom),
+                         observation.pose[2] - before.pose[2]]
+            refiner.add_push(planner.executed_push_fields(before, start, end, offset), before.pose[2], seen)
         if calibration is not None:
             calibration.update(planner.planning_contour(before.features.contour, offset), start, end,
                                environment.contact_travel(), offset)
@@ -264,7 +279,7 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
                 stop = should_stop() if should_stop else None
                 if stop:
                     return finish(False, stop)
-                pcom = pcom_for(goal.configuration, environment, observation)
+                pcom = current_pcom()
                 started = time.perf_counter()
                 decision = planner.greedy_push(observation.features.contour, pcom, target_xy, remaining,
                                                vcom=observation.features.vcom, max_travel=max_travel,
@@ -287,7 +302,7 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
             stop = should_stop() if should_stop else None
             if stop:
                 return finish(False, stop)
-            pcom = pcom_for(goal.configuration, environment, observation)
+            pcom = current_pcom()
             started = time.perf_counter()
             decision = None
             if planner.config.stage2 == Stage2.CAP_FDE:

@@ -73,6 +73,14 @@ class PlannerConfig:
     # drifting 1.5 cm lose to one that turns 8 deg in place, so reorienting took too many
     # pushes; drift inside the 5 cm tolerance costs less (measured: see the README).
     score_translation_scale: float = 0.05
+    # m: None scores each candidate with FDE given PPE's PCOM estimate (the paper). A
+    # number r scores it by its mean error over score_pcom_hypotheses PCOMs: the
+    # estimate and points on a circle of radius r about it (PPE's estimate is ~6-9 mm
+    # off after a few pushes, docs/evaluation.md), so that a push whose outcome hangs on
+    # where the PCOM really is (a turn about a point near the line of push) loses to one
+    # that does the same whatever the PCOM. CAP still sees the estimate alone.
+    score_pcom_radius: float | None = None
+    score_pcom_hypotheses: int = 7                  # the estimate + 6 on the circle (see score_pcom_radius)
     stage1_max_steps: int = 60                      # greedy pushes before stage 1 gives up
     stage1_edge_margin: float = 0.02                # m: stage 1 hands over this close to the edge
     # m between pusher and perceived contour at a greedy start: the perceived outline cuts
@@ -191,11 +199,18 @@ class PlannerConfig:
     # inward only (a loose segmentation; chosen on the dev split, docs/evaluation.md).
     # Off (the paper's) by default; needs an executor that reports contact_travel.
     calibrate_contour: bool = False
+    # Refine PPE's PCOM estimate with FDE (push_planner.pcom_refinement): the PCOM inside
+    # the outline under which FDE's predictions of the pushes so far best match what
+    # perception saw, PPE's estimate as its prior. It is what both stages plan with
+    # (the proposed configuration only; /pcom stays PPE's). Off (the paper's PPE alone)
+    # by default; an extension (docs/evaluation.md).
+    refine_pcom: bool = False
 
     # (low, high) of each number a user may set (a ROS parameter's range too).
     RANGES: typing.ClassVar[dict] = dict(
         push_length=(0.005, 0.1), subgoal_translation=(0.001, 0.2), subgoal_rotation=(0.01, math.pi),
-        stage1_switch_distance=(0.0, 0.3), score_translation_scale=(1e-3, 1.0), stage1_max_steps=(1, 1000),
+        stage1_switch_distance=(0.0, 0.3), score_translation_scale=(1e-3, 1.0), score_pcom_radius=(0.0, 0.1),
+        score_pcom_hypotheses=(2, 64), stage1_max_steps=(1, 1000),
         stage1_edge_margin=(0.0, 0.2), stage1_gap=(0.0, 0.05), stage1_travel=(0.001, 0.1),
         stage1_straight_turn_deg=(0.0, 180.0), stage1_travel_step=(0.0, 0.1),
         stage1_face_turn_deg=(0.0, 90.0), stage1_face_lean_deg=(0.0, 45.0), stage1_drift_gain=(0.0, 2.0),
@@ -251,6 +266,17 @@ def subgoal_change(vcom, yaw, target_xy, target_yaw, config):
         delta *= config.subgoal_translation / distance
     turn = float(np.clip(wrap_angle(target_yaw - yaw), -config.subgoal_rotation, config.subgoal_rotation))
     return float(delta[0]), float(delta[1]), turn
+
+
+def pcom_hypotheses(pcom_rel, radius, count) -> np.ndarray:
+    """(K, 2) PCOMs a stage-2 choice averages its score over: the estimate first, then
+    count - 1 points evenly on a circle of `radius` about it; the estimate alone if
+    radius is None (see PlannerConfig.score_pcom_radius)."""
+    pcom_rel = np.asarray(pcom_rel, dtype=float).reshape(1, 2)
+    if radius is None:
+        return pcom_rel
+    angles = 2.0 * np.pi * np.arange(count - 1) / (count - 1)
+    return np.vstack([pcom_rel, pcom_rel + radius * np.column_stack([np.cos(angles), np.sin(angles)])])
 
 
 def heading_to(point, target_xy) -> float:
@@ -507,6 +533,35 @@ class TwoStagePlanner:
         return None
 
     # ------------------------------------------------------------ stage 2
+    def fde_fields(self, mask, features, action_rel, contact, valid):
+        """FDE's inputs but PCOM, for pushes `action_rel` (N, 4; relative to the VCOM) with
+        their ContactFeatures against the planning contour: a push that is not `valid`
+        (misses) enters with its contact at the VCOM and a zero normal."""
+        count = len(action_rel)
+        vcom = np.asarray(features.vcom, dtype=float)
+        contact_point = np.where(valid[:, None], contact.point, vcom)
+        footprint = (mask_second_moments(mask, self.camera, self.plane_z)[None]
+                     if self.bundle.fde.model.config.get('footprint') else None)
+        return dict(action_rel=action_rel, contact_rel=contact_point - vcom,
+                    normal=np.where(valid[:, None], contact.normal, 0.0),
+                    vcom=np.broadcast_to(vcom, (count, 2)), area=np.full((count, 1), features.area),
+                    footprint=None if footprint is None else np.broadcast_to(footprint, (count, 3)))
+
+    def pcom_refiner(self):
+        """A PcomRefiner on this planner's FDE (and its runtime), for one episode."""
+        from push_planner.pcom_refinement import PcomRefiner
+        return PcomRefiner(self.bundle.fde, model=self.fde_model)
+
+    def executed_push_fields(self, observation, start, end, contour_offset=None):
+        """FDE's inputs but PCOM for one executed push from the observation before it
+        (the refiner's history: pcom_refinement)."""
+        contour = self.planning_contour(observation.features.contour, contour_offset)
+        starts, ends = np.asarray(start, dtype=float)[None], np.asarray(end, dtype=float)[None]
+        contact = contact_features(contour, starts, ends, self.config.pusher_radius)
+        vcom = np.asarray(observation.features.vcom, dtype=float)
+        action_rel = np.hstack([starts, ends]) - np.concatenate([vcom, vcom])
+        return self.fde_fields(observation.mask, observation.features, action_rel, contact, contact.in_contact)
+
     # inference_mode, not no_grad: no autograd bookkeeping at all (about 0.1 ms of a
     # 3 ms decision); nothing this returns is ever differentiated.
     @torch.inference_mode()
@@ -563,18 +618,18 @@ class TwoStagePlanner:
             index = int(np.flatnonzero(valid)[torch.randint(int(valid.sum()), (1,), generator=generator).item()])
         else:
             count = len(actions)
-            contact_point = np.where(valid[:, None], contact.point, vcom)
-            fde = self.bundle.fde
-            footprint = (mask_second_moments(mask, self.camera, self.plane_z)[None]
-                         if fde.model.config.get('footprint') else None)
-            predicted = fde_predict(self.fde_model, fde.normalizer, action_rel=action_rel, contact_rel=contact_point - vcom,
-                                    normal=np.where(valid[:, None], contact.normal, 0.0),
-                                    vcom=np.broadcast_to(vcom, (count, 2)),
-                                    pcom_rel=np.broadcast_to(pcom_rel, (count, 2)),
-                                    area=np.full((count, 1), features.area),
-                                    footprint=None if footprint is None else np.broadcast_to(footprint, (count, 3)))
+            fields = self.fde_fields(mask, features, action_rel, contact, valid)
+            pcoms = pcom_hypotheses(pcom_rel[0], cfg.score_pcom_radius, cfg.score_pcom_hypotheses)
+            hypotheses = len(pcoms)
+            # (count, d) -> (hypotheses * count, d), hypothesis-major
+            fields = {name: None if values is None else np.tile(values, (hypotheses, 1))
+                      for name, values in fields.items()}
+            predictions = fde_predict(self.fde_model, self.bundle.fde.normalizer,
+                                      pcom_rel=np.repeat(pcoms, count, axis=0), **fields)
+            predictions = predictions.reshape(hypotheses, count, 3)
+            predicted = predictions[0]          # given the estimate itself
             scale = np.array([cfg.score_translation_scale, cfg.score_translation_scale, cfg.subgoal_rotation])
-            error = np.sum(((predicted - np.array(subgoal)) / scale) ** 2, axis=1)
+            error = np.mean(np.sum(((predictions - np.array(subgoal)) / scale) ** 2, axis=2), axis=0)
             # Never choose a push FDE expects to take the object's centre within
             # expected_edge_margin of the table edge: past the edge the object falls off.
             off_table = np.any(np.abs(vcom + predicted[:, :2]) > cfg.table_half_size - cfg.expected_edge_margin,

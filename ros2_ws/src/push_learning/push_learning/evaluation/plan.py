@@ -7,7 +7,8 @@
   1000 (Push-Net-style sampling), and stage 1 alone continued to the end;
 * extension rows: the proposed model with CAP's component means added to N = 50; and
   with 3.5 cm stage-2 pushes and sub-goal steps instead of the paper's 2.5 cm (a change
-  of the paper's protocol, so never in its tables);
+  of the paper's protocol, so never in its tables); and with PPE's PCOM refined by FDE
+  from the pushes so far (full pose, rotation, translation);
 * ablations of issue 10's planner changes on the same trials: CAP's samples as drawn
   (not moved along their lines to the contact), and 2 cm greedy pushes in stage 1.
 """
@@ -46,6 +47,7 @@ def all_cells():
     cells.append(Cell('baselines', 'full', Variant(stage2=Stage2.GREEDY)))
     cells.append(Cell('extensions', 'full', Variant(component_means=True)))
     cells.append(Cell('extensions', 'translate', Variant(stage2_push_length=LONG_STAGE2_PUSH)))
+    cells += [Cell('extensions', experiment, Variant(refined_pcom=True)) for experiment in ('full', 'rotate', 'translate')]
     cells += [Cell('ablations', 'full', Variant(snapped_candidates=False)),
               Cell('ablations', 'full', Variant(long_stage1=False)),
               Cell('ablations', 'translate', Variant(snapped_candidates=False))]

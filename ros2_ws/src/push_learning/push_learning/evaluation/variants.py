@@ -30,6 +30,9 @@ class Variant:
     # An extension of the paper's protocol, never in its tables' rows: stage 2's pushes and
     # the sub-goal's translation step both this long (m); None keeps the paper's 2.5 cm.
     stage2_push_length: float | None = None
+    # An extension of the method: PPE's PCOM refined by FDE from the pushes so far
+    # (PlannerConfig.refine_pcom); the paper's protocol unchanged.
+    refined_pcom: bool = False
 
     @property
     def key(self):
@@ -44,7 +47,8 @@ class Variant:
     @property
     def ablation_suffix(self):
         return (('' if self.snapped_candidates else '-asdrawn') + ('' if self.long_stage1 else '-short-stage1')
-                + ('' if self.stage2_push_length is None else f'-push{round(self.stage2_push_length * 1000)}mm'))
+                + ('' if self.stage2_push_length is None else f'-push{round(self.stage2_push_length * 1000)}mm')
+                + ('-refined-pcom' if self.refined_pcom else ''))
 
     @property
     def label(self):
@@ -61,13 +65,16 @@ class Variant:
                 + ('' if self.snapped_candidates else ', CAP samples as drawn (not moved to the contact)')
                 + ('' if self.long_stage1 else ', 2 cm greedy pushes in stage 1')
                 + ('' if self.stage2_push_length is None else
-                   f', {self.stage2_push_length * 100:g} cm stage-2 pushes and sub-goal steps (paper: 2.5 cm)'))
+                   f', {self.stage2_push_length * 100:g} cm stage-2 pushes and sub-goal steps (paper: 2.5 cm)')
+                + (', PCOM refined by FDE from the pushes so far' if self.refined_pcom else ''))
 
     def planner_config(self, base: PlannerConfig = PlannerConfig()) -> PlannerConfig:
         config = dataclasses.replace(base, include_component_means=self.component_means,
                                      proposal=self.proposal, stage2=self.stage2,
                                      candidate_gap=base.candidate_gap if self.snapped_candidates else None,
                                      stage1_max_travel=base.stage1_max_travel if self.long_stage1 else None)
+        if self.refined_pcom:
+            config = dataclasses.replace(config, refine_pcom=True)
         if self.stage2_push_length is not None:
             config = dataclasses.replace(config, push_length=self.stage2_push_length,
                                          subgoal_translation=self.stage2_push_length)
@@ -84,7 +91,8 @@ class Variant:
                 'component_means': self.component_means, 'snapped_candidates': self.snapped_candidates,
                 'long_stage1': self.long_stage1,
                 # only where set: the cell files written before the option existed stay as they are
-                **({} if self.stage2_push_length is None else {'stage2_push_length': self.stage2_push_length})}
+                **({} if self.stage2_push_length is None else {'stage2_push_length': self.stage2_push_length}),
+                **({'refined_pcom': True} if self.refined_pcom else {})}
 
 
 def parse_overrides(pairs):

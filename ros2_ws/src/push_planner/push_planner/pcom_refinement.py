@@ -1,0 +1,94 @@
+"""PCOM refined by what FDE says the pushes so far should have done (library, no rclpy).
+
+PPE's estimate stays ~6-9 mm off after a few pushes (docs/evaluation.md). FDE, given a
+PCOM, predicts each executed push's pose change; the PCOM under which its predictions
+match the changes perception saw is the one the pushes point at. Over a grid of PCOMs
+inside the object's outline, each push so far is scored by FDE's squared error in
+units of FDE's own typical error, PPE's estimate adds a Gaussian prior, and the
+estimate is the posterior mean (weights exp(-score / 2)).
+
+A PCOM is fixed in the object, so each hypothesis is kept in the object's frame at the
+episode's first image (relative to its VCOM, at its tracked yaw) and turned with the
+tracked yaw into each push's table axes.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import torch
+
+from push_perception.geometry import points_in_polygon, wrap_angle
+from push_planner.models.inputs import fde_predict
+
+
+@dataclasses.dataclass(frozen=True)
+class PcomRefinementConfig:
+    grid_step: float = 0.002            # m between PCOM hypotheses
+    position_sigma: float = 0.005       # m: FDE's typical position error on one push
+    orientation_sigma: float = 0.10     # rad (~6 deg): FDE's typical orientation error
+    prior_sigma: float = 0.010          # m: how far PPE's estimate is trusted
+
+
+def _rotate(angle, points):
+    cos, sin = np.cos(angle), np.sin(angle)
+    points = np.asarray(points, dtype=float)
+    return np.column_stack([cos * points[:, 0] - sin * points[:, 1], sin * points[:, 0] + cos * points[:, 1]])
+
+
+class PcomRefiner:
+    """Keeps one episode's pushes and scores PCOM hypotheses against them with FDE."""
+
+    def __init__(self, fde, config: PcomRefinementConfig = PcomRefinementConfig(), model=None):
+        """`fde`: a LoadedModel of kind fde; `model`: what runs its forward pass (default
+        fde.model; the planner's ONNX Runtime one, say)."""
+        self.config, self.normalizer = config, fde.normalizer
+        self.model = model if model is not None else fde.model
+        self.hypotheses = None          # (G, 2) object frame at the first image, relative to its VCOM
+        self.yaw0 = 0.0
+        self.rows = []                  # per push: (FDE inputs but PCOM, yaw before it, change seen)
+
+    def reset(self, contour, vcom, yaw):
+        """New episode at its first image: the grid inside the perceived outline."""
+        contour = np.asarray(contour, dtype=float) - np.asarray(vcom, dtype=float)
+        local = _rotate(-yaw, contour)
+        low, high = local.min(axis=0), local.max(axis=0)
+        step = self.config.grid_step
+        xs = np.arange(low[0] + step / 2, high[0], step)
+        ys = np.arange(low[1] + step / 2, high[1], step)
+        grid = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
+        inside = points_in_polygon(grid, local)
+        self.hypotheses = grid[inside] if inside.any() else np.zeros((1, 2))
+        self.yaw0 = float(yaw)
+        self.rows = []
+
+    def add_push(self, fields, yaw, observed):
+        """One executed push: `fields`, FDE's inputs but PCOM as the planner builds them
+        (TwoStagePlanner.executed_push_fields: table axes, relative to the VCOM before
+        it; arrays of one row), the tracked yaw before it, and the pose change
+        perception saw (VCOM dx, dy; dyaw)."""
+        self.rows.append((dict(fields), float(yaw), np.asarray(observed, dtype=float)))
+
+    @torch.no_grad()
+    def refine(self, estimate, vcom, yaw):
+        """The refined PCOM (table x, y) now, given PPE's `estimate` and the current
+        VCOM and tracked yaw; PPE's estimate itself before any push."""
+        if not self.rows or self.hypotheses is None:
+            return np.asarray(estimate, dtype=float)
+        cfg = self.config
+        count, pushes = len(self.hypotheses), len(self.rows)
+        # Every push against every hypothesis, push-major: (pushes * count, d).
+        fields = {name: None if values is None else np.concatenate([np.repeat(row[0][name], count, axis=0)
+                                                                    for row in self.rows])
+                  for name, values in self.rows[0][0].items()}
+        fields['pcom_rel'] = np.concatenate([_rotate(yaw_then - self.yaw0, self.hypotheses)
+                                             for _, yaw_then, _ in self.rows])
+        predicted = fde_predict(self.model, self.normalizer, **fields).reshape(pushes, count, 3)
+        observed = np.stack([row[2] for row in self.rows])[:, None, :]
+        position = np.sum((predicted[..., :2] - observed[..., :2]) ** 2, axis=-1) / cfg.position_sigma ** 2
+        orientation = wrap_angle(predicted[..., 2] - observed[..., 2]) ** 2 / cfg.orientation_sigma ** 2
+        now = _rotate(yaw - self.yaw0, self.hypotheses) + np.asarray(vcom, dtype=float)
+        prior = np.sum((now - np.asarray(estimate, dtype=float)) ** 2, axis=1) / cfg.prior_sigma ** 2
+        score = np.sum(position + orientation, axis=0) + prior
+        weights = np.exp(-0.5 * (score - score.min()))
+        return weights @ now / weights.sum()
