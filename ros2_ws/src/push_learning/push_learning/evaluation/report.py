@@ -131,6 +131,21 @@ def long_push_section(cells, heading='##'):
             *compact_matrix(cells, None, 'variant', keys=LONG_PUSH_KEYS), '']
 
 
+def refined_pcom_section(cells, heading='##'):
+    """The refined-PCOM extension (PlannerConfig.refine_pcom) beside the proposed rows, by object."""
+    if not any(key in cells for key in REFINED_PCOM_KEYS[1::2]):
+        return []
+    table = comparison_table(cells, 'Extension: PCOM refined by FDE from the pushes so far',
+                             'The paper\'s protocol and models; the PCOM both stages plan with is PPE\'s estimate '
+                             'refined by FDE: the PCOM inside the outline under which FDE\'s predictions of the '
+                             'pushes so far best match what perception saw, PPE\'s estimate as its prior '
+                             '(`PlannerConfig.refine_pcom`, push_planner/pcom_refinement.py). Chosen on the dev split '
+                             '(docs/evaluation.md).', REFINED_PCOM_KEYS)
+    return [f'{heading} ' + table[0].lstrip('# '), *table[1:],
+            'By object, ours / the paper\'s row for the experiment:', '',
+            *compact_matrix(cells, None, 'variant', keys=REFINED_PCOM_KEYS), '']
+
+
 def trials_phrase(cells, table):
     chosen = [c for c in cells.values() if c['cell']['table'] == table]
     context = chosen[0]['context']
@@ -334,6 +349,8 @@ BASELINE_KEYS = ('full-proposed-n50', 'full-uniform-fde-n50', 'full-uniform-fde-
                  'full-stage1-only', 'rotate-no_fde-n50', 'translate-no_fde-n50')
 EXTENSION_KEYS = ('full-proposed-n50', 'full-proposed-n50-means')
 LONG_PUSH_KEYS = ('translate-proposed-n50', f'translate-{Variant(stage2_push_length=LONG_STAGE2_PUSH).key}')
+REFINED_PCOM_KEYS = tuple(key for experiment in ('full', 'rotate', 'translate')
+                          for key in (f'{experiment}-proposed-n50', f'{experiment}-{Variant(refined_pcom=True).key}'))
 ABLATION_KEYS = ('full-proposed-n50', 'full-proposed-n50-asdrawn', 'full-proposed-n50-short-stage1',
                  'translate-proposed-n50', 'translate-proposed-n50-asdrawn')
 
@@ -361,6 +378,7 @@ def render(results):
     lines += comparison_table(trial_cells, 'Extension: CAP\'s component means added to the N samples',
                               'Not the paper\'s N: each step scores N + 8 candidates.', EXTENSION_KEYS)
     lines += long_push_section(trial_cells)
+    lines += refined_pcom_section(trial_cells)
     lines += comparison_table(trial_cells, 'Ablations of the planner\'s changes (issue 10), same trials',
                               'The proposed rows move each CAP sample along its own line to start 4 mm of '
                               'pusher travel before the perceived contour (`PlannerConfig.candidate_gap`) and let '
