@@ -1,11 +1,14 @@
 """Contour calibration through the graph: the sim's ExecutePush results carry where the
 pusher met the object, and a planner with calibrate_contour plans on what they measured,
 push for push as the in-process loop does on the same trial. The planner runs its models
-in ONNX Runtime here (planner.inference_runtime), so the same episode also checks that
-option through the node's parameters (the other graph tests run torch, the default)."""
+in ONNX Runtime here (planner.inference_runtime) and refines PPE's PCOM by FDE
+(planner.refine_pcom), so the same episode also checks those options through the node's
+parameters (the other graph tests run torch and PPE's estimate, the defaults): the PCOM of
+every push's feedback is the in-process loop's."""
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'ros'))
@@ -29,7 +32,8 @@ def graph(tmp_path_factory):
     log = open(tmp_path_factory.mktemp('calibration') / 'graph.log', 'w')
     nodes = graph_nodes(sim_parameters={'publish_rate': 0.0},
                         planner_parameters={'planner.calibrate_contour': True,
-                                            'planner.inference_runtime': 'onnxruntime'})
+                                            'planner.inference_runtime': 'onnxruntime',
+                                            'planner.refine_pcom': True})
     launcher = Launcher(nodes, output=log).start()
     client = GraphClient()
     assert client.wait_graph(), open(log.name).read()
@@ -41,14 +45,17 @@ def graph(tmp_path_factory):
 
 
 def in_process_offsets():
+    """(contour offsets, PCOMs planned with, the trial's result) of the in-process loop."""
     world = PushWorld()
     bundle = load_bundle()
     environment = WorldEnvironment(world, bundle)
     planner = TwoStagePlanner(bundle, environment.perceiver.camera,
-                              PlannerConfig(calibrate_contour=True, inference_runtime='onnxruntime'))
-    result = run_trial(world, environment, planner, TRIAL, Goal(), SEED)
+                              PlannerConfig(calibrate_contour=True, inference_runtime='onnxruntime',
+                                            refine_pcom=True))
+    pcoms = []
+    result = run_trial(world, environment, planner, TRIAL, Goal(), SEED, on_step=lambda r: pcoms.append(r.pcom))
     world.close()
-    return result['contour_offset_mm'], result
+    return result['contour_offset_mm'], pcoms, result
 
 
 def test_the_graph_plans_on_the_offsets_its_pushes_measured_as_in_process(graph):
@@ -58,7 +65,10 @@ def test_the_graph_plans_on_the_offsets_its_pushes_measured_as_in_process(graph)
     assert response.success, response.message
     result = client.run(pose_goal(TRIAL.target_xy, seed=SEED))
     offsets = [round(f.contour_offset * 1e3, 3) for f in client.feedback]
-    expected, in_process = in_process_offsets()
+    pcoms = [(f.pcom.x, f.pcom.y) for f in client.feedback]
+    expected, expected_pcoms, in_process = in_process_offsets()
     assert (result.stage1_steps, result.stage2_steps) == (in_process['stage1_steps'], in_process['stage2_steps'])
     assert offsets == expected
+    assert len(pcoms) == len(expected_pcoms)
+    assert np.allclose(pcoms, expected_pcoms, rtol=0.0, atol=1e-9), (pcoms, expected_pcoms)
     assert offsets[0] == 0.0 and any(offset != 0.0 for offset in offsets), offsets   # measured after the first

@@ -26,6 +26,7 @@ def rotate(angle, point):
 
 
 def torque_fde(model, normalizer, action_rel, pcom_rel, **_):
+    action_rel = np.broadcast_to(action_rel, (len(pcom_rel), 4))
     """A stand-in FDE: each push moves the object 1 cm along itself and turns it in
     proportion to its line's offset from the PCOM (the sign a real push has)."""
     direction = action_rel[:, 2:] - action_rel[:, :2]
@@ -90,7 +91,7 @@ def test_the_pushes_point_at_the_true_pcom_in_the_object_frame_as_it_turns(stand
     # A prior far tighter than the pushes' evidence keeps PPE's estimate (to the grid).
     tight = refiner(PcomRefinementConfig(prior_sigma=1e-4))
     tight.reset(OUTLINE, (0.0, 0.0), 0.0)
-    tight.rows = r.rows
+    tight.push_scores = r.push_scores
     assert np.linalg.norm(tight.refine(ppe, vcom_now, yaw_now) - ppe) < 0.0015
 
 

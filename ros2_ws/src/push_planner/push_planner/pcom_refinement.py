@@ -46,7 +46,7 @@ class PcomRefiner:
         self.model = model if model is not None else fde.model
         self.hypotheses = None          # (G, 2) object frame at the first image, relative to its VCOM
         self.yaw0 = 0.0
-        self.rows = []                  # per push: (FDE inputs but PCOM, yaw before it, change seen)
+        self.push_scores = []           # per push so far: (G,) FDE's squared error, in its typical errors
 
     def reset(self, contour, vcom, yaw):
         """New episode at its first image: the grid inside the perceived outline."""
@@ -60,35 +60,31 @@ class PcomRefiner:
         inside = points_in_polygon(grid, local)
         self.hypotheses = grid[inside] if inside.any() else np.zeros((1, 2))
         self.yaw0 = float(yaw)
-        self.rows = []
+        self.push_scores = []
 
+    @torch.no_grad()
     def add_push(self, fields, yaw, observed):
         """One executed push: `fields`, FDE's inputs but PCOM as the planner builds them
         (TwoStagePlanner.executed_push_fields: table axes, relative to the VCOM before
         it; arrays of one row), the tracked yaw before it, and the pose change
-        perception saw (VCOM dx, dy; dyaw)."""
-        self.rows.append((dict(fields), float(yaw), np.asarray(observed, dtype=float)))
+        perception saw (VCOM dx, dy; dyaw). FDE runs here, once per push over the whole
+        grid (a push's inputs and the grid never change), so a refinement only sums."""
+        cfg, count = self.config, len(self.hypotheses)
+        tiled = {name: None if values is None else np.repeat(values, count, axis=0) for name, values in fields.items()}
+        predicted = fde_predict(self.model, self.normalizer, pcom_rel=_rotate(yaw - self.yaw0, self.hypotheses),
+                                **tiled)
+        observed = np.asarray(observed, dtype=float)
+        position = np.sum((predicted[:, :2] - observed[:2]) ** 2, axis=1) / cfg.position_sigma ** 2
+        orientation = wrap_angle(predicted[:, 2] - observed[2]) ** 2 / cfg.orientation_sigma ** 2
+        self.push_scores.append(position + orientation)
 
-    @torch.no_grad()
     def refine(self, estimate, vcom, yaw):
         """The refined PCOM (table x, y) now, given PPE's `estimate` and the current
         VCOM and tracked yaw; PPE's estimate itself before any push."""
-        if not self.rows or self.hypotheses is None:
+        if not self.push_scores:
             return np.asarray(estimate, dtype=float)
-        cfg = self.config
-        count, pushes = len(self.hypotheses), len(self.rows)
-        # Every push against every hypothesis, push-major: (pushes * count, d).
-        fields = {name: None if values is None else np.concatenate([np.repeat(row[0][name], count, axis=0)
-                                                                    for row in self.rows])
-                  for name, values in self.rows[0][0].items()}
-        fields['pcom_rel'] = np.concatenate([_rotate(yaw_then - self.yaw0, self.hypotheses)
-                                             for _, yaw_then, _ in self.rows])
-        predicted = fde_predict(self.model, self.normalizer, **fields).reshape(pushes, count, 3)
-        observed = np.stack([row[2] for row in self.rows])[:, None, :]
-        position = np.sum((predicted[..., :2] - observed[..., :2]) ** 2, axis=-1) / cfg.position_sigma ** 2
-        orientation = wrap_angle(predicted[..., 2] - observed[..., 2]) ** 2 / cfg.orientation_sigma ** 2
         now = _rotate(yaw - self.yaw0, self.hypotheses) + np.asarray(vcom, dtype=float)
-        prior = np.sum((now - np.asarray(estimate, dtype=float)) ** 2, axis=1) / cfg.prior_sigma ** 2
-        score = np.sum(position + orientation, axis=0) + prior
+        prior = np.sum((now - np.asarray(estimate, dtype=float)) ** 2, axis=1) / self.config.prior_sigma ** 2
+        score = np.sum(self.push_scores, axis=0) + prior
         weights = np.exp(-0.5 * (score - score.min()))
         return weights @ now / weights.sum()

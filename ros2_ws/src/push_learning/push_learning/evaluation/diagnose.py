@@ -108,7 +108,9 @@ def diagnose_trial(world, environment, planner, trial, goal):
     for step, push in zip(steps, recorded.pushes):
         row = {key: push[key] for key in ('length', 'travel_before_contact', 'touched', 'moved', 'turned_deg',
                                           'ppe_error')}
-        row.update(stage=int(step.stage), step=step.step, fallback=step.fallback)
+        row.update(stage=int(step.stage), step=step.step, fallback=step.fallback,
+                   # the PCOM the push was planned with (PPE's, or refined: PlannerConfig.refine_pcom)
+                   planned_pcom_error=float(np.linalg.norm(np.asarray(step.pcom) - push['true_pcom'])))
         decision = step.decision
         if step.stage == Stage.CAP_FDE and decision is not None and decision.valid is not None:
             row['valid_fraction'] = float(np.mean(decision.valid))
@@ -170,12 +172,15 @@ def summary(episodes):
                          f', mean {np.mean([p[f"fde_{name}_position_mm"] for p in scored]):.2f}; orientation deg '
                          f'{percentiles([p[f"fde_{name}_orientation_deg"] for p in scored])}, mean '
                          f'{np.mean([p[f"fde_{name}_orientation_deg"] for p in scored]):.2f}')
-    by_step = {}
-    for episode in episodes:
-        for index, push in enumerate(episode['pushes']):
-            by_step.setdefault(min(index, 20), []).append(push['ppe_error'] * 1e3)
-    lines.append('PPE PCOM error mm by push index (median): '
-                 + ' '.join(f'{k}:{np.median(v):.1f}' for k, v in sorted(by_step.items()) if k in (0, 1, 2, 3, 5, 10, 20)))
+    for key, label in (('ppe_error', 'PPE PCOM error'), ('planned_pcom_error', 'planned-with PCOM error')):
+        by_step = {}
+        for episode in episodes:
+            for index, push in enumerate(episode['pushes']):
+                if key in push:
+                    by_step.setdefault(min(index, 20), []).append(push[key] * 1e3)
+        if by_step:
+            lines.append(f'{label} mm by push index (median): ' + ' '.join(
+                f'{k}:{np.median(v):.1f}' for k, v in sorted(by_step.items()) if k in (0, 1, 2, 3, 5, 10, 20)))
     bins = [(0, 0.1), (0.1, 0.2), (0.2, 0.3), (0.3, 1.0)]
     lines.append('success by start distance: ' + ', '.join(
         f'{lo:.1f}-{hi:.1f} m {np.mean([e["success"] for e in group]):.2f} (n={len(group)})'

@@ -91,9 +91,10 @@ def paper_reference(cell):
     return table, (variant['num_samples'] if table == 'table1' else variant['configuration'])
 
 
-def compact_matrix(cells, table, row_name, keys=None):
+def compact_matrix(cells, table, row_name, keys=None, with_experiment=False):
     """Markdown rows: success ours / paper per shape and pooled, one row per cell of `table`
-    (or per cell of `keys`, in that order)."""
+    (or per cell of `keys`, in that order); `with_experiment` names each row's experiment
+    too (rows of several experiments)."""
     chosen = ([c for c in cells.values() if c['cell']['table'] == table] if keys is None
               else [cells[key] for key in keys if key in cells])
     shapes = sorted({t['shape'] for c in chosen for t in c['trials']})
@@ -112,7 +113,8 @@ def compact_matrix(cells, table, row_name, keys=None):
         low, high = wilson_interval(s, n)
         cols.append(f'**{s / n:.2f}** / ' + ('–' if paper_pool is None else f'{paper_pool:.2f}')
                     + f' ({low:.2f}–{high:.2f})')
-        lines.append(f'| {cell["cell"]["label"]} | ' + ' | '.join(cols) + ' |')
+        label = cell['cell']['label'] + (f' ({cell["cell"]["experiment"]})' if with_experiment else '')
+        lines.append(f'| {label} | ' + ' | '.join(cols) + ' |')
     return lines
 
 
@@ -140,10 +142,11 @@ def refined_pcom_section(cells, heading='##'):
                              'refined by FDE: the PCOM inside the outline under which FDE\'s predictions of the '
                              'pushes so far best match what perception saw, PPE\'s estimate as its prior '
                              '(`PlannerConfig.refine_pcom`, push_planner/pcom_refinement.py). Chosen on the dev split '
-                             '(docs/evaluation.md).', REFINED_PCOM_KEYS)
+                             '(docs/evaluation.md). The decision times exclude the refinement (timed apart there) and '
+                             'were taken on another day than the proposed rows\'.', REFINED_PCOM_KEYS)
     return [f'{heading} ' + table[0].lstrip('# '), *table[1:],
             'By object, ours / the paper\'s row for the experiment:', '',
-            *compact_matrix(cells, None, 'variant', keys=REFINED_PCOM_KEYS), '']
+            *compact_matrix(cells, None, 'variant (experiment)', keys=REFINED_PCOM_KEYS, with_experiment=True), '']
 
 
 def trials_phrase(cells, table):
