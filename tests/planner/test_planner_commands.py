@@ -139,3 +139,33 @@ def test_closed_loop_pushes_the_objects_of_a_user_shape_set(weights_dir, tmp_pat
     with pytest.raises(SystemExit):
         closed_loop.main(['--shape-set', str(shape_file), '--shapes', 'object1', '--trials', '1'])
     assert "unknown ['object1'] in the dev split's shape set 'workshop'" in capsys.readouterr().err
+
+
+def test_benchmark_times_a_refining_step_against_the_planner_without_it(weights_dir, capsys, tmp_path, monkeypatch):
+    from push_planner import pcom_refinement
+    counts = {"refine": 0, "add_push": 0}
+    for name in counts:
+        original = getattr(pcom_refinement.PcomRefiner, name)
+
+        def counted(self, *args, _original=original, _name=name):
+            counts[_name] += 1
+            return _original(self, *args)
+        monkeypatch.setattr(pcom_refinement.PcomRefiner, name, counted)
+    benchmark_decision.main(["--weights", str(weights_dir), "--repeats", "2", "--warmup", "1", "--samples", "50",
+                             "--out", str(tmp_path / "benchmark_decision.json")])
+    assert counts == {"refine": 0, "add_push": 0}
+    out = tmp_path / "benchmark_decision_refined_pcom.json"
+    benchmark_decision.main(["--weights", str(weights_dir), "--repeats", "4", "--warmup", "1", "--samples", "50",
+                             "--refine-pcom", "--out", str(out)])
+    document = json.loads(out.read_text())
+    assert document["configuration"]["planner"]["refine_pcom"] is True
+    assert document["refined_history"] == benchmark_decision.REFINED_HISTORY
+    assert document["against"]["refine_pcom"] is False and document["against"]["runtime"] == "torch"
+    # Every timed call of the refining planner refined and ran FDE for its push; the other never.
+    calls = counts["refine"]
+    assert calls >= 2 * (4 + 1) and counts["add_push"] == calls + benchmark_decision.REFINED_HISTORY
+    printed = capsys.readouterr().out
+    assert "choose_push + PCOM refinement" in printed and "without the refinement" in printed
+    from push_learning.evaluation.model_card import decision_benchmark_section
+    section = "\n".join(decision_benchmark_section(tmp_path))
+    assert "with the PCOM refined by FDE" in section and "the same planner without the refinement" in section

@@ -36,3 +36,5 @@ planner:
     # Or CAP's and FDE's forward passes in ONNX Runtime (an extension; the same graphs,
     # about 1 ms less a decision on one core):
     #   planner.inference_runtime: onnxruntime
+    # Or PPE's PCOM refined by FDE from the pushes so far (an extension, docs/evaluation.md):
+    #   planner.refine_pcom: true

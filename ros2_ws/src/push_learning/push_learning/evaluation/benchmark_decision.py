@@ -10,7 +10,7 @@ stage by stage and checks that it picks the same push as choose_push. Target (is
 generated from).
 
     python -m push_learning.evaluation.benchmark_decision [--weights DIR] [--samples 50 500] [--repeats 50] [--out FILE]
-        [--runtime torch|onnxruntime] [--against DIR] [--against-runtime torch|onnxruntime]
+        [--runtime torch|onnxruntime] [--against DIR] [--against-runtime torch|onnxruntime] [--refine-pcom]
 
 `--against DIR` also times another weights directory on the same scene, in the same
 process, calls interleaved in blocks (the order flipped each block), and prints the
@@ -18,7 +18,10 @@ paired difference at each N: on a shared machine whose speed drifts by tens of p
 between minutes, the one figure that separates two weights' decision times.
 `--runtime` picks what runs the models' forward passes (PlannerConfig.inference_runtime);
 `--against-runtime` times the other planner (the same weights unless --against) with
-another runtime, and counts the calls where both chose the same push.
+another runtime, and counts the calls where both chose the same push. `--refine-pcom`
+times a whole stage-2 step with PlannerConfig.refine_pcom (the PCOM's refinement from
+10 pushes so far, choose_push, FDE over the grid for the chosen push) against the same
+planner without it, interleaved.
 
 Without --weights it uses the shipped weights; where there are none yet it trains
 throwaway models of the default architectures for a few steps on a small collected
@@ -81,10 +84,37 @@ def build_scene(bundle, shape, config=PlannerConfig()):
     return world, TwoStagePlanner(bundle, environment.perceiver.camera, config), observation, pcom
 
 
+#: Executed pushes a refining planner's history holds when timed (--refine-pcom): the
+#: refinement's cost per step does not grow with it (FDE runs once per push).
+REFINED_HISTORY = 10
+
+
+def with_history(planner, observation, pcom):
+    """Give a planner with refine_pcom a PcomRefiner (its `refiner`) holding
+    REFINED_HISTORY pushes of this scene (its own decisions, as if executed in place)."""
+    refiner = planner.pcom_refiner()
+    refiner.reset(observation.features.contour, observation.features.vcom, observation.pose[2])
+    for seed in range(REFINED_HISTORY):
+        decision = decide(planner, observation, pcom, TARGET_SAMPLES, seed)
+        refiner.add_push(planner.executed_push_fields(observation, decision.start, decision.end),
+                         observation.pose[2], (0.01, 0.0, 0.05))
+    planner.refiner = refiner
+
+
 def decide(planner, observation, pcom, num_samples, seed, timings=None):
-    yaw = observation.pose[2]
-    return planner.choose_push(observation.mask, observation.features, yaw, pcom, TARGET_XY, yaw + TARGET_ROTATION,
-                               num_samples, torch.Generator().manual_seed(seed), timings=timings)
+    """One stage-2 step's computation: choose_push, and for a planner with a `refiner`
+    (--refine-pcom) the PCOM's refinement before it and the push's FDE pass after it."""
+    yaw, refiner = observation.pose[2], getattr(planner, 'refiner', None)
+    if refiner is not None:
+        pcom = refiner.refine(pcom, observation.features.vcom, yaw)
+    decision = planner.choose_push(observation.mask, observation.features, yaw, pcom, TARGET_XY,
+                                   yaw + TARGET_ROTATION, num_samples, torch.Generator().manual_seed(seed),
+                                   timings=timings)
+    if refiner is not None and decision is not None:
+        refiner.add_push(planner.executed_push_fields(observation, decision.start, decision.end), yaw,
+                         (0.01, 0.0, 0.05))
+        refiner.push_scores.pop()       # the history stays REFINED_HISTORY pushes long
+    return decision
 
 
 def time_calls(function, repeats, warmup):
@@ -181,6 +211,10 @@ def main(argv=None):
     parser.add_argument('--against-runtime', default=None, choices=runtimes,
                         help='time a planner with this runtime interleaved with --runtime (the same weights '
                              'unless --against)')
+    parser.add_argument('--refine-pcom', action='store_true',
+                        help='time a planner with PlannerConfig.refine_pcom: each call also refines the PCOM '
+                             f'({REFINED_HISTORY} pushes so far) and runs FDE over the grid for its push; the '
+                             'planner without it (or --against/--against-runtime) is timed interleaved')
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
     if args.repeats < 1 or args.warmup < 0 or any(n < 1 for n in args.samples):
@@ -196,25 +230,29 @@ def main(argv=None):
                   file=sys.stderr)
             bundle, source = load_bundle(throwaway_weights(scratch)), 'throwaway default-architecture models'
         try:
-            world, planner, observation, pcom = build_scene(bundle, args.shape,
-                                                            PlannerConfig(inference_runtime=args.runtime))
+            world, planner, observation, pcom = build_scene(
+                bundle, args.shape, PlannerConfig(inference_runtime=args.runtime, refine_pcom=args.refine_pcom))
         except RuntimeError as error:       # an optional runtime that is not installed
             parser.error(str(error))
+        if args.refine_pcom:
+            with_history(planner, observation, pcom)
         results = benchmark(planner, observation, pcom, args.samples, args.repeats, args.warmup)
         against = None
-        if args.against or args.against_runtime:
+        if args.against or args.against_runtime or args.refine_pcom:
             other_config = PlannerConfig(inference_runtime=args.against_runtime or args.runtime)
             other = TwoStagePlanner(load_bundle(args.against) if args.against else bundle, planner.camera,
                                     other_config)
             against = interleaved(planner, other, observation, pcom, args.samples, args.repeats, args.warmup)
         world.close()
     encoder = bundle.cap.info['model_config']['encoder']
-    header = (f'choose_push, one core (torch threads {torch.get_num_threads()}), runtime {args.runtime}, {args.shape} '
+    header = (f'choose_push{" + PCOM refinement" if args.refine_pcom else ""}, one core (torch threads '
+              f'{torch.get_num_threads()}), runtime {args.runtime}, {args.shape} '
               f'({len(observation.features.contour)}-vertex contour), {args.repeats} repeats after '
               f'{args.warmup} warm-up; weights: {source}; CAP encoder {encoder.get("arch")} '
               f'{encoder.get("channels")} -> {encoder.get("feature_dim")}; load {os.getloadavg()[0]:.1f}')
     print(format_table(results, header))
-    against_label = ' '.join(filter(None, [args.against, args.against_runtime and f'runtime {args.against_runtime}']))
+    against_label = ' '.join(filter(None, [args.against, args.against_runtime and f'runtime {args.against_runtime}',
+                                           args.refine_pcom and 'without the refinement']))
     for n, row in (against or {}).items():
         print(f'against {against_label}, N={n}, interleaved: {row["median_ms"]:.2f} ms median with {source} '
               f'(runtime {args.runtime}), {row["against_median_ms"]:.2f} ms with {against_label}; paired difference '
@@ -229,8 +267,10 @@ def main(argv=None):
                     'repeats': args.repeats, 'warmup': args.warmup, 'load_average': os.getloadavg()[0],
                     'target_ms': TARGET_MS, 'target_samples': TARGET_SAMPLES, 'stages': list(STAGES),
                     'results': {str(n): row for n, row in results.items()},
+                    **({'refined_history': REFINED_HISTORY} if args.refine_pcom else {}),
                     **({'against': {'weights': args.against,
                                     'runtime': args.against_runtime or args.runtime,
+                                    'refine_pcom': False,
                                     'results': {str(n): row for n, row in against.items()}}}
                        if against else {})}
         pathlib.Path(args.out).write_text(json.dumps(document, indent=1) + '\n')

@@ -248,7 +248,11 @@ def decision_benchmark_section(results, heading='###'):
 def _decision_benchmark_lines(document):
     stages, machine = document['stages'], document['provenance']['machine']
     runtime = document['configuration']['planner'].get('inference_runtime', 'torch')
-    lines = [f'`{runnable_today(document["provenance"]["command"])}`: one `choose_push` call, one core (torch threads '
+    refined = document['configuration']['planner'].get('refine_pcom', False)
+    call = ('one stage-2 step with the PCOM refined by FDE (the refinement from '
+            f'{document.get("refined_history")} pushes so far, `choose_push`, FDE over the grid for the chosen push)'
+            if refined else 'one `choose_push` call')
+    lines = [f'`{runnable_today(document["provenance"]["command"])}`: {call}, one core (torch threads '
              f'{machine["torch_threads_per_process"]}), forward passes in `{runtime}`, a rendered and perceived '
              f'{document["shape"]}, median of {document["repeats"]} calls after {document["warmup"]} warm-up, on '
              f'{machine["cpu_model"]} (load {document["load_average"]:.1f}); code '
@@ -265,7 +269,8 @@ def _decision_benchmark_lines(document):
         other_runtime = against.get('runtime', runtime)
         beside = ' and '.join(filter(None, [against['weights'] and f'`{against["weights"]}` (`--against`)',
                                             other_runtime != runtime and f'runtime `{other_runtime}` '
-                                                                         '(`--against-runtime`)']))
+                                                                         '(`--against-runtime`)',
+                                            refined and 'the same planner without the refinement']))
         lines += ['', f'Beside {beside}, the calls interleaved in the same process: '
                   + '; '.join(f'N = {n}: {row["median_ms"]:.2f} against {row["against_median_ms"]:.2f} ms median, '
                               f'paired difference {row["paired_difference_ms"]:+.2f} ms'
