@@ -1,4 +1,4 @@
-"""Typed prose numbers of the ONNX Runtime, segmentation-join and tracker-window notes
+"""Typed prose numbers of the ONNX Runtime, segmentation-join, tracker-window and refined-PCOM notes
 (README.md, docs/evaluation.md), each checked against the result files they name."""
 import json
 from pathlib import Path
@@ -81,3 +81,43 @@ def test_tracker_window_numbers_are_the_level_files():
         return rate(f'docs/diagnosis/tracker_window_dev/{window}/levels/mask_change={level}.json')
     assert (f'-2 px {at(-2, "window90")} -> {at(-2, "window60")}, the unshifted level '
             f'{at(0, "window90")} -> {at(0, "window60")}') in ' '.join(README.split())
+
+
+REFINED_DEV, REFINED = 'docs/diagnosis/pcom_refinement_dev/cells', '-proposed-n50-refined-pcom.json'
+PPE_DEV = 'docs/diagnosis/onnxruntime_dev/torch'
+
+
+@pytest.mark.parametrize('ppe_cell, refined_cell, words', [
+    (f'{PPE_DEV}/full-proposed-n50.json', f'{REFINED_DEV}/full{REFINED}', 'full pose {a} -> {b} of 700 ({w} won, {l} lost)'),
+    (f'{PPE_DEV}/rotate-proposed-n50.json', f'{REFINED_DEV}/rotate{REFINED}', 'rotation {a} -> {b} ({w} / {l})'),
+    (f'{PPE_DEV}/translate-proposed-n50.json', f'{REFINED_DEV}/translate{REFINED}', 'translation {a} -> {b} ({w} / {l})'),
+    ('docs/results/cells/full-proposed-n50.json', f'docs/results/cells/full{REFINED}',
+     'full pose {a} -> {b} of 700 ({w} won, {l} lost)'),
+    ('docs/results/cells/rotate-proposed-n50.json', f'docs/results/cells/rotate{REFINED}',
+     'rotation {a} -> {b} ({w} / {l}'),
+    ('docs/results/cells/translate-proposed-n50.json', f'docs/results/cells/translate{REFINED}',
+     'translation {a} -> {b} ({w} / {l}'),
+])
+def test_refined_pcom_numbers_are_the_cells(ppe_cell, refined_cell, words):
+    won, lost = won_lost(ppe_cell, refined_cell)
+    assert words.format(a=successes(ppe_cell), b=successes(refined_cell), w=won, l=lost) in EVALUATION
+
+
+def test_refined_pcom_stage1_pushes_are_the_cells():
+    def stage1(path):
+        rows = json.loads((REPO / path).read_text())['trials']
+        return f"{sum(t['stage1_steps'] for t in rows) / len(rows):.2f}"
+    dev = f'{stage1(f"{PPE_DEV}/full-proposed-n50.json")} -> {stage1(f"{REFINED_DEV}/full{REFINED}")} greedy pushes'
+    test = (f'{stage1("docs/results/cells/full-proposed-n50.json")} -> '
+            f'{stage1(f"docs/results/cells/full{REFINED}")} greedy pushes')
+    assert dev in EVALUATION and test in EVALUATION
+
+
+def test_pcom_averaged_score_numbers_are_the_cells():
+    paper = f'{PPE_DEV}/translate-proposed-n50.json'
+    runs = 'docs/diagnosis/score_pcom_radius_dev'
+    r6, r12 = (f'{runs}/radius_{r}/cells/translate-proposed-n50.json' for r in ('0.006', '0.012'))
+    words = (f'{successes(paper)} of 700 with the paper\'s score, {successes(r6)} with a 6 mm circle '
+             f'({won_lost(paper, r6)[0]} won, {won_lost(paper, r6)[1]} lost), {successes(r12)} with 12 mm '
+             f'({won_lost(paper, r12)[0]} / {won_lost(paper, r12)[1]})')
+    assert words in EVALUATION

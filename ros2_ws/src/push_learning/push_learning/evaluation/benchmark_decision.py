@@ -252,7 +252,7 @@ def main(argv=None):
               f'{encoder.get("channels")} -> {encoder.get("feature_dim")}; load {os.getloadavg()[0]:.1f}')
     print(format_table(results, header))
     against_label = ' '.join(filter(None, [args.against, args.against_runtime and f'runtime {args.against_runtime}',
-                                           args.refine_pcom and 'without the refinement']))
+                                           args.refine_pcom and 'the planner without the refinement']))
     for n, row in (against or {}).items():
         print(f'against {against_label}, N={n}, interleaved: {row["median_ms"]:.2f} ms median with {source} '
               f'(runtime {args.runtime}), {row["against_median_ms"]:.2f} ms with {against_label}; paired difference '

@@ -275,7 +275,7 @@ def _decision_benchmark_lines(document):
                   + '; '.join(f'N = {n}: {row["median_ms"]:.2f} against {row["against_median_ms"]:.2f} ms median, '
                               f'paired difference {row["paired_difference_ms"]:+.2f} ms'
                               + (f', the same push chosen on {row["same_choice_fraction"]:.0%} of the calls'
-                                 if 'same_choice_fraction' in row else '')
+                                 if 'same_choice_fraction' in row and not refined else '')
                               for n, row in against['results'].items()) + '.']
     return lines + ['']
 

@@ -1,0 +1,3 @@
+planner:
+  ros__parameters:
+    planner.score_pcom_radius: 0.006
