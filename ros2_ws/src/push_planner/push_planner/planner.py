@@ -78,7 +78,9 @@ class PlannerConfig:
     # estimate and points on a circle of radius r about it (PPE's estimate is ~6-9 mm
     # off after a few pushes, docs/evaluation.md), so that a push whose outcome hangs on
     # where the PCOM really is (a turn about a point near the line of push) loses to one
-    # that does the same whatever the PCOM. CAP still sees the estimate alone.
+    # that does the same whatever the PCOM. CAP still sees the estimate alone. Off: on the
+    # dev split it lost (translation 649 -> 625 of 700 at 6 mm, 594 at 12 mm;
+    # docs/diagnosis/score_pcom_radius_dev): it prefers pushes that do little either way.
     score_pcom_radius: float | None = None
     score_pcom_hypotheses: int = 7                  # the estimate + 6 on the circle (see score_pcom_radius)
     stage1_max_steps: int = 60                      # greedy pushes before stage 1 gives up
@@ -203,7 +205,9 @@ class PlannerConfig:
     # the outline under which FDE's predictions of the pushes so far best match what
     # perception saw, PPE's estimate as its prior. It is what both stages plan with
     # (the proposed configuration only; /pcom stays PPE's). Off (the paper's PPE alone)
-    # by default; an extension (docs/evaluation.md).
+    # by default; an extension, its own rows (docs/evaluation.md): on the dev split the
+    # same full-task success with 8.4 -> 7.0 greedy pushes a trial, translation 649 ->
+    # 656 of 700 (docs/diagnosis/pcom_refinement_dev), at ~0.8 ms a stage-2 step.
     refine_pcom: bool = False
 
     # (low, high) of each number a user may set (a ROS parameter's range too).

@@ -8,7 +8,8 @@
 * extension rows: the proposed model with CAP's component means added to N = 50; and
   with 3.5 cm stage-2 pushes and sub-goal steps instead of the paper's 2.5 cm (a change
   of the paper's protocol, so never in its tables); and with PPE's PCOM refined by FDE
-  from the pushes so far (full pose, rotation, translation);
+  from the pushes so far (full pose, rotation, translation), and with it a quicker stage 1
+  (hand-over at 6 cm, pushes lengthened while the object goes straight);
 * ablations of issue 10's planner changes on the same trials: CAP's samples as drawn
   (not moved along their lines to the contact), and 2 cm greedy pushes in stage 1.
 """
@@ -25,6 +26,12 @@ UNIFORM_SAMPLES = (50, 200, 1000)
 # m: the extension's stage-2 push and sub-goal step, chosen on the dev split in translation
 # (docs/diagnosis/stage2_push_length: 2.5 cm 0.927, 3.5 cm 0.981, 4.5 cm 0.949).
 LONG_STAGE2_PUSH = 0.035
+# Fewer greedy pushes (issue 10's goal of < 6 a trial, an extension: the paper does not
+# count stage 1): with the refined PCOM, stage 1 hands over 6 cm from the target and
+# lengthens its pushes while the object turns < 5 deg. Chosen on the dev split
+# (docs/diagnosis/stage1_refined_dev: 694 of 700 with 5.78 greedy pushes a trial, against
+# 692 with 8.36 for the shipped planner).
+QUICK_STAGE1 = Variant(refined_pcom=True, stage1_handover=0.06, stage1_straight_turn_deg=5.0)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -48,6 +55,7 @@ def all_cells():
     cells.append(Cell('extensions', 'full', Variant(component_means=True)))
     cells.append(Cell('extensions', 'translate', Variant(stage2_push_length=LONG_STAGE2_PUSH)))
     cells += [Cell('extensions', experiment, Variant(refined_pcom=True)) for experiment in ('full', 'rotate', 'translate')]
+    cells.append(Cell('extensions', 'full', QUICK_STAGE1))
     cells += [Cell('ablations', 'full', Variant(snapped_candidates=False)),
               Cell('ablations', 'full', Variant(long_stage1=False)),
               Cell('ablations', 'translate', Variant(snapped_candidates=False))]

@@ -17,7 +17,7 @@ import sys
 import numpy as np
 
 from push_learning.evaluation import failures, paper_results
-from push_learning.evaluation.plan import CELLS, LONG_STAGE2_PUSH
+from push_learning.evaluation.plan import CELLS, LONG_STAGE2_PUSH, QUICK_STAGE1
 from push_learning.evaluation.variants import Variant
 from push_learning.evaluation.provenance import runnable_today
 
@@ -135,7 +135,7 @@ def long_push_section(cells, heading='##'):
 
 def refined_pcom_section(cells, heading='##'):
     """The refined-PCOM extension (PlannerConfig.refine_pcom) beside the proposed rows, by object."""
-    if not any(key in cells for key in REFINED_PCOM_KEYS[1::2]):
+    if not any(key in cells for key in REFINED_PCOM_KEYS if 'refined' in key):
         return []
     table = comparison_table(cells, 'Extension: PCOM refined by FDE from the pushes so far',
                              'The paper\'s protocol and models; the PCOM both stages plan with is PPE\'s estimate '
@@ -353,7 +353,8 @@ BASELINE_KEYS = ('full-proposed-n50', 'full-uniform-fde-n50', 'full-uniform-fde-
 EXTENSION_KEYS = ('full-proposed-n50', 'full-proposed-n50-means')
 LONG_PUSH_KEYS = ('translate-proposed-n50', f'translate-{Variant(stage2_push_length=LONG_STAGE2_PUSH).key}')
 REFINED_PCOM_KEYS = tuple(key for experiment in ('full', 'rotate', 'translate')
-                          for key in (f'{experiment}-proposed-n50', f'{experiment}-{Variant(refined_pcom=True).key}'))
+                          for key in (f'{experiment}-proposed-n50', f'{experiment}-{Variant(refined_pcom=True).key}',
+                                      *([f'full-{QUICK_STAGE1.key}'] if experiment == 'full' else [])))
 ABLATION_KEYS = ('full-proposed-n50', 'full-proposed-n50-asdrawn', 'full-proposed-n50-short-stage1',
                  'translate-proposed-n50', 'translate-proposed-n50-asdrawn')
 

@@ -33,6 +33,12 @@ class Variant:
     # An extension of the method: PPE's PCOM refined by FDE from the pushes so far
     # (PlannerConfig.refine_pcom); the paper's protocol unchanged.
     refined_pcom: bool = False
+    # Extensions of stage 1 (which the paper does not count): hand over to stage 2 this
+    # close to the target (m; PlannerConfig.stage1_switch_distance), and lengthen greedy
+    # pushes while the object turns less than this (deg; stage1_straight_turn_deg). None
+    # keeps the shipped planner's.
+    stage1_handover: float | None = None
+    stage1_straight_turn_deg: float | None = None
 
     @property
     def key(self):
@@ -48,7 +54,9 @@ class Variant:
     def ablation_suffix(self):
         return (('' if self.snapped_candidates else '-asdrawn') + ('' if self.long_stage1 else '-short-stage1')
                 + ('' if self.stage2_push_length is None else f'-push{round(self.stage2_push_length * 1000)}mm')
-                + ('-refined-pcom' if self.refined_pcom else ''))
+                + ('-refined-pcom' if self.refined_pcom else '')
+                + ('' if self.stage1_handover is None else f'-handover{round(self.stage1_handover * 1000)}mm')
+                + ('' if self.stage1_straight_turn_deg is None else f'-straight{self.stage1_straight_turn_deg:g}deg'))
 
     @property
     def label(self):
@@ -66,7 +74,11 @@ class Variant:
                 + ('' if self.long_stage1 else ', 2 cm greedy pushes in stage 1')
                 + ('' if self.stage2_push_length is None else
                    f', {self.stage2_push_length * 100:g} cm stage-2 pushes and sub-goal steps (paper: 2.5 cm)')
-                + (', PCOM refined by FDE from the pushes so far' if self.refined_pcom else ''))
+                + (', PCOM refined by FDE from the pushes so far' if self.refined_pcom else '')
+                + ('' if self.stage1_handover is None else
+                   f', stage 1 handing over {self.stage1_handover * 100:g} cm from the target')
+                + ('' if self.stage1_straight_turn_deg is None else
+                   f', greedy pushes lengthened while the object turns < {self.stage1_straight_turn_deg:g} deg'))
 
     def planner_config(self, base: PlannerConfig = PlannerConfig()) -> PlannerConfig:
         config = dataclasses.replace(base, include_component_means=self.component_means,
@@ -75,6 +87,10 @@ class Variant:
                                      stage1_max_travel=base.stage1_max_travel if self.long_stage1 else None)
         if self.refined_pcom:
             config = dataclasses.replace(config, refine_pcom=True)
+        if self.stage1_handover is not None:
+            config = dataclasses.replace(config, stage1_switch_distance=self.stage1_handover)
+        if self.stage1_straight_turn_deg is not None:
+            config = dataclasses.replace(config, stage1_straight_turn_deg=self.stage1_straight_turn_deg)
         if self.stage2_push_length is not None:
             config = dataclasses.replace(config, push_length=self.stage2_push_length,
                                          subgoal_translation=self.stage2_push_length)
@@ -92,7 +108,10 @@ class Variant:
                 'long_stage1': self.long_stage1,
                 # only where set: the cell files written before the option existed stay as they are
                 **({} if self.stage2_push_length is None else {'stage2_push_length': self.stage2_push_length}),
-                **({'refined_pcom': True} if self.refined_pcom else {})}
+                **({'refined_pcom': True} if self.refined_pcom else {}),
+                **({} if self.stage1_handover is None else {'stage1_handover': self.stage1_handover}),
+                **({} if self.stage1_straight_turn_deg is None
+                   else {'stage1_straight_turn_deg': self.stage1_straight_turn_deg})}
 
 
 def parse_overrides(pairs):
