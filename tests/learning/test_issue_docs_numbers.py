@@ -121,3 +121,35 @@ def test_pcom_averaged_score_numbers_are_the_cells():
              f'({won_lost(paper, r6)[0]} won, {won_lost(paper, r6)[1]} lost), {successes(r12)} with 12 mm '
              f'({won_lost(paper, r12)[0]} / {won_lost(paper, r12)[1]})')
     assert words in EVALUATION
+
+
+QUICK = 'full-proposed-n50-refined-pcom-handover60mm-straight5deg.json'
+
+
+def test_quick_stage1_numbers_are_the_cells():
+    def rows(path):
+        return json.loads((REPO / path).read_text())['trials']
+
+    def mean(path, field):
+        values = rows(path)
+        return f"{sum(t[field] for t in values) / len(values):.2f}"
+
+    def total(path):
+        values = rows(path)
+        return f"{sum(t['stage1_steps'] + t['stage2_steps'] for t in values) / len(values):.2f}"
+    proposed, quick = 'docs/results/cells/full-proposed-n50.json', f'docs/results/cells/{QUICK}'
+    won, lost = won_lost(proposed, quick)
+    assert (f'{successes(quick)} of 700 against the proposed row\'s {successes(proposed)} ({won} won, {lost} lost) '
+            f'with {mean(quick, "stage1_steps")} greedy pushes a trial against {mean(proposed, "stage1_steps")}'
+            in EVALUATION)
+    assert f'stage-2 pushes {mean(proposed, "stage2_steps")} -> {mean(quick, "stage2_steps")} a trial' in EVALUATION
+    dev_ppe, dev_quick = f'{PPE_DEV}/full-proposed-n50.json', f'docs/diagnosis/stage1_refined_dev/cells/{QUICK}'
+    assert (f'only from {total(proposed)} to {total(quick)} (dev: {total(dev_ppe)} -> {total(dev_quick)})'
+            in EVALUATION)
+    explore = 'docs/diagnosis/stage1_refined_dev/explore'
+    for name, words in (('s1_stage1_switch_distance', 'a 6 cm hand-over {s} of 700 with {p} greedy pushes'),
+                        ('c_sw8', '8 cm {s} with {p}'), ('s1_stage1_max_travel', 'greedy pushes {s} with {p}'),
+                        ('c_sw6_st5', '{s} with {p} (lengthened while straight)'),
+                        ('c_sw6_t6', '{s} with {p} (6 cm pushes)')):
+        cell = f'{explore}/{name}/full-proposed-n50.json'
+        assert words.format(s=successes(cell), p=mean(cell, 'stage1_steps')) in EVALUATION, name

@@ -1,0 +1,4 @@
+planner:
+  ros__parameters:
+    planner.refine_pcom: true
+    planner.stage1_straight_turn_deg: 5.0
