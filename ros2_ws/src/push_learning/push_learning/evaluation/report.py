@@ -142,8 +142,11 @@ def refined_pcom_section(cells, heading='##'):
                              'refined by FDE: the PCOM inside the outline under which FDE\'s predictions of the '
                              'pushes so far best match what perception saw, PPE\'s estimate as its prior '
                              '(`PlannerConfig.refine_pcom`, push_planner/pcom_refinement.py). Chosen on the dev split '
-                             '(docs/evaluation.md). The decision times exclude the refinement (timed apart there) and '
-                             'were taken on another day than the proposed rows\'.', REFINED_PCOM_KEYS)
+                             '(docs/evaluation.md); one full-task row also hands over to stage 2 at 6 cm and lengthens '
+                             'greedy pushes while the object goes straight (`plan.QUICK_STAGE1`). The decision '
+                             'times leave the refinement out (a whole step with it: `benchmark_decision '
+                             '--refine-pcom`, "Stage-2 decision time") and were taken hours apart from the '
+                             'proposed rows\', on a machine whose speed drifts.', REFINED_PCOM_KEYS)
     return [f'{heading} ' + table[0].lstrip('# '), *table[1:],
             'By object, ours / the paper\'s row for the experiment:', '',
             *compact_matrix(cells, None, 'variant (experiment)', keys=REFINED_PCOM_KEYS, with_experiment=True), '']
