@@ -55,7 +55,8 @@ def all_cells():
     cells.append(Cell('extensions', 'full', Variant(component_means=True)))
     cells.append(Cell('extensions', 'translate', Variant(stage2_push_length=LONG_STAGE2_PUSH)))
     cells += [Cell('extensions', experiment, Variant(refined_pcom=True)) for experiment in ('full', 'rotate', 'translate')]
-    cells.append(Cell('extensions', 'full', QUICK_STAGE1))
+    # (also at the few-sample N of Table I, where stage 2, doing more of the work, has the least to choose from)
+    cells += [Cell('extensions', 'full', dataclasses.replace(QUICK_STAGE1, num_samples=n)) for n in (50, 10, 3)]
     cells += [Cell('ablations', 'full', Variant(snapped_candidates=False)),
               Cell('ablations', 'full', Variant(long_stage1=False)),
               Cell('ablations', 'translate', Variant(snapped_candidates=False))]

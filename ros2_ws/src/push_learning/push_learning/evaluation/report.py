@@ -9,6 +9,7 @@ fig10_fde_errors.png. Every number in them comes from those files.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import pathlib
@@ -355,9 +356,12 @@ BASELINE_KEYS = ('full-proposed-n50', 'full-uniform-fde-n50', 'full-uniform-fde-
                  'full-stage1-only', 'rotate-no_fde-n50', 'translate-no_fde-n50')
 EXTENSION_KEYS = ('full-proposed-n50', 'full-proposed-n50-means')
 LONG_PUSH_KEYS = ('translate-proposed-n50', f'translate-{Variant(stage2_push_length=LONG_STAGE2_PUSH).key}')
-REFINED_PCOM_KEYS = tuple(key for experiment in ('full', 'rotate', 'translate')
-                          for key in (f'{experiment}-proposed-n50', f'{experiment}-{Variant(refined_pcom=True).key}',
-                                      *([f'full-{QUICK_STAGE1.key}'] if experiment == 'full' else [])))
+REFINED = Variant(refined_pcom=True).key
+REFINED_PCOM_KEYS = ('full-proposed-n50', f'full-{REFINED}',
+                     *(key for n in (50, 10, 3)
+                       for key in ((f'full-proposed-n{n}',) if n != 50 else ())
+                       + (f'full-{dataclasses.replace(QUICK_STAGE1, num_samples=n).key}',)),
+                     'rotate-proposed-n50', f'rotate-{REFINED}', 'translate-proposed-n50', f'translate-{REFINED}')
 ABLATION_KEYS = ('full-proposed-n50', 'full-proposed-n50-asdrawn', 'full-proposed-n50-short-stage1',
                  'translate-proposed-n50', 'translate-proposed-n50-asdrawn')
 
