@@ -153,3 +153,12 @@ def test_quick_stage1_numbers_are_the_cells():
                         ('c_sw6_t6', '{s} with {p} (6 cm pushes)')):
         cell = f'{explore}/{name}/full-proposed-n50.json'
         assert words.format(s=successes(cell), p=mean(cell, 'stage1_steps')) in EVALUATION, name
+
+
+@pytest.mark.parametrize('n, words', [(10, 'N = 10 {b} of 700 against {a} ({w} won, {l} lost)'),
+                                      (3, 'N = 3 {b} against {a} ({w} won, {l} lost;')])
+def test_quick_stage1_few_sample_numbers_are_the_cells(n, words):
+    proposed = f'docs/results/cells/full-proposed-n{n}.json'
+    quick = f'docs/results/cells/full-proposed-n{n}-refined-pcom-handover60mm-straight5deg.json'
+    won, lost = won_lost(proposed, quick)
+    assert words.format(a=successes(proposed), b=successes(quick), w=won, l=lost) in EVALUATION
