@@ -31,7 +31,7 @@ def won_lost(first, second):
 ORT_DEV, ORT_TEST = 'docs/diagnosis/onnxruntime_dev', 'docs/results/onnxruntime'
 
 
-@pytest.mark.parametrize('torch_cell, ort_cell, words', [
+ORT_PAIRS = [
     (f'{ORT_DEV}/torch/full-proposed-n50.json', f'{ORT_DEV}/onnxruntime/full-proposed-n50.json',
      'full task {a} -> {b} of 700 ({w} won, {l} lost)'),
     (f'{ORT_DEV}/torch/rotate-proposed-n50.json', f'{ORT_DEV}/onnxruntime/rotate-proposed-n50.json',
@@ -44,10 +44,7 @@ ORT_DEV, ORT_TEST = 'docs/diagnosis/onnxruntime_dev', 'docs/results/onnxruntime'
      'rotation {a} -> {b} ({w} / {l})'),
     ('docs/results/cells/translate-proposed-n50.json', f'{ORT_TEST}/cells/translate-proposed-n50.json',
      'translation {a} -> {b} ({w} / {l})'),
-])
-def test_onnxruntime_closed_loop_numbers_are_the_cells(torch_cell, ort_cell, words):
-    won, lost = won_lost(torch_cell, ort_cell)
-    assert words.format(a=successes(torch_cell), b=successes(ort_cell), w=won, l=lost) in EVALUATION
+]
 
 
 JOIN_DEV, JOIN_TEST = 'docs/diagnosis/segmentation_join', 'docs/results/segmentation_join'
@@ -87,7 +84,7 @@ REFINED_DEV, REFINED = 'docs/diagnosis/pcom_refinement_dev/cells', '-proposed-n5
 PPE_DEV = 'docs/diagnosis/onnxruntime_dev/torch'
 
 
-@pytest.mark.parametrize('ppe_cell, refined_cell, words', [
+REFINED_PAIRS = [
     (f'{PPE_DEV}/full-proposed-n50.json', f'{REFINED_DEV}/full{REFINED}', 'full pose {a} -> {b} of 700 ({w} won, {l} lost)'),
     (f'{PPE_DEV}/rotate-proposed-n50.json', f'{REFINED_DEV}/rotate{REFINED}', 'rotation {a} -> {b} ({w} / {l})'),
     (f'{PPE_DEV}/translate-proposed-n50.json', f'{REFINED_DEV}/translate{REFINED}', 'translation {a} -> {b} ({w} / {l})'),
@@ -97,10 +94,20 @@ PPE_DEV = 'docs/diagnosis/onnxruntime_dev/torch'
      'rotation {a} -> {b} ({w} / {l}'),
     ('docs/results/cells/translate-proposed-n50.json', f'docs/results/cells/translate{REFINED}',
      'translation {a} -> {b} ({w} / {l}'),
-])
-def test_refined_pcom_numbers_are_the_cells(ppe_cell, refined_cell, words):
-    won, lost = won_lost(ppe_cell, refined_cell)
-    assert words.format(a=successes(ppe_cell), b=successes(refined_cell), w=won, l=lost) in EVALUATION
+]
+QUICK_FEW_SAMPLE_PAIRS = [
+    (f'docs/results/cells/full-proposed-n{n}.json',
+     f'docs/results/cells/full-proposed-n{n}-refined-pcom-handover60mm-straight5deg.json', words)
+    for n, words in ((10, 'N = 10 {b} of 700 against {a} ({w} won, {l} lost)'),
+                     (3, 'N = 3 {b} against {a} ({w} won, {l} lost;'))]
+
+
+@pytest.mark.parametrize('first, second, words', ORT_PAIRS + REFINED_PAIRS + QUICK_FEW_SAMPLE_PAIRS)
+def test_paired_closed_loop_numbers_are_the_cells(first, second, words):
+    """ONNX Runtime against torch, the refined PCOM and the quicker stage 1 against PPE alone:
+    successes {a} -> {b} and trials won / lost, as the prose types them."""
+    won, lost = won_lost(first, second)
+    assert words.format(a=successes(first), b=successes(second), w=won, l=lost) in EVALUATION
 
 
 def test_refined_pcom_stage1_pushes_are_the_cells():
@@ -154,11 +161,3 @@ def test_quick_stage1_numbers_are_the_cells():
         cell = f'{explore}/{name}/full-proposed-n50.json'
         assert words.format(s=successes(cell), p=mean(cell, 'stage1_steps')) in EVALUATION, name
 
-
-@pytest.mark.parametrize('n, words', [(10, 'N = 10 {b} of 700 against {a} ({w} won, {l} lost)'),
-                                      (3, 'N = 3 {b} against {a} ({w} won, {l} lost;')])
-def test_quick_stage1_few_sample_numbers_are_the_cells(n, words):
-    proposed = f'docs/results/cells/full-proposed-n{n}.json'
-    quick = f'docs/results/cells/full-proposed-n{n}-refined-pcom-handover60mm-straight5deg.json'
-    won, lost = won_lost(proposed, quick)
-    assert words.format(a=successes(proposed), b=successes(quick), w=won, l=lost) in EVALUATION
