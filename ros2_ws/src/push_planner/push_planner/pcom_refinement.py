@@ -78,6 +78,10 @@ class PcomRefiner:
         orientation = wrap_angle(predicted[:, 2] - observed[2]) ** 2 / cfg.orientation_sigma ** 2
         self.push_scores.append(position + orientation)
 
+    def forget_last_push(self):
+        """Drop the newest push from the history (a benchmark replays one step many times)."""
+        self.push_scores.pop()
+
     def refine(self, estimate, vcom, yaw):
         """The refined PCOM (table x, y) now, given PPE's `estimate` and the current
         VCOM and tracked yaw; PPE's estimate itself before any push."""

@@ -113,7 +113,7 @@ def decide(planner, observation, pcom, num_samples, seed, timings=None):
     if refiner is not None and decision is not None:
         refiner.add_push(planner.executed_push_fields(observation, decision.start, decision.end), yaw,
                          (0.01, 0.0, 0.05))
-        refiner.push_scores.pop()       # the history stays REFINED_HISTORY pushes long
+        refiner.forget_last_push()      # the history stays REFINED_HISTORY pushes long
     return decision
 
 
