@@ -18,7 +18,7 @@ import dataclasses
 import numpy as np
 import torch
 
-from push_perception.geometry import points_in_polygon, wrap_angle
+from push_perception.geometry import points_in_polygon, rotation_matrix, wrap_angle
 from push_planner.models.inputs import fde_predict
 
 
@@ -31,9 +31,8 @@ class PcomRefinementConfig:
 
 
 def _rotate(angle, points):
-    cos, sin = np.cos(angle), np.sin(angle)
-    points = np.asarray(points, dtype=float)
-    return np.column_stack([cos * points[:, 0] - sin * points[:, 1], sin * points[:, 0] + cos * points[:, 1]])
+    """(n, 2) points turned counter-clockwise by `angle` about the origin."""
+    return np.asarray(points, dtype=float) @ rotation_matrix(angle).T
 
 
 class PcomRefiner:
