@@ -31,8 +31,15 @@ class PcomRefinementConfig:
 
 
 def _rotate(angle, points):
-    """(n, 2) points turned counter-clockwise by `angle` about the origin."""
-    return np.asarray(points, dtype=float) @ rotation_matrix(angle).T
+    """(n, 2) points turned counter-clockwise by `angle` about the origin.
+
+    Element by element, not `points @ rotation.T`: a matrix product may fuse its
+    multiply-adds and round differently, and the full task's episodes (long stage-1
+    pushes) then part from the stored results' (a reproduce --verify at f235f19 matched
+    360 of 700 full-task trials); this order gives their bits exactly."""
+    (cos, minus_sin), (sin, _) = rotation_matrix(angle)
+    points = np.asarray(points, dtype=float)
+    return np.column_stack([points[:, 0] * cos + points[:, 1] * minus_sin, points[:, 0] * sin + points[:, 1] * cos])
 
 
 class PcomRefiner:
