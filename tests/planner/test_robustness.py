@@ -138,6 +138,24 @@ def test_levels_runs_only_those_and_a_level_a_factor_lacks_is_refused(weights_di
     assert '--levels: [3.0] are not levels of mask_change ([-2, -1, 0, 1, 2])' in capsys.readouterr().err
 
 
+def test_an_outline_calibrated_level_runs_with_the_offset_its_known_square_measured(weights_dir, tmp_path, capsys):
+    from push_learning.evaluation.outline_calibration import calibrated_outline_offset
+    assert calibrated_outline_offset(WorldConfig(), SensingShift(mask_change_px=-2)).offset_px == 2
+    assert calibrated_outline_offset(WorldConfig(), SensingShift(mask_change_px=1)).offset_px == -1
+    assert calibrated_outline_offset(WorldConfig()).offset_px == 0
+    args = ['--factors', 'mask_change', '--trials', '1', '--shapes', 'dev_wedge', '--weights', str(weights_dir),
+            '--processes', '1', '--levels', '-2', '0', '--calibrate-outline', '--out', str(tmp_path)]
+    assert robustness.main(args) == 0
+    assert 'mask_change=-2: success' in capsys.readouterr().out
+    eroded = json.loads((tmp_path / 'levels' / 'mask_change=-2.json').read_text())['configuration']
+    assert eroded['outline_calibration']['offset_px'] == 2
+    assert eroded['perception']['segmentation']['outline_offset_px'] == 2
+    # An offset of 0 records the configuration every run without the calibration records.
+    unshifted = json.loads((tmp_path / 'levels' / 'mask_change=0.json').read_text())['configuration']
+    assert unshifted['outline_calibration']['offset_px'] == 0
+    assert 'outline_offset_px' not in unshifted['perception']['segmentation']
+
+
 def test_the_suite_runs_reports_and_resumes(weights_dir, tmp_path, capsys):
     args = ['--factors', 'image_noise', 'table_friction', '--trials', '1', '--shapes', 'dev_wedge',
             '--weights', str(weights_dir), '--processes', '1', '--out', str(tmp_path)]

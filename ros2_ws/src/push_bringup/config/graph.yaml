@@ -24,6 +24,9 @@ perception:
     # For example, a segmentation whose thin parts break up (an extension, off by
     # default): regions within 8 px joined as one object (docs/evaluation.md):
     #   segmentation.join_gap_px: 8
+    # or one known to cut 2 px into the outline, grown back by what
+    # push_perception.outline_calibration measured on a known object (an extension):
+    #   segmentation.outline_offset_px: 2
 ppe:
   ros__parameters: {}
 planner:

@@ -47,10 +47,11 @@ class PerceptionSettings:
 
     def record(self) -> dict:
         segmentation = plain_config(self.segmentation)
-        if not segmentation['join_gap_px']:
-            # An extension records its option only when set: a run without it records
-            # what every stored result did (SegmentationParams.join_gap_px).
-            del segmentation['join_gap_px']
+        for extension in ('join_gap_px', 'outline_offset_px'):
+            if not segmentation[extension]:
+                # An extension records its option only when set: a run without it
+                # records what every stored result did (SegmentationParams).
+                del segmentation[extension]
         return {'segmentation': segmentation, 'plane_height': self.plane_height,
                 'max_step_rotation_deg': self.max_step_rotation_deg}
 

@@ -72,10 +72,16 @@ class SegmentationParams:
     #: on the dev split's thin-part shapes at -2 px, 2 px joined nothing (the parts
     #: had lost 8 px), 5 px and 8 px took success from 0.47 to 0.58 and 0.65.
     join_gap_px: int = 0
+    #: Pixels: the found region grown (> 0) or shrunk (< 0) by this many, last, to undo
+    #: a segmentation known to cut into (or spill past) the object's outline by that
+    #: much, measured on a known object (push_perception.outline_calibration). 0 (the
+    #: default): the region as found. An extension (issue 15; docs/evaluation.md).
+    outline_offset_px: int = 0
 
     def __post_init__(self):
         for name, low, high in (("min_saturation", 0, 255), ("min_value", 0, 255),
-                                ("min_object_pixels", 1, 10 ** 9), ("join_gap_px", 0, 10)):
+                                ("min_object_pixels", 1, 10 ** 9), ("join_gap_px", 0, 10),
+                                ("outline_offset_px", -5, 5)):
             value = getattr(self, name)
             if not low <= value <= high:
                 raise ValueError(f"{name} must be in [{low}, {high}], got {value}")
@@ -152,7 +158,20 @@ def segment_object(rgb, encoding: str = "rgb8",
         return Segmentation(ObservationStatus.TOUCHES_BORDER, None,
                             "the object touches the image border: it may be partly out of view")
     mask = _fill_holes(region)
+    if params.outline_offset_px:
+        offset = offset_region(mask, params.outline_offset_px)
+        mask = offset if offset.any() else mask      # a shrink that leaves nothing: as found
     return Segmentation(ObservationStatus.OK, mask, "")
+
+
+def offset_region(mask: np.ndarray, offset_px: int) -> np.ndarray:
+    """(H, W) bool: `mask` grown (offset_px > 0) or shrunk (< 0) by a disc of radius
+    |offset_px| pixels."""
+    if offset_px == 0:
+        return np.asarray(mask, bool).copy()
+    size = 2 * abs(offset_px) + 1
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
+    return (cv2.dilate if offset_px > 0 else cv2.erode)(np.asarray(mask, np.uint8), kernel).astype(bool)
 
 
 def _joined(regions: np.ndarray, gap_px: int) -> Optional[np.ndarray]:

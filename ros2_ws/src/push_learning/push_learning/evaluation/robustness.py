@@ -32,6 +32,7 @@ from tqdm import tqdm
 
 from push_common.dataclass_parameters import plain_config
 from push_learning.evaluation import closed_loop, failures
+from push_learning.evaluation.outline_calibration import calibrated_outline_offset
 from push_learning.evaluation.provenance import run_record, weights_hashes
 from push_learning.evaluation.shifts import SensingShift, shifted_trial
 from push_learning.evaluation.trials import ALL_SHIPPED, SPLITS, check_seed, split_with_shape_set
@@ -151,15 +152,30 @@ def summarise_level(results) -> dict:
             'pcom_error_median_mm': pcom}
 
 
+def with_calibrated_outline(configuration, shift):
+    """(configuration with perception's outline offset measured under `shift`,
+    OutlineCalibration): what a robot would calibrate on a known object before its
+    trials (push_learning.evaluation.outline_calibration)."""
+    segmentation = configuration.perception.segmentation
+    calibration = calibrated_outline_offset(configuration.world, shift, segmentation)
+    perception = dataclasses.replace(configuration.perception, segmentation=dataclasses.replace(
+        segmentation, outline_offset_px=calibration.offset_px))
+    return dataclasses.replace(configuration, perception=perception), calibration
+
+
 def run_level(out, factor, level, trials, goal, planner_config, weights, backend, run, progress=True,
-              base=None, shape_set=None):
+              base=None, shape_set=None, calibrate_outline=False):
     """Run (or read back) one level's trials, in `base` (a RunConfiguration; default:
     the shipped) shifted to the level, on the objects of `shape_set` (a ShapeSet;
-    default: the shipped ones); returns its result document."""
+    default: the shipped ones), perception's outline offset first calibrated under the
+    level's shift when `calibrate_outline`; returns its result document."""
     path = pathlib.Path(out) / 'levels' / f'{level_key(factor, level)}.json'
     if path.is_file():
         return json.loads(path.read_text())
     configuration, shift = factor.configure(level, base)
+    calibration = None
+    if calibrate_outline:
+        configuration, calibration = with_calibrated_outline(configuration, shift)
     shapes = shape_set or ALL_SHIPPED
     jobs = [(None, shifted_trial(trial, shift, shapes.polygon(trial.shape)), goal, planner_config)
             for trial in trials]
@@ -171,7 +187,8 @@ def run_level(out, factor, level, trials, goal, planner_config, weights, backend
                 'provenance': {**run, 'seconds': round(time.monotonic() - started, 1)},
                 'configuration': {**configuration.record(), 'shift': dataclasses.asdict(shift),
                                   'planner': plain_config(planner_config),
-                                  **({'shape_set': shape_set.record()} if shape_set is not None else {})},
+                                  **({'shape_set': shape_set.record()} if shape_set is not None else {}),
+                                  **({'outline_calibration': calibration.record()} if calibration else {})},
                 'summary': summarise_level(results), 'trials': results}
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(document, indent=1) + '\n')
@@ -361,6 +378,10 @@ def main(argv=None):
     parser.add_argument('--config', default=None, metavar='FILE', help=closed_loop.CONFIG_HELP)
     parser.add_argument('--set', nargs='+', default=[], metavar='NAME=VALUE',
                         help='PlannerConfig overrides (after --config)')
+    parser.add_argument('--calibrate-outline', action='store_true',
+                        help="before each level's trials, measure perception's outline offset on a known square "
+                             'imaged under the level\'s shift and run with it (an extension; '
+                             'push_perception.outline_calibration)')
     add_backend_arguments(parser)
     parser.add_argument('--out', required=True, help='results folder (created or resumed)')
     parser.add_argument('--compare', nargs=2, metavar=('REFERENCE', 'OTHER'), default=None,
@@ -425,10 +446,12 @@ def main(argv=None):
             factor = FACTORS[name]
             for level in factor.levels if args.levels is None else [v for v in factor.levels if v in args.levels]:
                 document = run_level(args.out, factor, level, trials, goal, planner_config, args.weights, backend, run,
-                                     base=base, shape_set=shape_set)
+                                     base=base, shape_set=shape_set, calibrate_outline=args.calibrate_outline)
                 summary = document['summary']
+                calibration = document['configuration'].get('outline_calibration')
                 print(f"{level_key(factor, level)}: success {summary['success_rate']:.2f}, stage-2 median "
-                      f"{summary['stage2_median']}", flush=True)
+                      f"{summary['stage2_median']}"
+                      + (f", outline offset {calibration['offset_px']:+d} px" if calibration else ''), flush=True)
                 documents.append(document)
     print(f'report: {report(args.out, documents, split.name, args.trials)}')
     return 0

@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 
 from push_perception.camera import CameraModel
-from push_perception.segmentation import segment_object
+from push_perception.segmentation import offset_region, segment_object
 from push_sim import scenes
 
 
@@ -78,10 +78,7 @@ def corrupt_image(image: np.ndarray, shift: SensingShift, rng: np.random.Generat
     if shift.mask_change_px:
         segmentation = segment_object(out)
         if segmentation.ok:
-            size = 2 * abs(shift.mask_change_px) + 1
-            kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
-            mask = segmentation.mask.astype(np.uint8)
-            changed = (cv2.dilate if shift.mask_change_px > 0 else cv2.erode)(mask, kernel).astype(bool)
+            changed = offset_region(segmentation.mask, shift.mask_change_px)
             out[changed & ~segmentation.mask] = object_rgb
             out[segmentation.mask & ~changed] = table_rgb
     if shift.blur_sigma_px:

@@ -1,0 +1,57 @@
+"""The outline calibration: one image of a known object measures how far the
+segmentation cuts into or spills past its outline, and the offset that undoes it."""
+import numpy as np
+import pytest
+
+from push_perception.outline_calibration import calibrate_outline_offset
+from push_perception.segmentation import ObservationStatus, SegmentationParams, offset_region, segment_object
+from synthetic import OBJECT_RGB, TABLE_RGB, camera, render, rotate
+
+PLANE_Z = 0.02
+SQUARE = rotate(np.array([[-0.03, -0.03], [0.03, -0.03], [0.03, 0.03], [-0.03, 0.03]]), 0.3) + [0.04, -0.03]
+
+
+def biased_image(cam, bias_px):
+    """The square's image with its object region grown (> 0) or shrunk (< 0), as a
+    biased segmentation would see it."""
+    image = render(cam, [SQUARE], noise=0.0, plane_z=PLANE_Z)
+    found = segment_object(image).mask
+    changed = offset_region(found, bias_px)
+    image[changed & ~found] = OBJECT_RGB
+    image[found & ~changed] = TABLE_RGB
+    return image
+
+
+@pytest.mark.parametrize('bias_px', [-2, -1, 0, 1, 2])
+def test_the_offset_found_undoes_the_bias(bias_px):
+    cam = camera()
+    calibration = calibrate_outline_offset(biased_image(cam, bias_px), cam, SQUARE, PLANE_Z)
+    assert calibration.offset_px == -bias_px
+    assert calibration.overlap[-bias_px] == max(calibration.overlap.values()) > 0.9
+    assert sorted(calibration.overlap) == list(range(-5, 6))
+
+
+def test_segmentation_with_the_offset_grows_or_shrinks_the_region():
+    cam = camera()
+    image = biased_image(cam, -2)
+    found = segment_object(image).mask
+    grown = segment_object(image, params=SegmentationParams(outline_offset_px=2))
+    assert grown.ok and np.array_equal(grown.mask, offset_region(found, 2))
+    assert np.count_nonzero(grown.mask) > np.count_nonzero(found)
+    # A shrink that would leave nothing keeps the region as found (perception still sees it).
+    tiny = segment_object(render(cam, [SQUARE * 0.25], noise=0.0, plane_z=PLANE_Z))
+    kept = segment_object(render(cam, [SQUARE * 0.25], noise=0.0, plane_z=PLANE_Z),
+                          params=SegmentationParams(outline_offset_px=-5))
+    assert kept.ok and np.array_equal(kept.mask, tiny.mask)
+
+
+def test_bad_calibration_inputs_are_refused():
+    cam = camera()
+    blank = render(cam, [], noise=0.0)
+    with pytest.raises(ValueError, match='calibration image: no saturated region'):
+        calibrate_outline_offset(blank, cam, SQUARE, PLANE_Z)
+    with pytest.raises(ValueError, match='covers no pixel'):
+        calibrate_outline_offset(biased_image(cam, 0), cam, SQUARE + 5.0, PLANE_Z)
+    with pytest.raises(ValueError, match='outline_offset_px'):
+        SegmentationParams(outline_offset_px=6)
+    assert segment_object(blank, params=SegmentationParams(outline_offset_px=2)).status == ObservationStatus.NO_OBJECT
