@@ -161,3 +161,51 @@ def test_quick_stage1_numbers_are_the_cells():
         cell = f'{explore}/{name}/full-proposed-n50.json'
         assert words.format(s=successes(cell), p=mean(cell, 'stage1_steps')) in EVALUATION, name
 
+
+
+OUTLINE_DEV, OUTLINE_TEST = 'docs/diagnosis/outline_calibration_dev', 'docs/results/outline_calibration'
+MASK_LEVELS = {-2: '-2 px', -1: '-1 px', 0: '0', 1: '+1 px', 2: '+2 px'}
+
+
+def outline_row(level, first_pair, second_pair):
+    """A row of the outline-calibration tables: each pair's rate without and with the
+    calibration, the -2 px level with its trials won and lost."""
+    cells = []
+    for index, (without, with_) in enumerate((first_pair, second_pair)):
+        a, b = (f'{folder}/levels/mask_change={level}.json' for folder in (without, with_))
+        note = ''
+        if level == -2:
+            won, lost = won_lost(a, b)
+            note = f' ({won} won, {lost} lost)' if index == 0 else f' ({won} / {lost})'
+        elif level == 0 and trials(a) == trials(b) and 'dev_shapes' in a:
+            note = ' (the same trials: offset 0)'
+        cells += [rate(a), rate(b) + note]
+    return f'| {MASK_LEVELS[level]} | ' + ' | '.join(cells) + ' |'
+
+
+@pytest.mark.parametrize('level', sorted(MASK_LEVELS))
+def test_outline_calibration_tables_are_the_level_files(level):
+    text = (REPO / 'docs/evaluation.md').read_text()
+    dev = [(f'{OUTLINE_DEV}/{s}_randomised', f'{OUTLINE_DEV}/{s}_randomised_calibrated') for s in ('thin_parts', 'dev_shapes')]
+    test = [(f'{OUTLINE_TEST}/{w}', f'{OUTLINE_TEST}/{w}_calibrated') for w in ('randomised', 'shipped')]
+    assert outline_row(level, *dev) in text
+    assert outline_row(level, *test) in text
+    for folder in (*dev[0], *dev[1], *test[0], *test[1]):
+        calibration = json.loads((REPO / f'{folder}/levels/mask_change={level}.json').read_text())[
+            'configuration'].get('outline_calibration')
+        assert (calibration['offset_px'] == -level) if folder.endswith('_calibrated') else calibration is None
+
+
+def test_outline_calibration_blur_and_suite_numbers_are_the_level_files():
+    blur = [f'{OUTLINE_TEST}/{w}/levels/image_blur=2.json' for w in ('randomised', 'randomised_calibrated')]
+    won, lost = won_lost(*blur)
+    assert f'{rate(blur[0])} -> {rate(blur[1])} ({won} won, {lost} lost;' in EVALUATION
+    assert f'blur 2 px ({rate(blur[0])} → {rate(blur[1])}:' in ' '.join(README.split())
+    suite = REPO / OUTLINE_TEST / 'randomised_calibrated' / 'levels'
+    from push_learning.evaluation.robustness import FACTORS
+    ranges = json.loads(next(suite.glob('*.json')).read_text())['weights_randomisation']
+    trained = [json.loads(p.read_text()) for p in suite.glob('*.json')]
+    trained = [d for d in trained if FACTORS[d['factor']].trained_on(d['level'], ranges)]
+    reaching = sum(d['summary']['success_rate'] >= 0.95 for d in trained)
+    assert f'{reaching} of the {len(trained)} trained-range levels reach 0.95' in EVALUATION
+    assert f'0.95 at {reaching} of the {len(trained)} trained-range levels' in ' '.join(README.split())
