@@ -55,3 +55,28 @@ def test_bad_calibration_inputs_are_refused():
     with pytest.raises(ValueError, match='outline_offset_px'):
         SegmentationParams(outline_offset_px=6)
     assert segment_object(blank, params=SegmentationParams(outline_offset_px=2)).status == ObservationStatus.NO_OBJECT
+
+
+def test_the_command_reads_files_and_prints_the_parameter(tmp_path, capsys):
+    import json
+
+    import cv2
+
+    from push_perception.outline_calibration import main
+    cam = camera()
+    cv2.imwrite(str(tmp_path / 'image.png'), cv2.cvtColor(biased_image(cam, -2), cv2.COLOR_RGB2BGR))
+    (tmp_path / 'camera.json').write_text(json.dumps({
+        'k': cam.K.reshape(-1).tolist(), 'width': cam.width, 'height': cam.height,
+        'position': cam.position.tolist(), 'quaternion_xyzw': cam.quaternion_xyzw.tolist()}))
+    square = [[-0.03, -0.03], [0.03, -0.03], [0.03, 0.03], [-0.03, 0.03]]
+    (tmp_path / 'square.json').write_text(json.dumps(square))
+    args = [str(tmp_path / 'image.png'), '--camera', str(tmp_path / 'camera.json'), '--outline',
+            str(tmp_path / 'square.json'), '--pose', '0.04', '-0.03', '0.3', '--plane-height', str(PLANE_Z)]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert '+2 px  IoU' in out and '<- best' in out.splitlines()[7]
+    assert 'segmentation.outline_offset_px: 2' in out
+    (tmp_path / 'bad.json').write_text(json.dumps({'k': [1, 0, 0]}))
+    with pytest.raises(SystemExit):
+        main([*args[:2], str(tmp_path / 'bad.json'), *args[3:]])
+    assert "missing ['width', 'height', 'position', 'quaternion_xyzw']" in capsys.readouterr().err

@@ -9,15 +9,22 @@ pushes short of it (docs/evaluation.md, issue 15). An object of known outline pl
 at a known pose on the table measures the bias: of the offsets tried, the one whose
 grown or shrunk mask best overlaps the outline (intersection over union) is the one to
 run perception with.
+
+    python -m push_perception.outline_calibration IMAGE --camera CAMERA.json --outline OUTLINE.json --pose X Y YAW
 """
 from __future__ import annotations
 
+import argparse
 import dataclasses
+import json
+import sys
 
+import cv2
 import numpy as np
 
 from push_perception.camera import CameraModel
 from push_perception.crops import polygon_mask
+from push_perception.geometry import rotation_matrix
 from push_perception.segmentation import SegmentationParams, offset_region, segment_object
 
 #: Pixels tried, both ways (SegmentationParams.outline_offset_px's range).
@@ -58,3 +65,69 @@ def calibrate_outline_offset(image: np.ndarray, camera: CameraModel, outline, pl
     overlap = {int(k): float(intersection_over_union(offset_region(found.mask, k), truth)) for k in offsets}
     best = max(overlap, key=lambda k: (overlap[k], -abs(k)))
     return OutlineCalibration(best, overlap)
+
+
+def _read_json(path, what):
+    try:
+        with open(path) as stream:
+            return json.load(stream)
+    except (OSError, ValueError) as error:
+        raise ValueError(f'{what} {path}: {error}') from error
+
+
+def camera_from_file(path) -> CameraModel:
+    """A CameraModel from a JSON file of CameraInfo's row-major `k` (9 numbers), `width`,
+    `height`, and the optical frame's pose in `table`: `position` (3) and
+    `quaternion_xyzw` (4)."""
+    fields = _read_json(path, 'camera file')
+    missing = [key for key in ('k', 'width', 'height', 'position', 'quaternion_xyzw') if key not in fields]
+    if missing:
+        raise ValueError(f'camera file {path}: missing {missing}')
+    return CameraModel.from_camera_info(fields['k'], fields['width'], fields['height'], fields['position'],
+                                        fields['quaternion_xyzw'])
+
+
+def outline_at_pose(polygon, pose) -> np.ndarray:
+    """The object's (K, 2) outline in its own frame [m], placed at `pose` (x, y, yaw) in `table`."""
+    points = np.asarray(polygon, dtype=float)
+    if points.ndim != 2 or points.shape[1] != 2 or len(points) < 3:
+        raise ValueError(f'the outline must be 3 or more (x, y) points, got shape {points.shape}')
+    x, y, yaw = pose
+    return points @ rotation_matrix(yaw).T + np.array([x, y])
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(
+        description='Measure how far the segmentation cuts into (or spills past) a known object in one camera '
+                    'image, and print the segmentation.outline_offset_px that undoes it.',
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument('image', help="the camera's image of the known object alone on the table (PNG, JPEG, ...)")
+    parser.add_argument('--camera', required=True, metavar='FILE',
+                        help='JSON: k (9, row-major), width, height, position (3), quaternion_xyzw (4) of the optical '
+                             'frame in table')
+    parser.add_argument('--outline', required=True, metavar='FILE',
+                        help="JSON: the object's outline, a list of (x, y) points [m] in its own frame")
+    parser.add_argument('--pose', required=True, nargs=3, type=float, metavar=('X', 'Y', 'YAW'),
+                        help="where the object lies: its frame's x, y [m] and yaw [rad] in table")
+    parser.add_argument('--plane-height', type=float, default=0.02, help="[m] the object's top face above the table")
+    args = parser.parse_args(argv)
+    try:
+        camera = camera_from_file(args.camera)
+        outline = outline_at_pose(_read_json(args.outline, 'outline file'), args.pose)
+        image = cv2.imread(args.image, cv2.IMREAD_COLOR)
+        if image is None:
+            raise ValueError(f'image {args.image}: not readable as an image')
+        camera.check_image_shape('image', image)
+        calibration = calibrate_outline_offset(image, camera, outline, args.plane_height, encoding='bgr8')
+    except ValueError as error:
+        parser.error(str(error))
+    for offset, overlap in calibration.overlap.items():
+        print(f'{offset:+d} px  IoU {overlap:.3f}{"  <- best" if offset == calibration.offset_px else ""}')
+    print(f"perception parameter (push_bringup's config/graph.yaml form):\n"
+          f"  segmentation.outline_offset_px: {calibration.offset_px}")
+    sys.stdout.flush()
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
