@@ -10,6 +10,7 @@ from shapely.geometry import Polygon
 
 from push_perception.camera import DEFAULT_PLANE_Z, overhead_camera
 from push_perception.crops import polygon_mask
+from push_perception.outline_calibration import intersection_over_union as iou  # noqa: F401 (the tests' overlap)
 
 TABLE_RGB = (200, 200, 200)
 OBJECT_RGB = (235, 110, 25)
@@ -60,6 +61,3 @@ def render(cam, polygons, pusher_xy=None, pusher_radius=0.005, noise=3.0, seed=0
     image += np.random.default_rng(seed).normal(0.0, noise, image.shape)
     return np.clip(np.round(image), 0, 255).astype(np.uint8)
 
-
-def iou(a, b):
-    return np.count_nonzero(a & b) / max(np.count_nonzero(a | b), 1)

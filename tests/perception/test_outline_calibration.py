@@ -45,6 +45,18 @@ def test_segmentation_with_the_offset_grows_or_shrinks_the_region():
     assert kept.ok and np.array_equal(kept.mask, tiny.mask)
 
 
+def test_a_region_grown_to_the_image_border_is_reported_as_touching_it():
+    cam = camera()
+    # 2 px from the image's left edge (128 px over 0.6 m: 4.7 mm a pixel).
+    near_edge = np.array([[-0.285, -0.02], [-0.25, -0.02], [-0.25, 0.02], [-0.285, 0.02]])
+    image = render(cam, [near_edge], noise=0.0, plane_z=PLANE_Z)
+    found = segment_object(image)
+    assert found.ok and np.flatnonzero(found.mask.any(axis=0))[0] == 2
+    assert segment_object(image, params=SegmentationParams(outline_offset_px=1)).ok
+    grown = segment_object(image, params=SegmentationParams(outline_offset_px=4))
+    assert grown.status == ObservationStatus.TOUCHES_BORDER and grown.mask is None
+
+
 def test_bad_calibration_inputs_are_refused():
     cam = camera()
     blank = render(cam, [], noise=0.0)

@@ -149,19 +149,22 @@ def segment_object(rgb, encoding: str = "rgb8",
             return Segmentation(ObservationStatus.MULTIPLE_OBJECTS, None,
                                 f"{len(large)} saturated regions of {sizes} pixels; expected one object"
                                 + (f" (more than {params.join_gap_px} px apart)" if params.join_gap_px else ""))
-        left, top, width, height = cv2.boundingRect(region.astype(np.uint8))
     else:
         region = labels == large[0]
-        left, top, width, height = stats[large[0], :4]
-    image_height, image_width = candidates.shape
-    if left == 0 or top == 0 or left + width == image_width or top + height == image_height:
-        return Segmentation(ObservationStatus.TOUCHES_BORDER, None,
-                            "the object touches the image border: it may be partly out of view")
     mask = _fill_holes(region)
     if params.outline_offset_px:
         offset = offset_region(mask, params.outline_offset_px)
         mask = offset if offset.any() else mask      # a shrink that leaves nothing: as found
+    # Checked on the region as found and as grown: a region the offset grows to the
+    # border may be partly out of view too; one it shrinks away from it still is.
+    if _touches_border(region) or _touches_border(mask):
+        return Segmentation(ObservationStatus.TOUCHES_BORDER, None,
+                            "the object touches the image border: it may be partly out of view")
     return Segmentation(ObservationStatus.OK, mask, "")
+
+
+def _touches_border(mask: np.ndarray) -> bool:
+    return bool(mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any())
 
 
 def offset_region(mask: np.ndarray, offset_px: int) -> np.ndarray:
