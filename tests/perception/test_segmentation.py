@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from push_perception.crops import polygon_mask
-from push_perception.segmentation import ObservationStatus, segment_object
+from push_perception.segmentation import ObservationStatus, SegmentationParams, segment_object
 
 import synthetic
 
@@ -89,7 +89,6 @@ def test_the_perceiver_segments_with_the_thresholds_it_is_given():
     """The perception node hands its segmentation.* parameters to the Perceiver."""
     from push_common.dataclass_parameters import field_comments
     from push_perception.observation import Perceiver
-    from push_perception.segmentation import SegmentationParams
     cam = synthetic.camera(128)
     image = synthetic.render(cam, [synthetic.disc((0.0, 0.0), 0.03)])
     assert Perceiver(cam).observe(image).ok
@@ -151,3 +150,21 @@ def test_join_gap_px_out_of_range_is_refused():
     from push_perception.segmentation import SegmentationParams
     with pytest.raises(ValueError, match="join_gap_px"):
         SegmentationParams(join_gap_px=11)
+
+
+def test_a_running_nodes_parameters_change_only_what_they_name_and_bad_values_are_refused():
+    """config_with_parameters: what the perception node applies when its one writable
+    segmentation parameter (outline_offset_px) is set."""
+    from types import SimpleNamespace
+
+    from push_common.dataclass_parameters import config_with_parameters
+    params = SegmentationParams(min_saturation=70, join_gap_px=3)
+    changed = config_with_parameters(params, [SimpleNamespace(name='segmentation.outline_offset_px', value=-2),
+                                              SimpleNamespace(name='plane_height', value=0.5)], 'segmentation')
+    assert changed == SegmentationParams(min_saturation=70, join_gap_px=3, outline_offset_px=-2)
+    with pytest.raises(ValueError, match='outline_offset_px must be in'):
+        config_with_parameters(params, [SimpleNamespace(name='segmentation.outline_offset_px', value=7)],
+                               'segmentation')
+    with pytest.raises(ValueError, match='expected an integer'):
+        config_with_parameters(params, [SimpleNamespace(name='segmentation.outline_offset_px', value=1.5)],
+                               'segmentation')

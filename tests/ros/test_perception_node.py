@@ -4,9 +4,13 @@ import math
 
 import pytest
 import rclpy
+from rcl_interfaces.srv import GetParameters, SetParameters
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from push_bringup.commander import REPLY_LOST_AFTER
 from push_msgs.msg import ContactFeatures, ObjectMask, ObjectObservation
+from push_msgs.srv import CalibrateOutline
 from ros_helpers import NodeProcess, spin_until
 from sim_client import SimClient
 
@@ -111,3 +115,68 @@ def test_a_pushs_contact_features_and_object_mask_come_before_its_observation(gr
         [(sent, kind) for sent, kind, _ in this_push]
     (_, _, mask), (_, _, observation) = this_push[1:]
     assert mask.episode == observation.episode and mask.mask == observation.mask and mask.vcom == observation.vcom
+
+
+def answer(client, service, request):
+    """A service's reply; one lost right after discovery (see push_bringup.commander) is
+    asked for again."""
+    assert spin_until(client.node, service.service_is_ready, 15)
+    for _ in range(10):
+        future = service.call_async(request)
+        if spin_until(client.node, future.done, REPLY_LOST_AFTER):
+            return future.result()
+        service.remove_pending_request(future)
+    raise AssertionError(f'{service.srv_name}: no reply to 10 requests')
+
+
+def observed_episode(client, observations, episode):
+    assert spin_until(client.node, lambda: any(m.episode == episode for m in observations), 15)
+    return next(m for m in reversed(observations) if m.episode == episode)
+
+
+def test_the_outline_calibration_measures_the_latest_image_and_sets_the_offset(graph):
+    """/perception/calibrate_outline on the sim's image of a known shape at a known pose:
+    the sim's segmentation is unbiased (offset 0); a perception set to cut 2 px into
+    every outline (segmentation.outline_offset_px -2) sees a smaller object until the
+    calibration, applied, sets it back. Read-only and out-of-range values are refused."""
+    client, observations, _, perception = graph
+    calibrate = client.node.create_client(CalibrateOutline, '/perception/calibrate_outline')
+    parameters = client.node.create_client(SetParameters, '/perception/set_parameters')
+    current = client.node.create_client(GetParameters, '/perception/get_parameters')
+
+    def set_parameter(name, value):
+        return answer(client, parameters, SetParameters.Request(
+            parameters=[Parameter(name, value=value).to_parameter_msg()])).results[0]
+
+    def offset_parameter():
+        reply = answer(client, current, GetParameters.Request(names=['segmentation.outline_offset_px']))
+        return reply.values[0].integer_value
+
+    pose = dict(shape='object3', x=0.05, y=0.02, yaw=0.3)
+    reset = client.reset(**pose)
+    assert reset.success, reset.message
+    true_area = observed_episode(client, observations, reset.episode).area
+    request = CalibrateOutline.Request(outline=reset.polygon, x=reset.x, y=reset.y, yaw=reset.yaw)
+    measured = answer(client, calibrate, request)
+    assert measured.success, measured.message
+    assert measured.offset_px == 0 and list(measured.offsets) == list(range(-5, 6))
+    assert measured.overlap[5] == max(measured.overlap) > 0.9 and not measured.applied
+    assert abs(true_area - reset.area) / reset.area < 0.05
+
+    assert set_parameter('segmentation.outline_offset_px', -2).successful
+    assert offset_parameter() == -2
+    assert not set_parameter('segmentation.outline_offset_px', 6).successful
+    assert not set_parameter('segmentation.min_saturation', 10).successful     # read-only
+    eroded = client.reset(**pose)
+    assert observed_episode(client, observations, eroded.episode).area < 0.85 * true_area
+
+    request.apply = True
+    applied = answer(client, calibrate, request)
+    assert applied.success and applied.applied and applied.offset_px == 0, applied.message
+    assert offset_parameter() == 0
+    restored = client.reset(**pose)
+    assert observed_episode(client, observations, restored.episode).area == pytest.approx(true_area, rel=1e-9)
+    # A request the node cannot measure is answered, not raised on.
+    off_view = answer(client, calibrate, CalibrateOutline.Request(outline=reset.polygon, x=5.0, y=0.0))
+    assert not off_view.success and 'covers no pixel' in off_view.message
+    assert perception.process.poll() is None, perception.log()

@@ -18,6 +18,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "action/ExecutePush.action"
   "action/PushToPose.action"
   "srv/ResetScene.srv"
+  "srv/CalibrateOutline.srv"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs sensor_msgs
 )
 

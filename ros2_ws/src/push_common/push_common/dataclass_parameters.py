@@ -143,10 +143,12 @@ def parameter_defaults(cls, prefix: str) -> dict:
     return out
 
 
-def declare_config(node, cls, prefix: str):
+def declare_config(node, cls, prefix: str, writable=()):
     """Declare every field of `cls` as a read-only parameter `PREFIX.FIELD` of `node`
     (description from the source's comments, range from cls.RANGES) and return the
-    instance the parameters give (ValueError naming a bad one)."""
+    instance the parameters give (ValueError naming a bad one). The fields named in
+    `writable` may be set while the node runs (the node applies them: see
+    `config_with_parameters`)."""
     from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
     from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
     comments = field_comments(cls)
@@ -158,7 +160,7 @@ def declare_config(node, cls, prefix: str):
         description = comments.get(field, f'{cls.__name__}.{field}')
         if optional:
             description += ' (a negative value: none)'
-        descriptor = ParameterDescriptor(description=description, read_only=True)
+        descriptor = ParameterDescriptor(description=description, read_only=field not in writable)
         if field in ranges and not optional:
             low, high = ranges[field]
             if hint is int:
@@ -173,6 +175,17 @@ def declare_config(node, cls, prefix: str):
         return config_from_values(cls, values, prefix)
     except ValueError as error:
         raise ParameterError(f'{prefix}.{error}' if not str(error).startswith(prefix) else str(error)) from None
+
+
+def config_with_parameters(config, parameters, prefix: str):
+    """`config` with the values of those `parameters` (rclpy Parameters) named
+    PREFIX.FIELD; ValueError naming a bad value (the class's own validation included).
+    Other parameters are ignored."""
+    cls = type(config)
+    values = {f'{prefix}.{field.name}': to_parameter_value(getattr(config, field.name), *_field_kind(cls, field))
+              for field in parameter_fields(cls)}
+    values.update({parameter.name: parameter.value for parameter in parameters if parameter.name in values})
+    return config_from_values(cls, values, prefix)
 
 
 def load_parameter_file(path, node_names=None) -> dict:

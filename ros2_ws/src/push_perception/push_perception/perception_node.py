@@ -12,6 +12,12 @@ Publishes
   /perception/observation  push_msgs/ObjectObservation, stamp copied from the image
   /perception/contact      push_msgs/ContactFeatures of each executed push against the
                            contour seen before it (stamp of that image)
+Serves
+  /perception/calibrate_outline  push_msgs/CalibrateOutline: how far the segmentation of
+                           the latest image cuts into (or spills past) a known object's
+                           outline at a known pose, and the segmentation.outline_offset_px
+                           that undoes it, set at once if asked (the only parameter that
+                           may change while the node runs; `ros2 param set` works too)
 
 Only images, camera info and the camera pose are used: exactly what a real camera
 would give. Bad input never stops the node: it is reported in the observation's status
@@ -21,23 +27,28 @@ from collections import OrderedDict
 
 import numpy as np
 from geometry_msgs.msg import Point, Point32
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from sensor_msgs.msg import Image
 
 from push_common.qos import EVENTS, LATCHED, STATE, STREAM
-from push_common.dataclass_parameters import declare_config
+from push_common.dataclass_parameters import config_with_parameters, declare_config
 from push_common.node_main import run_node
 from push_msgs.msg import ContactFeatures, Episode, ExecutedPush, ObjectMask, ObjectObservation
+from push_msgs.srv import CalibrateOutline
 from push_perception.camera import DEFAULT_PLANE_Z
 from push_perception.camera_listener import CameraListener
 from push_perception.messages import mask_to_image_fields, stamp_key
 from push_perception.contacts import PUSHER_RADIUS, contact_features
 from push_perception.observation import Perceiver
+from push_perception.outline_calibration import calibrate_outline_offset, outline_at_pose
 from push_perception.segmentation import ObservationStatus, SegmentationParams
 from push_perception.tracking import MAX_STEP_ROTATION
 
 TABLE_FRAME = 'table'
+#: The one parameter that may change while the node runs (calibrate_outline sets it).
+OUTLINE_OFFSET = 'segmentation.outline_offset_px'
 
 
 def point(xy):
@@ -75,8 +86,12 @@ class PerceptionNode(Node):
             description='number of recent observations kept to match executed pushes'))
         self.plane_z = float(self.get_parameter('plane_height').value)
         self.pusher_radius = float(self.get_parameter('pusher_radius').value)
-        # The segmentation thresholds, as read-only parameters segmentation.<field>.
-        self.segmentation = declare_config(self, SegmentationParams, 'segmentation')
+        # The segmentation thresholds, as parameters segmentation.<field>: read-only but
+        # for the outline offset, which a calibration measures on the running camera.
+        self.segmentation = declare_config(self, SegmentationParams, 'segmentation',
+                                           writable=(OUTLINE_OFFSET.split('.', 1)[1],))
+        self.add_on_set_parameters_callback(self.check_parameters)
+        self.add_post_set_parameters_callback(self.on_parameters_set)
         self.perceiver = None
         self.episode = 0
         self.episode_start = (0, 0)      # stamp of the episode's first image (its reset stamp)
@@ -98,7 +113,59 @@ class PerceptionNode(Node):
         # has them when the image's mask comes; the sim publishes the push first.
         self.create_subscription(ExecutedPush, '/push/executed', self.on_executed_push, EVENTS)
         self.create_subscription(Image, '/camera/image_raw', self.on_image, STREAM)
+        self.create_service(CalibrateOutline, '/perception/calibrate_outline', self.on_calibrate_outline)
         self.get_logger().info('perception node up')
+
+    # ---------------------------------------------------------- parameters
+    def check_parameters(self, parameters):
+        try:
+            config_with_parameters(self.segmentation, parameters, 'segmentation')
+        except ValueError as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        return SetParametersResult(successful=True)
+
+    def on_parameters_set(self, parameters):
+        segmentation = config_with_parameters(self.segmentation, parameters, 'segmentation')
+        if segmentation != self.segmentation:
+            self.segmentation = segmentation
+            if self.perceiver is not None:
+                self.perceiver.segmentation = segmentation
+            self.get_logger().info(f'{OUTLINE_OFFSET} is now {segmentation.outline_offset_px} px '
+                                   '(from the next image on)')
+
+    # --------------------------------------------------------- calibration
+    def on_calibrate_outline(self, request, response):
+        """The outline offset measured on the latest image (see CalibrateOutline.srv)."""
+        if self.perceiver is None or self.last_image is None:
+            response.message = ('no camera info and camera pose received yet' if self.perceiver is None
+                                else 'no camera image received yet')
+            return response
+        image, problem = image_array(self.last_image)
+        try:
+            if image is None:
+                raise ValueError(problem)
+            outline = outline_at_pose([(p.x, p.y) for p in request.outline.points],
+                                      (request.x, request.y, request.yaw))
+            if not np.all(np.isfinite(outline)) or not (np.isfinite(request.plane_height)
+                                                        and request.plane_height >= 0.0):
+                raise ValueError('the outline, pose and plane_height must be finite, plane_height >= 0')
+            calibration = calibrate_outline_offset(image, self.perceiver.camera, outline,
+                                                   request.plane_height or self.plane_z, self.segmentation,
+                                                   self.last_image.encoding)
+        except ValueError as error:
+            response.message = str(error)
+            return response
+        response.success, response.image_stamp = True, self.last_image.header.stamp
+        response.offset_px = calibration.offset_px
+        response.offsets, response.overlap = list(calibration.overlap), list(calibration.overlap.values())
+        response.message = (f'offset {calibration.offset_px:+d} px: overlap {calibration.overlap[calibration.offset_px]:.3f}'
+                            f' (as found {calibration.overlap[0]:.3f})')
+        if request.apply:
+            result = self.set_parameters([Parameter(OUTLINE_OFFSET, value=calibration.offset_px)])[0]
+            response.applied = result.successful
+            response.message += f'; {OUTLINE_OFFSET} set' if result.successful else f'; not set: {result.reason}'
+        self.get_logger().info(f'outline calibration on image {stamp_key(response.image_stamp)}: {response.message}')
+        return response
 
     # ------------------------------------------------------------ camera
     def on_camera(self, camera):
