@@ -209,3 +209,21 @@ def test_outline_calibration_blur_and_suite_numbers_are_the_level_files():
     reaching = sum(d['summary']['success_rate'] >= 0.95 for d in trained)
     assert f'{reaching} of the {len(trained)} trained-range levels reach 0.95' in EVALUATION
     assert f'0.95 at {reaching} of the {len(trained)} trained-range levels' in ' '.join(README.split())
+
+
+def test_outline_calibration_thin_part_blur_numbers_are_the_level_files_and_the_probe():
+    folders = [f'{OUTLINE_DEV}/thin_parts_randomised{c}/levels' for c in ('', '_calibrated')]
+    one, two = ([f'{f}/image_blur={level}.json' for f in folders] for level in (1, 2))
+    assert f'blur 1 px {rate(one[0])} both ways' in EVALUATION and rate(one[0]) == rate(one[1])
+    won, lost = won_lost(*two)
+    assert won == 0
+    assert f"blur 2 px {rate(two[0])} -> {rate(two[1])} with the square's -1 px ({lost} trial lost of " \
+           f'{len(trials(two[0]))})' in EVALUATION
+    offsets = [json.loads((REPO / f).read_text())['configuration']['outline_calibration']['offset_px']
+               for f in (one[1], two[1])]
+    assert offsets == [0, -1]
+    probe = (REPO / OUTLINE_DEV / 'calibration_objects.txt').read_text().splitlines()
+    rows = {line[:14].strip(): line[14:].split() for line in probe[2:]}
+    assert rows['blur 2 px'] == ['-1', '(0.89)', '+0', '(0.80)', '+0', '(0.80)']
+    for level, offset in (('-2', '+2'), ('-1', '+1'), ('+1', '-1'), ('+2', '-2')):
+        assert rows[f'mask {level} px'][::2] == [offset] * 3, level

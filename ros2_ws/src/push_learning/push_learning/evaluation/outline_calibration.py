@@ -22,12 +22,14 @@ CALIBRATION_POSE = (0.04, -0.03, 0.3)
 
 def calibrated_outline_offset(world_config: WorldConfig, shift: SensingShift = SensingShift(),
                               segmentation: SegmentationParams = SegmentationParams(),
-                              seed: int = 0) -> OutlineCalibration:
+                              seed: int = 0, polygon=CALIBRATION_SQUARE,
+                              pose=CALIBRATION_POSE) -> OutlineCalibration:
     """The outline offset perception's `segmentation` needs in `world_config` under
-    `shift`: the known square rendered there, its image shifted (noise drawn from
-    `seed`), seen through the camera model the shift makes perception believe."""
+    `shift`: the known object (`polygon` in its own frame [m], the square unless given)
+    rendered at `pose`, its image shifted (noise drawn from `seed`), seen through the
+    camera model the shift makes perception believe."""
     with PushWorld(world_config, seed=seed) as world:
-        world.reset(CALIBRATION_SQUARE, pose=CALIBRATION_POSE)
+        world.reset(polygon, pose=pose)
         image = image_shifter(shift, world_config, np.random.default_rng(seed))(world.render())
         camera = believed_camera(camera_of(world), shift)
         outline = world.object_polygon_world()
