@@ -1,0 +1,3 @@
+planner:
+  ros__parameters:
+    planner.start_clearance: 0.004

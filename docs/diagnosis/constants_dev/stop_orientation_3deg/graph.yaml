@@ -1,0 +1,3 @@
+planner:
+  ros__parameters:
+    planner.stop_margin_orientation: 0.05235987755982989

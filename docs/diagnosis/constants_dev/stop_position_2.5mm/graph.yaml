@@ -1,0 +1,3 @@
+planner:
+  ros__parameters:
+    planner.stop_margin_position: 0.0025
