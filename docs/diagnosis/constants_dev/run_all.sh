@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The dev-split runs of docs/diagnosis/constants_dev (issue 10: the planner constants
 # earlier sessions set partly on the novel shapes, re-derived on the dev split). Two runs
-# at a time, one process each; a run whose cells are all there is skipped (resumable).
+# at a time, one process each (the candidate gap, set on the dev split before, re-checked
+# beside them); a run whose cells are all there is skipped (resumable).
 #   bash docs/diagnosis/constants_dev/run_all.sh
 set -euo pipefail
 cd "$(dirname "$0")/../../.."
@@ -19,6 +20,8 @@ runs=(
   "start_clearance_4mm $F $T"
   "stage1_edge_margin_1cm $F"
   "stage1_edge_margin_4cm $F"
+  "candidate_gap_3.5mm $F $T"
+  "candidate_gap_5mm $F $T"
 )
 one() {
   local name=$1; shift

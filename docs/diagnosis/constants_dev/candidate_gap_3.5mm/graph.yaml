@@ -1,0 +1,3 @@
+planner:
+  ros__parameters:
+    planner.candidate_gap: 0.0035
