@@ -227,3 +227,41 @@ def test_outline_calibration_thin_part_blur_numbers_are_the_level_files_and_the_
     assert rows['blur 2 px'] == ['-1', '(0.89)', '+0', '(0.80)', '+0', '(0.80)']
     for level, offset in (('-2', '+2'), ('-1', '+1'), ('+1', '-1'), ('+2', '-2')):
         assert rows[f'mask {level} px'][::2] == [offset] * 3, level
+
+
+CONSTANTS_DEV = REPO / 'docs/diagnosis/constants_dev'
+
+
+def test_constants_dev_tables_are_the_cells_and_the_prose_their_counts():
+    """docs/diagnosis/constants_dev/README.md's tables are `paired`'s output on its cells,
+    and docs/evaluation.md's sentence about them quotes those cells."""
+    from push_learning.evaluation import failures, paired
+    text = (CONSTANTS_DEV / 'README.md').read_text()
+    blocks = [block for block in text.split('\n\n') if block.startswith('| run |')]
+    assert len(blocks) == 3
+    labels = {'default': 'base', 'stop orientation 0.75°': 'stop_orientation_0.75deg',
+              'stop orientation 3°': 'stop_orientation_3deg', 'stop position 2.5 mm': 'stop_position_2.5mm',
+              'stop position 10 mm': 'stop_position_10mm', 'start clearance 2 mm': 'start_clearance_2mm',
+              'start clearance 4 mm': 'start_clearance_4mm', 'stage-1 edge margin 1 cm': 'stage1_edge_margin_1cm',
+              'stage-1 edge margin 4 cm': 'stage1_edge_margin_4cm', 'candidate gap 3.5 mm': 'candidate_gap_3.5mm',
+              'candidate gap 5 mm': 'candidate_gap_5mm'}
+    for block, cell in zip(blocks, ('full', 'rotate', 'translate')):
+        rows = [line.split(' | ')[0].lstrip('| ') for line in block.splitlines()[2:]]
+        cells = [(label, failures.read_trials(CONSTANTS_DEV / labels[label] / 'cells' / f'{cell}-proposed-n50.json')[1])
+                 for label in rows]
+        assert block.strip() == '\n'.join(paired.table_lines(cells)), cell
+
+    def count(folder, cell):
+        return successes(f'docs/diagnosis/constants_dev/{folder}/cells/{cell}-proposed-n50.json')
+    assert (f"(2 mm: {count('start_clearance_2mm', 'translate')} of 700, 3 mm: {count('base', 'translate')}, "
+            f"4 mm: {count('start_clearance_4mm', 'translate')})") in EVALUATION
+    assert count('base', 'full') - count('stage1_edge_margin_4cm', 'full') == 12
+    assert f"(1 and 2 cm: {count('base', 'full')})" in EVALUATION
+    assert count('stage1_edge_margin_1cm', 'full') == count('base', 'full')
+    assert (f"({count('base', 'translate')} and {count('candidate_gap_3.5mm', 'translate')} of 700; "
+            f"5 mm: {count('candidate_gap_5mm', 'translate')})") in EVALUATION
+    stops = [f'stop_{kind}' for kind in ('orientation_0.75deg', 'orientation_3deg', 'position_2.5mm', 'position_10mm')]
+    for cell in ('full', 'rotate', 'translate'):
+        for folder in stops:
+            if (CONSTANTS_DEV / folder / 'cells' / f'{cell}-proposed-n50.json').exists():
+                assert abs(count(folder, cell) - count('base', cell)) <= 3, (folder, cell)

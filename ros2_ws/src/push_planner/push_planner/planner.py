@@ -84,7 +84,9 @@ class PlannerConfig:
     score_pcom_radius: float | None = None
     score_pcom_hypotheses: int = 7                  # the estimate + 6 on the circle (see score_pcom_radius)
     stage1_max_steps: int = 60                      # greedy pushes before stage 1 gives up
-    stage1_edge_margin: float = 0.02                # m: stage 1 hands over this close to the edge
+    # m: stage 1 hands over this close to the edge (dev split: 1 cm the same, 4 cm worse;
+    # docs/diagnosis/constants_dev)
+    stage1_edge_margin: float = 0.02
     # m between pusher and perceived contour at a greedy start: the perceived outline cuts
     # acute corners by up to ~8 mm (object7's tip), so the greedy push starts well clear
     # and travels stage1_travel after reaching the contour (its length is ours: the paper
@@ -139,7 +141,8 @@ class PlannerConfig:
     max_push_length: float = workspace.MAX_PUSH_LENGTH
     # Stage 2 stops once the PERCEIVED errors are this far inside the goal's tolerances:
     # perception's error (median 0.3 mm VCOM, 0.4 deg yaw; p90 1.3 deg) must not turn a
-    # "reached" into a miss by ground truth.
+    # "reached" into a miss by ground truth. Re-derived on the dev split (2.5-10 mm and
+    # 0.75-3 deg move no cell by more than 3 of 700 trials; docs/diagnosis/constants_dev).
     stop_margin_position: float = 0.005
     stop_margin_orientation: float = math.radians(1.5)   # rad, as stop_margin_position
     # Add CAP's component means to the N samples (notes/mdn.md: for planning consider the
@@ -160,7 +163,8 @@ class PlannerConfig:
     sample_rounds: int = 3
     # m: least gap between the pusher disc and the PERCEIVED contour at a push's start;
     # the perceived outline can be ~1 px (3.8 mm) off the true one at a corner, and the
-    # executor refuses a start on the object.
+    # executor refuses a start on the object. Dev split: translation's best of 2, 3 and
+    # 4 mm (docs/diagnosis/constants_dev).
     start_clearance: float = 0.003
     pusher_radius: float = workspace.PUSHER_RADIUS      # m of the pusher disc (push_common.workspace)
     table_half_size: float = workspace.TABLE_HALF_SIZE  # m: the table spans +/- this (push_common.workspace)
@@ -177,7 +181,8 @@ class PlannerConfig:
     # its line and by its travel after contact; the sampled start adds a random 1-12 mm
     # gap from the data collector (fewer millimetres moved) and lands samples on or too
     # close to the object (not executable). Lines that miss the object stay misses.
-    # Chosen on the dev split (docs/evaluation.md): 4 mm against as drawn, 2 and 8 mm.
+    # Chosen on the dev split (docs/evaluation.md): 4 mm against as drawn, 2 and 8 mm;
+    # re-checked against 3.5 and 5 mm (docs/diagnosis/constants_dev).
     candidate_gap: float | None = 0.004
     # m: a push the executor refuses (its start touches the object) is retried with its
     # start moved back along the push by this much (less where the pusher's reach ends),
