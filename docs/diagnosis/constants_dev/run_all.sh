@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The dev-split runs of docs/diagnosis/constants_dev (issue 10: the planner constants
-# earlier sessions set partly on the novel shapes, re-derived on the dev split). Two runs
-# at a time, one process each (the candidate gap, set on the dev split before, re-checked
-# beside them); a run whose cells are all there is skipped (resumable).
+# earlier sessions set partly on the novel shapes, re-derived on the dev split; the
+# candidate gap, set on the dev split before, and the stage-2 score's translation scale
+# re-checked beside them). Two runs at a time, one process each; a run whose cells are
+# all there is skipped (resumable).
 #   bash docs/diagnosis/constants_dev/run_all.sh
 set -euo pipefail
 cd "$(dirname "$0")/../../.."
@@ -22,6 +23,8 @@ runs=(
   "stage1_edge_margin_4cm $F"
   "candidate_gap_3.5mm $F $T"
   "candidate_gap_5mm $F $T"
+  "score_scale_2.5cm $F $R $T"
+  "score_scale_10cm $F $R $T"
 )
 one() {
   local name=$1; shift

@@ -144,6 +144,7 @@ class PerceptionNode(Node):
         try:
             if image is None:
                 raise ValueError(problem)
+            self.perceiver.camera.check_image_shape('image', image)
             outline = outline_at_pose([(p.x, p.y) for p in request.outline.points],
                                       (request.x, request.y, request.yaw))
             if not np.all(np.isfinite(outline)) or not (np.isfinite(request.plane_height)

@@ -1,0 +1,3 @@
+planner:
+  ros__parameters:
+    planner.score_translation_scale: 0.1
