@@ -244,7 +244,8 @@ def test_constants_dev_tables_are_the_cells_and_the_prose_their_counts():
               'stop position 10 mm': 'stop_position_10mm', 'start clearance 2 mm': 'start_clearance_2mm',
               'start clearance 4 mm': 'start_clearance_4mm', 'stage-1 edge margin 1 cm': 'stage1_edge_margin_1cm',
               'stage-1 edge margin 4 cm': 'stage1_edge_margin_4cm', 'candidate gap 3.5 mm': 'candidate_gap_3.5mm',
-              'candidate gap 5 mm': 'candidate_gap_5mm'}
+              'candidate gap 5 mm': 'candidate_gap_5mm', 'score translation scale 2.5 cm': 'score_scale_2.5cm',
+              'score translation scale 10 cm': 'score_scale_10cm'}
     for block, cell in zip(blocks, ('full', 'rotate', 'translate')):
         rows = [line.split(' | ')[0].lstrip('| ') for line in block.splitlines()[2:]]
         cells = [(label, failures.read_trials(CONSTANTS_DEV / labels[label] / 'cells' / f'{cell}-proposed-n50.json')[1])
@@ -260,6 +261,8 @@ def test_constants_dev_tables_are_the_cells_and_the_prose_their_counts():
     assert count('stage1_edge_margin_1cm', 'full') == count('base', 'full')
     assert (f"({count('base', 'translate')} and {count('candidate_gap_3.5mm', 'translate')} of 700; "
             f"5 mm: {count('candidate_gap_5mm', 'translate')})") in EVALUATION
+    assert (f"(translation {count('base', 'translate')} and {count('score_scale_2.5cm', 'translate')}; "
+            f"10 cm: {count('score_scale_10cm', 'translate')})") in EVALUATION
     stops = [f'stop_{kind}' for kind in ('orientation_0.75deg', 'orientation_3deg', 'position_2.5mm', 'position_10mm')]
     for cell in ('full', 'rotate', 'translate'):
         for folder in stops:

@@ -69,9 +69,9 @@ class PlannerConfig:
     subgoal_rotation: float = math.radians(17)      # rad per stage-2 step (paper)
     stage1_switch_distance: float = 0.03            # m: stage 1 hands over within this
     # m: translation error that weighs as much as one sub-goal rotation step (17 deg) in
-    # the stage-2 choice. The sub-goal step (2.5 cm) made a push that turns 17 deg while
-    # drifting 1.5 cm lose to one that turns 8 deg in place, so reorienting took too many
-    # pushes; drift inside the 5 cm tolerance costs less (measured: see the README).
+    # the stage-2 choice: drift inside the 5 cm tolerance costs less than the sub-goal
+    # step (2.5 cm) would make it. Dev split: 2.5 cm the same, 10 cm worse in translation
+    # (docs/diagnosis/constants_dev).
     score_translation_scale: float = 0.05
     # m: None scores each candidate with FDE given PPE's PCOM estimate (the paper). A
     # number r scores it by its mean error over score_pcom_hypotheses PCOMs: the
