@@ -96,9 +96,15 @@ def test_a_goal_before_any_reset_works(graph):
 
 def test_one_node_per_executable_and_no_rcl_warnings(graph):
     _, client, log_path = graph
-    names = [name for name, namespace in client.node.get_node_names_and_namespaces()]
-    for name in ('sim', 'perception', 'ppe', 'planner', 'planner_push_client'):
-        assert names.count(name) == 1, names
+    expected = ('sim', 'perception', 'ppe', 'planner', 'planner_push_client')
+
+    def names():
+        return [name for name, namespace in client.node.get_node_names_and_namespaces()]
+    # The event: every node's name discovered (a node's name reaches this client's graph
+    # cache apart from its endpoints, and can come later than the goal they served).
+    assert client.spin_until(lambda: set(expected) <= set(names()), 30), names()
+    for name in expected:
+        assert names().count(name) == 1, names()
     log = log_path.read_text()
     assert 'Publisher already registered' not in log, log
 
