@@ -101,9 +101,15 @@ def test_node_info_lists_the_endpoints_by_section(graph):
     assert '  Service Clients:\n\n  Action Servers:\n' in text
     assert text.endswith('  Action Servers:\n    /push_to_pose: push_msgs/action/PushToPose\n'
                          '  Action Clients:\n\n')
-    # The planner drives the sim through a helper node of its own.
-    helper = ros2('node', 'info', '/planner_push_client').stdout
-    assert helper.endswith('  Action Servers:\n\n  Action Clients:\n    /execute_push: push_msgs/action/ExecutePush\n')
+    # The planner drives the sim through a helper node of its own. A fresh `ros2` lists a
+    # node once its name is discovered plus one announcement period; the helper's action
+    # client can come later on a loaded machine, so ask again until it is there.
+    expected = '  Action Servers:\n\n  Action Clients:\n    /execute_push: push_msgs/action/ExecutePush\n'
+    for _ in range(5):
+        helper = ros2('node', 'info', '/planner_push_client').stdout
+        if helper.endswith(expected):
+            break
+    assert helper.endswith(expected), helper
     missing = ros2('node', 'info', '/nobody', '--spin-time', '1')
     assert (missing.returncode, missing.stderr) == (1, "Unable to find node '/nobody'\n")
 
