@@ -92,6 +92,8 @@ def outline_at_pose(polygon, pose) -> np.ndarray:
     points = np.asarray(polygon, dtype=float)
     if points.ndim != 2 or points.shape[1] != 2 or len(points) < 3:
         raise ValueError(f'the outline must be 3 or more (x, y) points, got shape {points.shape}')
+    if not (np.all(np.isfinite(points)) and np.all(np.isfinite(pose))):
+        raise ValueError('the outline and the pose must be finite')
     x, y, yaw = pose
     return points @ rotation_matrix(yaw).T + np.array([x, y])
 

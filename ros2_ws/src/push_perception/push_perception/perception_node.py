@@ -147,9 +147,8 @@ class PerceptionNode(Node):
             self.perceiver.camera.check_image_shape('image', image)
             outline = outline_at_pose([(p.x, p.y) for p in request.outline.points],
                                       (request.x, request.y, request.yaw))
-            if not np.all(np.isfinite(outline)) or not (np.isfinite(request.plane_height)
-                                                        and request.plane_height >= 0.0):
-                raise ValueError('the outline, pose and plane_height must be finite, plane_height >= 0')
+            if not (np.isfinite(request.plane_height) and request.plane_height >= 0.0):
+                raise ValueError('plane_height must be finite and >= 0')
             calibration = calibrate_outline_offset(image, self.perceiver.camera, outline,
                                                    request.plane_height or self.plane_z, self.segmentation,
                                                    self.last_image.encoding)
