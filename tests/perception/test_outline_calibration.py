@@ -57,6 +57,15 @@ def test_a_region_grown_to_the_image_border_is_reported_as_touching_it():
     assert grown.status == ObservationStatus.TOUCHES_BORDER and grown.mask is None
 
 
+def test_a_region_at_the_image_border_still_touches_it_when_shrunk():
+    cam = camera()
+    at_edge = np.array([[-0.31, -0.02], [-0.25, -0.02], [-0.25, 0.02], [-0.31, 0.02]])
+    image = render(cam, [at_edge], noise=0.0, plane_z=PLANE_Z)
+    assert segment_object(image).status == ObservationStatus.TOUCHES_BORDER
+    shrunk = segment_object(image, params=SegmentationParams(outline_offset_px=-2))
+    assert shrunk.status == ObservationStatus.TOUCHES_BORDER and shrunk.mask is None
+
+
 def test_bad_calibration_inputs_are_refused():
     cam = camera()
     blank = render(cam, [], noise=0.0)

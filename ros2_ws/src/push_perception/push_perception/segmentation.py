@@ -156,8 +156,9 @@ def segment_object(rgb, encoding: str = "rgb8",
         offset = offset_region(mask, params.outline_offset_px)
         mask = offset if offset.any() else mask      # a shrink that leaves nothing: as found
     # Checked on the region as found and as grown: a region the offset grows to the
-    # border may be partly out of view too; one it shrinks away from it still is.
-    if _touches_border(region) or _touches_border(mask):
+    # border may be partly out of view too; one it shrinks away from it still is. Filled
+    # holes and a shrink reach the border only where the region does: one check then.
+    if _touches_border(region) or (params.outline_offset_px > 0 and _touches_border(mask)):
         return Segmentation(ObservationStatus.TOUCHES_BORDER, None,
                             "the object touches the image border: it may be partly out of view")
     return Segmentation(ObservationStatus.OK, mask, "")
