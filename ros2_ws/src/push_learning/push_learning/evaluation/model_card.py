@@ -13,7 +13,10 @@ import argparse
 import dataclasses
 import json
 import pathlib
+import shlex
 import sys
+
+import numpy as np
 
 from push_learning.dataset.card import randomisation_lines
 from push_learning.dataset.randomisation import PRESETS
@@ -242,7 +245,46 @@ def decision_benchmark_section(results, heading='###'):
     lines = [f'{heading} Stage-2 decision time', '']
     for path in paths:
         lines += _decision_benchmark_lines(json.loads(path.read_text()))
-    return lines
+    return lines + _decision_repeat_lines(folder / DECISION_RUNS)
+
+
+#: RESULTS/<this>/*.json: the same benchmark_decision command run again and again, hours
+#: apart too, for the spread of one figure on a machine whose speed drifts.
+DECISION_RUNS = 'decision_time_runs'
+
+
+def _without_out(command):
+    """A recorded command less its `--out FILE` (each repeated run writes its own file)."""
+    words = shlex.split(command)
+    if '--out' in words:
+        at = words.index('--out')
+        del words[at:at + 2]
+    return shlex.join(words)
+
+
+def _decision_repeat_lines(folder):
+    runs = [json.loads(path.read_text()) for path in sorted(folder.glob('*.json'))] if folder.is_dir() else []
+    if not runs:
+        return []
+    runs.sort(key=lambda run: run['provenance']['started'])
+    target_ms, samples = runs[0]['target_ms'], str(runs[0]['target_samples'])
+    commands = sorted({_without_out(runnable_today(run['provenance']['command'])) for run in runs})
+    versions = sorted({run['provenance']['code']['version'] for run in runs})
+    medians = np.array([run['results'][samples]['median_ms'] for run in runs])
+    lines = [f'The same figure again and again (`{DECISION_RUNS}/`, {len(runs)} runs of '
+             + ', '.join(f'`{command}`' for command in commands) + ' (each with `--out` a file there), code '
+             + ', '.join(f'`{version}`' for version in versions) + f', {runs[0]["provenance"]["started"][:16]} to '
+             f'{runs[-1]["provenance"]["started"][:16]} UTC): the median decision at N = {samples} was '
+             f'{np.min(medians):.2f}-{np.max(medians):.2f} ms (median of the runs {np.median(medians):.2f} ms), '
+             f'within {target_ms:g} ms in {int(np.sum(medians <= target_ms))} of {len(runs)} runs.', '',
+             f'| run started (UTC) | load | median ms at N = {samples} | p90 ms | CAP forward + sampling | code |',
+             '| --- | --- | --- | --- | --- | --- |']
+    for run in runs:
+        row = run['results'][samples]
+        lines.append(f'| {run["provenance"]["started"][:19].replace("T", " ")} | {run["load_average"]:.1f} | '
+                     f'{row["median_ms"]:.2f} | {row["p90_ms"]:.2f} | '
+                     f'{row["stages_ms"]["CAP forward + sampling"]:.2f} | `{run["provenance"]["code"]["version"]}` |')
+    return lines + ['']
 
 
 def _decision_benchmark_lines(document):
