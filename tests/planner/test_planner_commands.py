@@ -65,6 +65,26 @@ def test_benchmark_runs_and_prints_its_table(weights_dir, capsys, tmp_path):
     assert "Stage-2 decision time" in section and f"| 120 | {results[120]['median_ms']:.2f} |" in section
 
 
+def test_the_decision_section_tables_repeated_runs_and_counts_those_within_the_target(weights_dir, tmp_path):
+    out = tmp_path / "benchmark_decision.json"
+    benchmark_decision.main(["--weights", str(weights_dir), "--repeats", "2", "--warmup", "1", "--samples", "50",
+                             "--out", str(out)])
+    from push_learning.evaluation.model_card import DECISION_RUNS, decision_benchmark_section
+    runs = tmp_path / DECISION_RUNS
+    runs.mkdir()
+    document = json.loads(out.read_text())
+    for name, median, started in (("late", 2.4, "2026-01-01T12:00:00+00:00"), ("early", 1.5, "2026-01-01T09:00:00+00:00")):
+        document["results"]["50"]["median_ms"] = median
+        document["provenance"]["started"] = started
+        (runs / f"{name}.json").write_text(json.dumps(document))
+    section = "\n".join(decision_benchmark_section(tmp_path))
+    assert "2 runs of `python -m push_learning.evaluation.benchmark_decision --weights" in section
+    assert "1.50-2.40 ms (median of the runs 1.95 ms), within 2 ms in 1 of 2 runs" in section
+    assert "--out" not in section.split("2 runs of")[1].split("(each")[0]
+    rows = [line for line in section.splitlines() if line.startswith("| 2026-01-01")]
+    assert [row.split(" | ")[2] for row in rows] == ["1.50", "2.40"]    # in the order they started
+
+
 def test_benchmark_times_other_weights_interleaved_on_the_same_calls(weights_dir, capsys, tmp_path):
     out = tmp_path / "benchmark_decision.json"
     benchmark_decision.main(["--weights", str(weights_dir), "--repeats", "6", "--warmup", "1", "--samples", "50",
