@@ -80,7 +80,7 @@ def test_the_decision_section_tables_repeated_runs_and_counts_those_within_the_t
     section = "\n".join(decision_benchmark_section(tmp_path))
     assert "2 runs of `python -m push_learning.evaluation.benchmark_decision --weights" in section
     assert "1.50-2.40 ms (median of the runs 1.95 ms), within 2 ms in 1 of 2 runs" in section
-    assert "--out" not in section.split("2 runs of")[1].split("(each")[0]
+    assert "--out" not in section.split("2 runs of")[1].split("(`--out` left out)")[0]
     rows = [line for line in section.splitlines() if line.startswith("| 2026-01-01")]
     assert [row.split(" | ")[2] for row in rows] == ["1.50", "2.40"]    # in the order they started
 

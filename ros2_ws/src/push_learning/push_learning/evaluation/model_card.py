@@ -272,7 +272,7 @@ def _decision_repeat_lines(folder):
     versions = sorted({run['provenance']['code']['version'] for run in runs})
     medians = np.array([run['results'][samples]['median_ms'] for run in runs])
     lines = [f'The same figure again and again (`{DECISION_RUNS}/`, {len(runs)} runs of '
-             + ', '.join(f'`{command}`' for command in commands) + ' (each with `--out` a file there), code '
+             + ', '.join(f'`{command}`' for command in commands) + ' (`--out` left out), code '
              + ', '.join(f'`{version}`' for version in versions) + f', {runs[0]["provenance"]["started"][:16]} to '
              f'{runs[-1]["provenance"]["started"][:16]} UTC): the median decision at N = {samples} was '
              f'{np.min(medians):.2f}-{np.max(medians):.2f} ms (median of the runs {np.median(medians):.2f} ms), '
