@@ -268,3 +268,26 @@ def test_constants_dev_tables_are_the_cells_and_the_prose_their_counts():
         for folder in stops:
             if (CONSTANTS_DEV / folder / 'cells' / f'{cell}-proposed-n50.json').exists():
                 assert abs(count(folder, cell) - count('base', cell)) <= 3, (folder, cell)
+
+
+STAGE1_DEV = REPO / 'docs/diagnosis/stage1_refined_dev'
+
+
+def test_stage1_few_sample_tables_are_the_cells():
+    """stage1_refined_dev/README.md's N = 3 and N = 10 tables are `paired`'s output on its
+    cells, and docs/evaluation.md quotes them."""
+    from push_learning.evaluation import failures, paired
+    text = (STAGE1_DEV / 'README.md').read_text()
+    folders = {'proposed (PPE alone)': 'table1_dev/proposed',
+               'refined, 6 cm greedy pushes lengthened while straight': 'explore/s1_travel6_straight5',
+               'refined, hand-over at 6 cm, lengthened while straight (QUICK_STAGE1)': 'table1_dev/c_sw6_st5'}
+    for n in (3, 10):
+        block = text.split(f'(full-proposed-n{n}):\n\n')[1].split('\n\n')[0]
+        cells = [(label, failures.read_trials(STAGE1_DEV / folder / 'cells' / f'full-proposed-n{n}.json')[1])
+                 for label, folder in folders.items()]
+        assert block.strip() == '\n'.join(paired.table_lines(cells)), n
+    count = {(folder, n): successes(f'docs/diagnosis/stage1_refined_dev/{folder}/cells/full-proposed-n{n}.json')
+             for folder in folders.values() for n in (3, 10)}
+    assert (f"N = 3 {count['table1_dev/c_sw6_st5', 3]} of 700 against {count['table1_dev/proposed', 3]}"
+            in EVALUATION)
+    assert f"N = 10 {count['table1_dev/c_sw6_st5', 10]} against {count['table1_dev/proposed', 10]}" in EVALUATION
