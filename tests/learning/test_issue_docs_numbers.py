@@ -291,3 +291,26 @@ def test_stage1_few_sample_tables_are_the_cells():
     assert (f"N = 3 {count['table1_dev/c_sw6_st5', 3]} of 700 against {count['table1_dev/proposed', 3]}"
             in EVALUATION)
     assert f"N = 10 {count['table1_dev/c_sw6_st5', 10]} against {count['table1_dev/proposed', 10]}" in EVALUATION
+
+
+def test_stop_margin_numbers_are_the_level_files():
+    """The orientation stop margin's dev choice and its test-split suite (docs/evaluation.md, README)."""
+    dev, test = 'docs/diagnosis/stop_margin_under_erosion_dev', 'docs/results/outline_calibration'
+    default, margin = f'{dev}/dev_shapes_default/{M2}', f'{dev}/dev_shapes_margin3deg/{M2}'
+    won, lost = won_lost(default, margin)
+    assert f'dev shapes -2 px {successes(default)} -> {successes(margin)} of 140 ({won} won, {lost} lost)' in EVALUATION
+    for shapes in ('dev_shapes', 'thin_parts'):
+        for level in ('mask_change=0', 'image_blur=2', *(['mask_change=-2'] if shapes == 'thin_parts' else [])):
+            assert trials(f'{dev}/{shapes}_default/levels/{level}.json') == trials(
+                f'{dev}/{shapes}_margin3deg/levels/{level}.json'), (shapes, level)
+    without, with_ = f'{test}/randomised_calibrated/levels', f'{test}/randomised_calibrated_margin3deg/levels'
+    pairs = {path.name: won_lost(REPO / without / path.name, path) for path in (REPO / with_).glob('*.json')}
+    assert len(pairs) == 26 and sum(lost for _, lost in pairs.values()) == 0
+    assert f'{sum(won for won, _ in pairs.values())} trials won and none lost' in EVALUATION
+    m2, blur = 'mask_change=-2.json', 'image_blur=2.json'
+    assert (f'-2 px {rate(f"{without}/{m2}")} -> {rate(f"{with_}/{m2}")} ({pairs[m2][0]} won, 0 lost), blur 2 px '
+            f'{rate(f"{without}/{blur}")} -> {rate(f"{with_}/{blur}")} ({pairs[blur][0]} / 0)') in EVALUATION
+    reaching = sum(successes(f'{with_}/{name}') / len(trials(f'{with_}/{name}')) >= 0.95 for name in pairs)
+    assert f'{reaching} of the 26 reach 0.95' in EVALUATION
+    assert (f'-2 px {rate(f"{without}/{m2}")} → {rate(f"{with_}/{m2}")}, blur 2 px {rate(f"{without}/{blur}")} → '
+            f'{rate(f"{with_}/{blur}")}, no trial lost at any of the 26 trained-range\nlevels, {reaching} of which') in README
