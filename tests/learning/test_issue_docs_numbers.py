@@ -314,3 +314,21 @@ def test_stop_margin_numbers_are_the_level_files():
     assert f'{reaching} of the 26 reach 0.95' in EVALUATION
     assert (f'-2 px {rate(f"{without}/{m2}")} → {rate(f"{with_}/{m2}")}, blur 2 px {rate(f"{without}/{blur}")} → '
             f'{rate(f"{with_}/{blur}")}, no trial lost at any of the 26 trained-range\nlevels, {reaching} of which') in README
+
+
+def test_stop_margin_reason_and_decision_repeats_are_the_files():
+    """Two typed claims of docs/evaluation.md: the near-miss stops the margin was chosen for
+    (the dev default -2 px level), and the decision-time repeats (docs/results/decision_time_runs)."""
+    level = json.loads((REPO / f'docs/diagnosis/stop_margin_under_erosion_dev/dev_shapes_default/{M2}').read_text())
+    stopped = sorted(t['orientation_error_deg'] for t in level['trials'] if t['planner_success'] and not t['success'])
+    near = [angle for angle in stopped if angle < 90]
+    assert len(stopped) == 5 and len(near) == 3
+    assert f'three of those five by {near[0]:.1f}-{near[-1]:.1f} deg' in EVALUATION
+    runs = [json.loads(path.read_text()) for path in (REPO / 'docs/results/decision_time_runs').glob('*.json')]
+    medians = {run['provenance']['started']: run['results']['50']['median_ms'] for run in runs}
+    evening = [ms for started, ms in medians.items() if started >= '2026-12-24T17']
+    earlier = sorted(ms for started, ms in medians.items() if started < '2026-12-24T17')
+    assert len(evening) == 20 and len(earlier) == 2
+    assert (f'{min(evening):.2f}-{max(evening):.2f} ms in those twenty, '
+            f'{sum(ms <= 2.0 for ms in medians.values())} of the {len(medians)} runs within 2 ms') in EVALUATION
+    assert f'{earlier[0]:.2f} and {earlier[1]:.2f} ms' in EVALUATION
