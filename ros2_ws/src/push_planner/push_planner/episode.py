@@ -280,8 +280,6 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
                 if stop:
                     return finish(False, stop)
                 pcom = current_pcom()
-                if planner.pcom_near_edge(pcom):
-                    break       # its centre of mass near the edge: the same, for tipping
                 started = time.perf_counter()
                 decision = planner.greedy_push(observation.features.contour, pcom, target_xy, remaining,
                                                vcom=observation.features.vcom, max_travel=max_travel,

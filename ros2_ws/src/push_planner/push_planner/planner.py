@@ -175,13 +175,6 @@ class PlannerConfig:
     # by FDE) to take the object's centre closer than this to the table edge; past the
     # edge the object falls off.
     expected_edge_margin: float = 0.01
-    # m: None (the paper's planner) or a band along the table edge that the ESTIMATED
-    # PCOM is kept out of: no push is chosen that is expected (as expected_edge_margin's)
-    # to carry the PCOM deeper into it, and stage 1 hands over to stage 2 once the PCOM
-    # is in it. An object tips off the table when its centre of mass passes the edge,
-    # which its outline's centre (expected_edge_margin's check) does not show, and the
-    # pushes that turn it there drop it (docs/diagnosis/pcom_edge_margin_dev).
-    pcom_edge_margin: float | None = None
     # m: None keeps each CAP sample as drawn. A number moves every sample's start along
     # its own line to this much pusher travel before the first contact with the
     # PERCEIVED contour (the end follows, push_length after it). A push's effect is set by
@@ -234,7 +227,7 @@ class PlannerConfig:
         stage1_max_travel=(0.001, 0.2), max_push_length=(0.01, 1.0), stop_margin_position=(0.0, 0.05),
         stop_margin_orientation=(0.0, 0.5), sample_rounds=(1, 100), start_clearance=(0.0, 0.02),
         pusher_radius=(0.001, 0.05), table_half_size=(0.05, 5.0), pusher_reach_beyond_table=(0.0, 0.5),
-        expected_edge_margin=(0.0, 0.2), pcom_edge_margin=(0.0, 0.2), candidate_gap=(0.0, 0.05), refused_push_back_off=(0.0, 0.05),
+        expected_edge_margin=(0.0, 0.2), candidate_gap=(0.0, 0.05), refused_push_back_off=(0.0, 0.05),
         refused_push_retries=(0, 50), contour_offset=(-0.02, 0.02))
 
     def __post_init__(self):
@@ -293,22 +286,6 @@ def pcom_hypotheses(pcom_rel, radius, count) -> np.ndarray:
         return pcom_rel
     angles = 2.0 * np.pi * np.arange(count - 1) / (count - 1)
     return np.vstack([pcom_rel, pcom_rel + radius * np.column_stack([np.cos(angles), np.sin(angles)])])
-
-
-def edge_intrusion(points, limit):
-    """m by which `points` (..., 2) lie past +/- `limit` along x and y, summed (0 inside)."""
-    return np.sum(np.maximum(np.abs(np.asarray(points, dtype=float)) - limit, 0.0), axis=-1)
-
-
-def pcom_after_change(vcom, pcom, change):
-    """(k, 2): where the PCOM `pcom` of an object whose VCOM is `vcom` goes under each
-    pose change `change` (k, 3: dx, dy of the VCOM and dyaw, FDE's output): the object
-    frame turns about the VCOM and moves with it."""
-    change = np.atleast_2d(np.asarray(change, dtype=float))
-    arm = np.asarray(pcom, dtype=float) - np.asarray(vcom, dtype=float)
-    cos, sin = np.cos(change[:, 2]), np.sin(change[:, 2])
-    turned = np.column_stack([cos * arm[0] - sin * arm[1], sin * arm[0] + cos * arm[1]])
-    return np.asarray(vcom, dtype=float) + change[:, :2] + turned
 
 
 def heading_to(point, target_xy) -> float:
@@ -559,28 +536,10 @@ class TwoStagePlanner:
                 # A push expected to carry the VCOM within expected_edge_margin of the edge is not taken.
                 expected = centre + motion * travel
                 if self.within_reach([start - direction * back, end]) and np.all(
-                        np.abs(expected) <= cfg.table_half_size - cfg.expected_edge_margin) and \
-                        self.keeps_pcom_off_edge(pcom, np.asarray(pcom, dtype=float) + motion * travel)[0]:
+                        np.abs(expected) <= cfg.table_half_size - cfg.expected_edge_margin):
                     return Decision(start - direction * back, end,
                                     (float(direction[0] * travel), float(direction[1] * travel), 0.0))
         return None
-
-    def pcom_near_edge(self, pcom) -> bool:
-        """The (estimated) PCOM lies in the pcom_edge_margin band along the table edge."""
-        margin = self.config.pcom_edge_margin
-        return margin is not None and bool(edge_intrusion(pcom, self.config.table_half_size - margin) > 0)
-
-    def keeps_pcom_off_edge(self, pcom, expected):
-        """(k,) bool: whether pushes expected to bring the PCOM from `pcom` to `expected`
-        (k, 2) keep it out of the pcom_edge_margin band, or at least no deeper in it than
-        it is now (so that an object already there can still be pushed back); all True
-        with the band off."""
-        expected = np.atleast_2d(np.asarray(expected, dtype=float))
-        margin = self.config.pcom_edge_margin
-        if margin is None:
-            return np.ones(len(expected), dtype=bool)
-        limit = self.config.table_half_size - margin
-        return edge_intrusion(expected, limit) <= edge_intrusion(np.asarray(pcom, dtype=float), limit) + 1e-9
 
     # ------------------------------------------------------------ stage 2
     def fde_fields(self, mask, features, action_rel, contact, valid):
@@ -684,8 +643,6 @@ class TwoStagePlanner:
             # expected_edge_margin of the table edge: past the edge the object falls off.
             off_table = np.any(np.abs(vcom + predicted[:, :2]) > cfg.table_half_size - cfg.expected_edge_margin,
                                axis=1)
-            if cfg.pcom_edge_margin is not None:
-                off_table |= ~self.keeps_pcom_off_edge(pcom, pcom_after_change(vcom, pcom, predicted))
             error[~valid | off_table] = np.inf
             if not np.isfinite(error).any():
                 return None
