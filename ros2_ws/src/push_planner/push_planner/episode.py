@@ -283,6 +283,7 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
                 started = time.perf_counter()
                 decision = planner.greedy_push(observation.features.contour, pcom, target_xy, remaining,
                                                vcom=observation.features.vcom, max_travel=max_travel,
+                                               long_pushes=planner.stage1_long_pushes(observation.features.contour),
                                                contour_offset=contour_offset(), aim_correction=aim_correction)
                 if decision is None:
                     break       # no greedy push starts on the table: stage 2 takes over
@@ -306,9 +307,10 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
             started = time.perf_counter()
             decision = None
             if planner.config.stage2 == Stage2.CAP_FDE:
+                aim = planner.stage2_aim(target_xy, observation.features.vcom, pcom, observation.features.contour)
                 for _ in range(planner.config.sample_rounds):
                     decision = planner.choose_push(
-                        observation.mask, observation.features, observation.pose[2], pcom, target_xy, target_yaw,
+                        observation.mask, observation.features, observation.pose[2], pcom, aim, target_yaw,
                         goal.num_samples, generator, use_fde=goal.configuration != Configuration.NO_FDE,
                         contour_offset=contour_offset())
                     if decision is not None:

@@ -175,6 +175,20 @@ class PlannerConfig:
     # by FDE) to take the object's centre closer than this to the table edge; past the
     # edge the object falls off.
     expected_edge_margin: float = 0.01
+    # m: None (the paper's planner) or how far inside the table edge stage 2 keeps the
+    # estimated PCOM while it turns the object: its sub-goals aim at the target moved in
+    # from the edge (by at most stage2_edge_max_shift) until the PCOM, at its distance
+    # from the VCOM, stays this far inside the table in any orientation and so does the
+    # perceived outline turned about the VCOM. Near the edge a turning object tips off
+    # once its centre of mass passes the edge; the success rule's 5 cm leaves the room
+    # (stop and success are still judged against the target itself). Chosen on the dev
+    # split (docs/diagnosis/edge_aim_dev).
+    stage2_edge_clearance: float | None = None
+    stage2_edge_max_shift: float = 0.03              # m; see stage2_edge_clearance
+    # m: None (the paper's planner) or a band along the table edge: while the perceived
+    # outline reaches into it, stage 1's greedy pushes keep to stage1_travel (long pushes
+    # spin the object, and there a spin drops it). Chosen on the dev split (as above).
+    stage1_short_push_band: float | None = None
     # m: None keeps each CAP sample as drawn. A number moves every sample's start along
     # its own line to this much pusher travel before the first contact with the
     # PERCEIVED contour (the end follows, push_length after it). A push's effect is set by
@@ -227,7 +241,8 @@ class PlannerConfig:
         stage1_max_travel=(0.001, 0.2), max_push_length=(0.01, 1.0), stop_margin_position=(0.0, 0.05),
         stop_margin_orientation=(0.0, 0.5), sample_rounds=(1, 100), start_clearance=(0.0, 0.02),
         pusher_radius=(0.001, 0.05), table_half_size=(0.05, 5.0), pusher_reach_beyond_table=(0.0, 0.5),
-        expected_edge_margin=(0.0, 0.2), candidate_gap=(0.0, 0.05), refused_push_back_off=(0.0, 0.05),
+        expected_edge_margin=(0.0, 0.2), stage2_edge_clearance=(0.0, 0.2),
+        stage2_edge_max_shift=(0.0, 0.1), stage1_short_push_band=(0.0, 0.2), candidate_gap=(0.0, 0.05), refused_push_back_off=(0.0, 0.05),
         refused_push_retries=(0, 50), contour_offset=(-0.02, 0.02))
 
     def __post_init__(self):
@@ -286,6 +301,23 @@ def pcom_hypotheses(pcom_rel, radius, count) -> np.ndarray:
         return pcom_rel
     angles = 2.0 * np.pi * np.arange(count - 1) / (count - 1)
     return np.vstack([pcom_rel, pcom_rel + radius * np.column_stack([np.cos(angles), np.sin(angles)])])
+
+
+def edge_safe_aim(target_xy, vcom, pcom, contour, table_half_size, clearance, max_shift):
+    """The position stage 2 aims at for `target_xy` (PlannerConfig.stage2_edge_clearance):
+    the target moved in from the table edge, by at most `max_shift`, until an object
+    there could turn in place with its PCOM `clearance` inside the table and its outline
+    on it; the target itself where it already allows that."""
+    vcom = np.asarray(vcom, dtype=float)
+    arm = float(np.hypot(*(np.asarray(pcom, dtype=float) - vcom)))
+    reach = float(np.max(np.hypot(*(np.asarray(contour, dtype=float) - vcom).T)))
+    limit = max(table_half_size - max(clearance + arm, reach), 0.0)
+    target = np.asarray(target_xy, dtype=float)
+    shift = np.clip(target, -limit, limit) - target
+    length = float(np.hypot(*shift))
+    if length > max_shift:
+        shift *= max_shift / length
+    return tuple(target + shift)
 
 
 def heading_to(point, target_xy) -> float:
@@ -541,7 +573,22 @@ class TwoStagePlanner:
                                     (float(direction[0] * travel), float(direction[1] * travel), 0.0))
         return None
 
+    def stage1_long_pushes(self, contour) -> bool:
+        """Whether stage 1 may push long now: not while the perceived outline reaches
+        into stage1_short_push_band along the table edge."""
+        band = self.config.stage1_short_push_band
+        return band is None or float(np.max(np.abs(contour))) <= self.config.table_half_size - band
+
     # ------------------------------------------------------------ stage 2
+    def stage2_aim(self, target_xy, vcom, pcom, contour):
+        """The position stage 2's sub-goals head for: `target_xy`, or with
+        stage2_edge_clearance set, edge_safe_aim's."""
+        cfg = self.config
+        if cfg.stage2_edge_clearance is None:
+            return target_xy
+        return edge_safe_aim(target_xy, vcom, pcom, contour, cfg.table_half_size, cfg.stage2_edge_clearance,
+                             cfg.stage2_edge_max_shift)
+
     def fde_fields(self, mask, features, action_rel, contact, valid):
         """FDE's inputs but PCOM, for pushes `action_rel` (N, 4; relative to the VCOM) with
         their ContactFeatures against the planning contour: a push that is not `valid`

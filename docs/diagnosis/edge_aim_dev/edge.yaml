@@ -1,0 +1,6 @@
+# Both edge options of issue 10's fall analysis (docs/diagnosis/edge_aim_dev/README.md).
+planner:
+  ros__parameters:
+    planner.stage2_edge_clearance: 0.02
+    planner.stage2_edge_max_shift: 0.03
+    planner.stage1_short_push_band: 0.02
