@@ -228,6 +228,7 @@ def results_summary(results, heading='###'):
         lines += [f'{heading} ' + ablations[0].lstrip('# '), *ablations[1:]]
     lines += report.long_push_section(trial_cells, heading)
     lines += report.refined_pcom_section(trial_cells, heading)
+    lines += report.edge_aware_section(trial_cells, heading)
     if 'fig10-fde' in cells:    # a results folder of a few cells may leave Fig. 10 out
         fig10 = report.fig10_section(cells)
         lines += [f'{heading} ' + fig10[0].lstrip('# '), *[line for line in fig10[1:] if not line.startswith('![')]]

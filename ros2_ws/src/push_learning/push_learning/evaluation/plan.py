@@ -9,7 +9,8 @@
   with 3.5 cm stage-2 pushes and sub-goal steps instead of the paper's 2.5 cm (a change
   of the paper's protocol, so never in its tables); and with PPE's PCOM refined by FDE
   from the pushes so far (full pose, rotation, translation), and with it a quicker stage 1
-  (hand-over at 6 cm, pushes lengthened while the object goes straight);
+  (hand-over at 6 cm, pushes lengthened while the object goes straight); and the planner
+  near the table edge (stage 2's aim moved in, stage 1's pushes short there);
 * ablations of issue 10's planner changes on the same trials: CAP's samples as drawn
   (not moved along their lines to the contact), and 2 cm greedy pushes in stage 1.
 """
@@ -32,6 +33,8 @@ LONG_STAGE2_PUSH = 0.035
 # (docs/diagnosis/stage1_refined_dev: 694 of 700 with 5.78 greedy pushes a trial, against
 # 692 with 8.36 for the shipped planner).
 QUICK_STAGE1 = Variant(refined_pcom=True, stage1_handover=0.06, stage1_straight_turn_deg=5.0)
+# The planner near the table edge (variants.EDGE_AWARE), at Table I's N it was chosen at.
+EDGE_AWARE_SAMPLES = (50, 10, 3)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -57,6 +60,8 @@ def all_cells():
     cells += [Cell('extensions', experiment, Variant(refined_pcom=True)) for experiment in ('full', 'rotate', 'translate')]
     # (also at the few-sample N of Table I, where stage 2, doing more of the work, has the least to choose from)
     cells += [Cell('extensions', 'full', dataclasses.replace(QUICK_STAGE1, num_samples=n)) for n in (50, 10, 3)]
+    # (the edge only matters where stage 1 runs and targets lie anywhere: the full task)
+    cells += [Cell('extensions', 'full', Variant(num_samples=n, edge_aware=True)) for n in EDGE_AWARE_SAMPLES]
     cells += [Cell('ablations', 'full', Variant(snapped_candidates=False)),
               Cell('ablations', 'full', Variant(long_stage1=False)),
               Cell('ablations', 'translate', Variant(snapped_candidates=False))]

@@ -18,7 +18,7 @@ import sys
 import numpy as np
 
 from push_learning.evaluation import failures, paper_results
-from push_learning.evaluation.plan import CELLS, LONG_STAGE2_PUSH, QUICK_STAGE1
+from push_learning.evaluation.plan import CELLS, EDGE_AWARE_SAMPLES, LONG_STAGE2_PUSH, QUICK_STAGE1
 from push_learning.evaluation.variants import Variant
 from push_learning.evaluation.provenance import runnable_today
 
@@ -151,6 +151,23 @@ def refined_pcom_section(cells, heading='##'):
     return [f'{heading} ' + table[0].lstrip('# '), *table[1:],
             'By object, ours / the paper\'s row for the experiment:', '',
             *compact_matrix(cells, None, 'variant (experiment)', keys=REFINED_PCOM_KEYS, with_experiment=True), '']
+
+
+def edge_aware_section(cells, heading='##'):
+    """The planner near the table edge (Variant.edge_aware) beside the proposed rows, by object."""
+    if not any(key in cells for key in EDGE_AWARE_KEYS if key.endswith('-edge')):
+        return []
+    table = comparison_table(cells, 'Extension: the planner near the table edge',
+                             'The paper\'s protocol and models, two planner options for targets and starts near '
+                             'the table edge, where most full-task failures fall off it: stage 2\'s sub-goals aim at '
+                             'the target moved in (by at most 3 cm) until an object turning there keeps its PCOM '
+                             '2 cm inside the table and its outline on it (`PlannerConfig.stage2_edge_clearance`; '
+                             'stop and success are judged against the target itself), and stage 1 keeps to 2 cm '
+                             'pushes while the outline is within 2 cm of the edge (`stage1_short_push_band`). '
+                             'Chosen on the dev split (docs/diagnosis/edge_aim_dev).', EDGE_AWARE_KEYS)
+    return [f'{heading} ' + table[0].lstrip('# '), *table[1:],
+            'By object, ours / the paper\'s row for the experiment:', '',
+            *compact_matrix(cells, None, 'variant', keys=EDGE_AWARE_KEYS), '']
 
 
 def trials_phrase(cells, table):
@@ -362,6 +379,8 @@ REFINED_PCOM_KEYS = ('full-proposed-n50', f'full-{REFINED}',
                        for key in ((f'full-proposed-n{n}',) if n != 50 else ())
                        + (f'full-{dataclasses.replace(QUICK_STAGE1, num_samples=n).key}',)),
                      'rotate-proposed-n50', f'rotate-{REFINED}', 'translate-proposed-n50', f'translate-{REFINED}')
+EDGE_AWARE_KEYS = tuple(key for n in EDGE_AWARE_SAMPLES
+                        for key in (f'full-proposed-n{n}', f'full-{Variant(num_samples=n, edge_aware=True).key}'))
 ABLATION_KEYS = ('full-proposed-n50', 'full-proposed-n50-asdrawn', 'full-proposed-n50-short-stage1',
                  'translate-proposed-n50', 'translate-proposed-n50-asdrawn')
 
@@ -390,6 +409,7 @@ def render(results):
                               'Not the paper\'s N: each step scores N + 8 candidates.', EXTENSION_KEYS)
     lines += long_push_section(trial_cells)
     lines += refined_pcom_section(trial_cells)
+    lines += edge_aware_section(trial_cells)
     lines += comparison_table(trial_cells, 'Ablations of the planner\'s changes (issue 10), same trials',
                               'The proposed rows move each CAP sample along its own line to start 4 mm of '
                               'pusher travel before the perceived contour (`PlannerConfig.candidate_gap`) and let '

@@ -15,6 +15,13 @@ from push_planner.episode import Goal, Mode
 from push_planner.planner import Configuration, PlannerConfig, Proposal, Stage2
 
 
+# The planner near the table edge (Variant.edge_aware): stage 2 aims at the target moved
+# in (by at most 3 cm) until a turning object keeps its PCOM 2 cm inside the table and its
+# outline on it, and stage 1 keeps to short pushes while the outline is within 2 cm of the
+# edge. Chosen on the dev split (docs/diagnosis/edge_aim_dev).
+EDGE_AWARE = dict(stage2_edge_clearance=0.02, stage2_edge_max_shift=0.03, stage1_short_push_band=0.02)
+
+
 @dataclasses.dataclass(frozen=True)
 class Variant:
     configuration: Configuration = Configuration.PROPOSED
@@ -39,6 +46,9 @@ class Variant:
     # keeps the shipped planner's.
     stage1_handover: float | None = None
     stage1_straight_turn_deg: float | None = None
+    # An extension of the planner near the table edge (plan.EDGE_AWARE: stage 2's aim moved
+    # in from the edge, stage 1's pushes short there); the paper's protocol unchanged.
+    edge_aware: bool = False
 
     @property
     def key(self):
@@ -56,7 +66,8 @@ class Variant:
                 + ('' if self.stage2_push_length is None else f'-push{round(self.stage2_push_length * 1000)}mm')
                 + ('-refined-pcom' if self.refined_pcom else '')
                 + ('' if self.stage1_handover is None else f'-handover{round(self.stage1_handover * 1000)}mm')
-                + ('' if self.stage1_straight_turn_deg is None else f'-straight{self.stage1_straight_turn_deg:g}deg'))
+                + ('' if self.stage1_straight_turn_deg is None else f'-straight{self.stage1_straight_turn_deg:g}deg')
+                + ('-edge' if self.edge_aware else ''))
 
     @property
     def label(self):
@@ -78,7 +89,8 @@ class Variant:
                 + ('' if self.stage1_handover is None else
                    f', stage 1 handing over {self.stage1_handover * 100:g} cm from the target')
                 + ('' if self.stage1_straight_turn_deg is None else
-                   f', greedy pushes lengthened while the object turns < {self.stage1_straight_turn_deg:g} deg'))
+                   f', greedy pushes lengthened while the object turns < {self.stage1_straight_turn_deg:g} deg')
+                + (', aim moved in from the table edge, short stage-1 pushes near it' if self.edge_aware else ''))
 
     def planner_config(self, base: PlannerConfig = PlannerConfig()) -> PlannerConfig:
         config = dataclasses.replace(base, include_component_means=self.component_means,
@@ -91,6 +103,8 @@ class Variant:
             config = dataclasses.replace(config, stage1_switch_distance=self.stage1_handover)
         if self.stage1_straight_turn_deg is not None:
             config = dataclasses.replace(config, stage1_straight_turn_deg=self.stage1_straight_turn_deg)
+        if self.edge_aware:
+            config = dataclasses.replace(config, **EDGE_AWARE)
         if self.stage2_push_length is not None:
             config = dataclasses.replace(config, push_length=self.stage2_push_length,
                                          subgoal_translation=self.stage2_push_length)
@@ -111,7 +125,8 @@ class Variant:
                 **({'refined_pcom': True} if self.refined_pcom else {}),
                 **({} if self.stage1_handover is None else {'stage1_handover': self.stage1_handover}),
                 **({} if self.stage1_straight_turn_deg is None
-                   else {'stage1_straight_turn_deg': self.stage1_straight_turn_deg})}
+                   else {'stage1_straight_turn_deg': self.stage1_straight_turn_deg}),
+                **({'edge_aware': True} if self.edge_aware else {})}
 
 
 def parse_overrides(pairs):
