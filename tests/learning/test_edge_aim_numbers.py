@@ -1,0 +1,61 @@
+"""Typed numbers of the note on the planner near the table edge (docs/evaluation.md,
+docs/diagnosis/edge_aim_dev/README.md), each checked against the result files it names."""
+import json
+import statistics
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[2]
+EVALUATION = ' '.join((REPO / 'docs/evaluation.md').read_text().split())    # prose reflowed
+DIAGNOSIS = ' '.join((REPO / 'docs/diagnosis/edge_aim_dev/README.md').read_text().split())
+DEV, TEST = 'docs/diagnosis/edge_aim_dev', 'docs/results/cells'
+FEW_DEV = 'docs/diagnosis/stage1_refined_dev/table1_dev/proposed/cells'
+EROSION = 'levels/mask_change=-2.json'
+
+
+def cell(path):
+    return {(t['shape'], t['trial']): t for t in json.loads((REPO / path).read_text())['trials']}
+
+
+def successes(path):
+    return sum(t['success'] for t in cell(path).values())
+
+
+def won_lost(first, second):
+    a, b = cell(first), cell(second)
+    assert a.keys() == b.keys()
+    return (sum(b[k]['success'] and not a[k]['success'] for k in a),
+            sum(a[k]['success'] and not b[k]['success'] for k in a))
+
+
+def falls(path):
+    return sum('fell off the table' in t['message'] for t in cell(path).values())
+
+
+def stage1_mean(path):
+    return statistics.fmean(t['stage1_steps'] for t in cell(path).values())
+
+
+def test_dev_choice_numbers_are_the_cells():
+    shipped, edge = f'{DEV}/shipped/cells/full-proposed-n50.json', f'{DEV}/edge/cells/full-proposed-n50.json'
+    assert (successes(shipped), successes(edge), *won_lost(shipped, edge), falls(shipped), falls(edge)) == \
+        (2085, 2095, 11, 1, 6, 1)
+    assert 'N = 50 2085 -> 2095 of 2100 (11 won, 1 lost; falls 6 -> 1)' in EVALUATION
+    assert '| both edge options | **2095 = 0.998** | 8.80 | 8.51 (9) | 1 | 0 | 3 | 11 / 1 |' in DIAGNOSIS
+    assert f'{stage1_mean(shipped):.2f}' == '8.51' and f'{stage1_mean(edge):.2f}' == '8.80'
+    for n, expected in ((10, (690, 693, 4, 1)), (3, (677, 676, 5, 6))):
+        few, few_edge = f'{FEW_DEV}/full-proposed-n{n}.json', f'{DEV}/edge_few/cells/full-proposed-n{n}-edge.json'
+        assert (successes(few), successes(few_edge), *won_lost(few, few_edge)) == expected
+    assert 'N = 10 690 -> 693 of 700 (4 / 1), N = 3 677 -> 676 (5 / 6' in EVALUATION
+    plain, edged = f'{DEV}/erosion_margin3deg/{EROSION}', f'{DEV}/erosion_margin3deg_edge/{EROSION}'
+    assert (successes(plain), successes(edged), *won_lost(plain, edged), falls(plain), falls(edged)) == \
+        (676, 680, 9, 5, 7, 0)
+    assert '676 -> 680 of 700 (9 / 5, falls 7 -> 0)' in EVALUATION
+
+
+def test_the_test_split_table_is_the_cells():
+    for n in (50, 10, 3):
+        proposed, edge = f'{TEST}/full-proposed-n{n}.json', f'{TEST}/full-proposed-n{n}-edge.json'
+        won, lost = won_lost(proposed, edge)
+        row = (f'| N = {n} | {successes(proposed)}/700 | **{successes(edge)}/700** | {won} / {lost} | '
+               f'{falls(proposed)} -> {falls(edge)} | {stage1_mean(proposed):.2f} -> {stage1_mean(edge):.2f} |')
+        assert row in EVALUATION, row
