@@ -10,6 +10,8 @@ DIAGNOSIS = ' '.join((REPO / 'docs/diagnosis/edge_aim_dev/README.md').read_text(
 DEV, TEST = 'docs/diagnosis/edge_aim_dev', 'docs/results/cells'
 FEW_DEV = 'docs/diagnosis/stage1_refined_dev/table1_dev/proposed/cells'
 EROSION = 'levels/mask_change=-2.json'
+RERUN = 'docs/results/edge_aware_baseline/cells'
+SUITE = 'docs/results/outline_calibration/randomised_calibrated'
 
 
 def cell(path):
@@ -52,10 +54,28 @@ def test_dev_choice_numbers_are_the_cells():
     assert '676 -> 680 of 700 (9 / 5, falls 7 -> 0)' in EVALUATION
 
 
-def test_the_test_split_table_is_the_cells():
-    for n in (50, 10, 3):
-        proposed, edge = f'{TEST}/full-proposed-n{n}.json', f'{TEST}/full-proposed-n{n}-edge.json'
+def test_the_test_split_table_is_the_cells_paired_with_todays_rerun():
+    for n, stored_successes in ((50, 694), (10, 689), (3, 680)):
+        proposed, edge = f'{RERUN}/full-proposed-n{n}.json', f'{TEST}/full-proposed-n{n}-edge.json'
         won, lost = won_lost(proposed, edge)
         row = (f'| N = {n} | {successes(proposed)}/700 | **{successes(edge)}/700** | {won} / {lost} | '
                f'{falls(proposed)} -> {falls(edge)} | {stage1_mean(proposed):.2f} -> {stage1_mean(edge):.2f} |')
         assert row in EVALUATION, row
+        assert successes(f'{TEST}/full-proposed-n{n}.json') == stored_successes
+    assert 'the reruns give 695, 695 and 681 successes against the stored 694, 689 and 680' in EVALUATION
+
+
+def test_the_randomised_suite_with_the_edge_options_reaches_095_at_every_level():
+    plain, edged = f'{SUITE}_margin3deg/levels', f'{SUITE}_margin3deg_edge/levels'
+    names = sorted(path.name for path in (REPO / plain).glob('*.json'))
+    assert len(names) == 26 and names == sorted(path.name for path in (REPO / edged).glob('*.json'))
+    counts = {name: won_lost(f'{plain}/{name}', f'{edged}/{name}') for name in names}
+    assert (sum(w for w, _ in counts.values()), sum(l for _, l in counts.values())) == (86, 2)
+    level_successes = {name: successes(f'{edged}/{name}') for name in names}
+    assert min(level_successes.values()) == level_successes['mask_change=-2.json'] == 133
+    assert min(level_successes.values()) / 140 >= 0.95
+    assert sum(v == 140 for v in level_successes.values()) == 18
+    assert counts['mask_change=-2.json'] == (6, 1) and successes(f'{plain}/mask_change=-2.json') == 128
+    assert ('86 trials won and 2 lost over the 26 trained-range levels, -2 px 0.91 -> **0.95** (133 of 140: '
+            '6 won, 1 lost), blur 2 px 0.95 -> 0.96, and 18 of the 26 levels at 140 of 140') in EVALUATION
+    assert '86 trials won and 2 lost over the 26 levels' in ' '.join((REPO / 'README.md').read_text().split())
