@@ -44,6 +44,13 @@ def test_dev_choice_numbers_are_the_cells():
     assert 'N = 50 2085 -> 2095 of 2100 (11 won, 1 lost; falls 6 -> 1)' in EVALUATION
     assert '| both edge options | **2095 = 0.998** | 8.80 | 8.51 (9) | 1 | 0 | 3 | 11 / 1 |' in DIAGNOSIS
     assert f'{stage1_mean(shipped):.2f}' == '8.51' and f'{stage1_mean(edge):.2f}' == '8.80'
+    # The stage-2 pushes of the successes: means 8.37 -> 8.51, and the share at 8 or fewer
+    # that moves the pooled median from 8 to 9.
+    pushes = {path: [t['stage2_steps'] for t in cell(path).values() if t['success']] for path in (shipped, edge)}
+    assert [f'{statistics.fmean(p):.2f}' for p in pushes.values()] == ['8.37', '8.51']
+    assert [statistics.median(p) for p in pushes.values()] == [8, 9]
+    assert [f'{100 * sum(v <= 8 for v in p) / len(p):.1f}' for p in pushes.values()] == ['50.6', '49.9']
+    assert '8.37 (8)' in DIAGNOSIS and '50.6 % of the successes took 8 or fewer before and 49.9 % after' in DIAGNOSIS
     for n, expected in ((10, (690, 693, 4, 1)), (3, (677, 676, 5, 6))):
         few, few_edge = f'{FEW_DEV}/full-proposed-n{n}.json', f'{DEV}/edge_few/cells/full-proposed-n{n}-edge.json'
         assert (successes(few), successes(few_edge), *won_lost(few, few_edge)) == expected
