@@ -9,7 +9,7 @@ import os
 
 import pytest
 
-from push_learning.evaluation import reproduce
+from push_learning.evaluation import provenance, reproduce
 from push_learning.evaluation.plan import CELLS
 from push_learning.evaluation.trials import SPLITS
 from push_learning.evaluation.report import wilson_interval
@@ -80,9 +80,10 @@ def test_a_run_resumes_where_it_stopped_and_a_cell_reruns_bit_for_bit(quick, cap
     (record,) = json.loads((out / 'verifications.json').read_text())
     assert record['cells'] == [{'cell': 'translate-proposed-n50', 'trials': 1, 'identical_trials': 1,
                                 'summary_identical': True, 'stored_by': [record['code']['commit']],
-                                'stored_on': [record['machine']['cpu_model']]}]
+                                'stored_on': [provenance.cpu_kind(record['machine'])]}]
     assert '1/1 trials identical' in reproduce.report.render(out)[0]
-    # Stored on another CPU model: said, as trials then go their own ways.
+    # Stored on another CPU kind (model name, or family/model, or torch's kernels): said,
+    # as trials then go their own ways; a record from before cpu_isa says it is unknown.
     path = out / 'cells' / 'translate-proposed-n50.json'
     document = json.loads(path.read_text())
     for run in document['provenance']['runs']:
@@ -90,7 +91,18 @@ def test_a_run_resumes_where_it_stopped_and_a_cell_reruns_bit_for_bit(quick, cap
     path.write_text(json.dumps(document))
     capsys.readouterr()
     reproduce.main(args + ['--verify', '--cells', 'translate-proposed-n50'])
-    assert 'stored on Another CPU, rerun on ' in capsys.readouterr().out
+    assert 'stored on Another CPU family ' in capsys.readouterr().out
+    for run in document['provenance']['runs']:
+        run['machine']['cpu_model'] = record['machine']['cpu_model']
+        run['machine']['cpu_isa']['model'] = 'another'
+    path.write_text(json.dumps(document))
+    reproduce.main(args + ['--verify', '--cells', 'translate-proposed-n50'])
+    assert 'model another stepping' in capsys.readouterr().out
+    for run in document['provenance']['runs']:
+        del run['machine']['cpu_isa']
+    path.write_text(json.dumps(document))
+    reproduce.main(args + ['--verify', '--cells', 'translate-proposed-n50'])
+    assert '(family/model not recorded), rerun on ' in capsys.readouterr().out
     # A stored result that the rerun does not reproduce is reported.
     path = out / 'cells' / 'translate-proposed-n50.json'
     document = json.loads(path.read_text())

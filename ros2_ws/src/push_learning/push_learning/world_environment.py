@@ -10,7 +10,7 @@ import numpy as np
 from push_perception.contacts import contact_features
 from push_learning.dataset.collect import perceiver_of
 from push_learning.evaluation.shifts import SensingShift, image_shifter
-from push_planner.episode import EpisodeAborted, Environment, PushRejected
+from push_planner.episode import EpisodeAborted, Environment, ObjectFellOff, PushRejected
 from push_planner.pcom_estimator import PcomEstimator
 
 
@@ -51,7 +51,7 @@ class WorldEnvironment(Environment):
             raise PushRejected(f'push rejected: {error}') from error
         self._contact_travel = outcome.contact_travel
         if outcome.fell_off:
-            raise EpisodeAborted('the object fell off the table')
+            raise ObjectFellOff('the object fell off the table')
         after = self.perceiver.observe(self._seen(outcome.image))
         if not after.ok:
             raise EpisodeAborted(f'perception after the push: {after.message}')

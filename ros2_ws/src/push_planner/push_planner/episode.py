@@ -101,6 +101,7 @@ class EpisodeResult:
     orientation_error: float
     message: str
     steps: list
+    fell_off: bool = False       # ended because the object left the table: never a success
 
 
 class EpisodeAborted(RuntimeError):
@@ -109,6 +110,11 @@ class EpisodeAborted(RuntimeError):
 
 class PushRejected(EpisodeAborted):
     """The executor refused a push and nothing moved (e.g. its start touches the object)."""
+
+
+class ObjectFellOff(EpisodeAborted):
+    """The push sent the object off the table: the episode is over, and whatever pose it
+    came to rest in (a target near the edge, an object just past it) is not a success."""
 
 
 class Environment:
@@ -211,10 +217,10 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
         """The offset pushes are planned with now (m outward of the perceived contour)."""
         return calibration.offset if calibration is not None else cfg.contour_offset
 
-    def finish(success, message):
+    def finish(success, message, fell_off=False):
         position, orientation = errors(observation, target_xy, target_yaw, goal.mode)
         return EpisodeResult(success, counts[Stage.GREEDY], counts[Stage.CAP_FDE], position, orientation,
-                             message, steps)
+                             message, steps, fell_off)
 
     def execute(stage, decision, pcom, decision_seconds, fallback=False):
         nonlocal observation
@@ -330,6 +336,6 @@ def run_episode(environment: Environment, planner: TwoStagePlanner, goal: Goal, 
                                      'pushes, nor a greedy push, can be executed')
             execute(Stage.CAP_FDE, decision, pcom, time.perf_counter() - started, fallback)
     except EpisodeAborted as error:
-        return finish(False, f'aborted: {error}')
+        return finish(False, f'aborted: {error}', fell_off=isinstance(error, ObjectFellOff))
     return finish(within_tolerance(margin=False),
                   f'reached the goal in {counts[Stage.GREEDY]} + {counts[Stage.CAP_FDE]} pushes')

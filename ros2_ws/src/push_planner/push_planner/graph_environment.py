@@ -23,7 +23,7 @@ from push_common.qos import LATCHED, STATE
 from push_msgs.action import ExecutePush
 from push_msgs.msg import Episode, ObjectObservation, Push
 from push_perception.messages import observation_from_message, stamp_key
-from push_planner.episode import EpisodeAborted, Environment, PushRejected
+from push_planner.episode import EpisodeAborted, Environment, ObjectFellOff, PushRejected
 from push_planner.listing_action_client import ListingActionClient, NoAcceptReply
 
 
@@ -286,7 +286,7 @@ class GraphEnvironment(Environment):
         self.last_contact_travel = (math.nan if not result.touched else
                                     None if result.contact_travel < 0 else float(result.contact_travel))
         if result.fell_off:
-            raise EpisodeAborted('the object fell off the table')
+            raise ObjectFellOff('the object fell off the table')
         key = stamp_key(result.settled_stamp)
         self.current = self._observation_at(key, 'after the push')
         self._pcom_at(key)

@@ -47,6 +47,14 @@ def ground_truth_errors(world, trial, goal, start_yaw):
     return math.hypot(x - target_xy[0], y - target_xy[1]), abs(math.remainder(yaw - start_yaw - rotation, 2 * math.pi))
 
 
+def judged_success(position_error, orientation_error, goal, fell_off) -> bool:
+    """The paper's success rule, judged on the ground truth: the final pose within both
+    tolerances of the target. An object that fell off the table has failed, whatever pose
+    it came to rest in (a target near the edge, an object that slid just past it)."""
+    return (not fell_off and position_error <= goal.position_tolerance
+            and orientation_error <= goal.orientation_tolerance)
+
+
 def run_trial(world, environment, planner, trial, goal, seed=None, on_step=None):
     """One episode; returns a plain dict: success by ground truth, pushes, errors, and
     under 'timing' the only fields that differ between two runs of the same trial.
@@ -63,7 +71,7 @@ def run_trial(world, environment, planner, trial, goal, seed=None, on_step=None)
         result = run_episode(environment, planner, goal, seed=trial.episode_seed if seed is None else seed,
                              on_step=on_step)
     position, orientation = ground_truth_errors(world, trial, goal, start_yaw)
-    success = position <= goal.position_tolerance and orientation <= goal.orientation_tolerance
+    success = judged_success(position, orientation, goal, result.fell_off)
     stage2 = [s for s in result.steps if s.stage == Stage.CAP_FDE]
     valid = [float(np.mean(s.decision.valid)) for s in stage2
              if s.decision is not None and s.decision.valid is not None]

@@ -124,7 +124,7 @@ def diagnose_trial(world, environment, planner, trial, goal):
                                                                                          2 * math.pi)))
         rows.append(row)
     return {'shape': trial.shape, 'trial': trial.index,
-            'success': bool(position <= goal.position_tolerance and orientation <= goal.orientation_tolerance),
+            'success': bool(closed_loop.judged_success(position, orientation, goal, result.fell_off)),
             'start_distance': math.hypot(trial.pose[0] - trial.target_xy[0], trial.pose[1] - trial.target_xy[1]),
             'stage1_steps': result.stage1_steps, 'stage2_steps': result.stage2_steps,
             'message': result.message, 'pushes': rows}

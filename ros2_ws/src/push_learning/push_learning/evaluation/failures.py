@@ -34,6 +34,11 @@ KIND_NAMES = tuple(kind for kind, _, _ in FAILURE_KINDS)
 SHORT = {kind: label for kind, label, _ in FAILURE_KINDS}
 
 
+def ended_in_fall(trial) -> bool:
+    """The episode ended because the object fell off the table (the environments' text)."""
+    return 'fell off the table' in trial.get('message', '')
+
+
 def failure_kind(trial) -> str | None:
     """The kind (FAILURE_KINDS) of a failed trial's ending; None for a success."""
     if trial['success']:
@@ -43,7 +48,7 @@ def failure_kind(trial) -> str | None:
         return 'perceived_at_goal'
     if message.startswith('not within tolerance after'):
         return 'out_of_pushes'
-    if 'fell off the table' in message:
+    if ended_in_fall(trial):
         return 'fell_off'
     if message.startswith('aborted') and 'perception' in message:
         return 'perception'

@@ -1,7 +1,7 @@
 """What every result file says about how it was made.
 
 Command line, code version (commit, and whether the tree was clean), SHA-256 of each
-weights file, the machine (cores, CPU model, torch threads), and the time: enough to
+weights file, the machine (cores, CPU model and instruction set, torch threads), and the time: enough to
 rerun a result and to tell whether two results can be compared.
 """
 from __future__ import annotations
@@ -44,9 +44,50 @@ def cpu_model() -> str:
     return platform.processor() or platform.machine()
 
 
+# Environment variables that choose which instruction set torch's CPU kernels use.
+ISA_VARIABLES = ('ONEDNN_MAX_CPU_ISA', 'DNNL_MAX_CPU_ISA', 'ATEN_CPU_CAPABILITY', 'MKL_ENABLE_INSTRUCTIONS',
+                 'MKL_CBWR')
+
+
+def cpu_isa(cpuinfo: str = None) -> dict:
+    """What decides a closed loop's floating-point path besides the code: the CPU's
+    family/model/stepping (a virtual machine may name every EPYC just "AMD EPYC"), its
+    widest vector extension, the kernels torch dispatches to, and any variable that pins
+    them. Measured (docs/evaluation.md): the same trial at the same commit takes other
+    pushes with oneDNN held to AVX2 on an AVX-512 machine."""
+    fields = {}
+    try:
+        text = pathlib.Path('/proc/cpuinfo').read_text() if cpuinfo is None else cpuinfo
+    except OSError:
+        text = ''
+    for line in text.splitlines():
+        if not line.strip():
+            break                       # the first processor's block is enough
+        key, _, value = line.partition(':')
+        fields[key.strip()] = value.strip()
+    flags = set(fields.get('flags', '').split())
+    widest = next((name for name in ('avx512f', 'avx2', 'avx', 'sse4_2') if name in flags), None)
+    import torch
+    return {'vendor': fields.get('vendor_id'), 'family': fields.get('cpu family'), 'model': fields.get('model'),
+            'stepping': fields.get('stepping'), 'widest_vector_extension': widest,
+            'torch_cpu_capability': torch.backends.cpu.get_cpu_capability(),
+            'pinned_by': {name: os.environ[name] for name in ISA_VARIABLES if name in os.environ}}
+
+
+def cpu_kind(machine_record: dict) -> str:
+    """A machine record's CPU as verify compares it: the model name, and where the record
+    has it (since 2026-12-24) family/model/stepping and torch's kernels; '?' where not."""
+    isa = machine_record.get('cpu_isa')
+    if isa is None:
+        return f"{machine_record['cpu_model']} (family/model not recorded)"
+    pinned = ''.join(f', {name}={value}' for name, value in sorted(isa['pinned_by'].items()))
+    return (f"{machine_record['cpu_model']} family {isa['family']} model {isa['model']} stepping "
+            f"{isa['stepping']}, torch {isa['torch_cpu_capability']}{pinned}")
+
+
 def machine(processes: int, torch_threads: int = 1) -> dict:
     import torch
-    return {'cores': os.cpu_count(), 'cpu_model': cpu_model(), 'processes': processes,
+    return {'cores': os.cpu_count(), 'cpu_model': cpu_model(), 'cpu_isa': cpu_isa(), 'processes': processes,
             'torch_threads_per_process': torch_threads, 'torch': torch.__version__,
             'python': platform.python_version(), 'platform': platform.platform(),
             'load_average_at_start': round(os.getloadavg()[0], 2)}

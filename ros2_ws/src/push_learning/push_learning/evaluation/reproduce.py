@@ -36,7 +36,7 @@ from tqdm import tqdm
 
 from push_learning.evaluation import closed_loop, fde_accuracy, report
 from push_common.dataclass_parameters import plain_config
-from push_learning.evaluation.provenance import now, run_record
+from push_learning.evaluation.provenance import cpu_kind, now, run_record
 from push_learning.evaluation.trials import SPLITS, TEST_SEEDS, check_seed
 from push_learning.evaluation.plan import CELLS, PAPER_TRIALS
 from push_learning.parallel import add_backend_arguments, backend_from_args
@@ -209,14 +209,14 @@ def verify(out, cells, split, trials, shapes, processes, weights, argv, configur
             same = sum(deterministic(a) == deterministic(b) for a, b in pairs)
             ok = same == len(pairs) == len(stored['trials']) and stored['summary'] == rerun['summary']
             failures += not ok
-            # Trials are bit-identical on one CPU model only: another one's floating-point
+            # Trials are bit-identical on one CPU kind only: another one's floating-point
             # paths (torch's kernels, the physics) send the same trial down another path.
-            stored_on = sorted({r['machine']['cpu_model'] for r in stored['provenance']['runs']})
-            other_cpu = stored_on != [run['machine']['cpu_model']]
+            stored_on = sorted({cpu_kind(r['machine']) for r in stored['provenance']['runs']})
+            rerun_on = cpu_kind(run['machine'])
             print(f'verify {cell.key}: {same}/{len(stored["trials"])} trials identical, summary '
                   f'{"identical" if stored["summary"] == rerun["summary"] else "DIFFERS"}'
-                  + (f' (stored on {", ".join(stored_on)}, rerun on {run["machine"]["cpu_model"]}: trials are '
-                     'identical only on the same CPU model)' if other_cpu else ''))
+                  + (f' (stored on {"; ".join(stored_on)}, rerun on {rerun_on}: trials are '
+                     'identical only on the same CPU kind)' if stored_on != [rerun_on] else ''))
             outcomes.append({'cell': cell.key, 'trials': len(stored['trials']), 'identical_trials': same,
                              'summary_identical': stored['summary'] == rerun['summary'],
                              'stored_by': [r['code']['commit'] for r in stored['provenance']['runs']],
