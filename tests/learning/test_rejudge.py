@@ -83,6 +83,15 @@ def test_a_missing_path_is_an_error(tmp_path):
         rejudge.main([str(tmp_path / 'nothing')])
 
 
-@pytest.mark.parametrize('folder', ['docs/results', 'docs/diagnosis'])
-def test_no_committed_result_counts_a_fall_as_a_success(folder):
-    assert rejudge.main([str(REPO / folder), '--check']) == 0
+def test_no_published_result_counts_a_fall_as_a_success():
+    assert rejudge.main([str(REPO / 'docs' / 'results'), '--check']) == 0
+
+
+def test_the_dev_records_left_as_run_are_the_ones_docs_evaluation_counts(capsys):
+    """docs/diagnosis keeps the dev runs as they were judged (docs/evaluation.md, "A fall
+    judged a success"): one such trial in each of 18 files."""
+    assert rejudge.main([str(REPO / 'docs' / 'diagnosis'), '--check']) == 1
+    listed = [line for line in capsys.readouterr().out.splitlines() if line.startswith('would re-judge')]
+    assert len(listed) == 18 and all(line.count(',') == 0 for line in listed)
+    text = ' '.join((REPO / 'docs' / 'evaluation.md').read_text().split())
+    assert '18 of their files hold one such trial each' in text
