@@ -64,14 +64,19 @@ def recorded_run(tmp_path_factory):
                                 stdout=open(recorder_log, 'w'), stderr=subprocess.STDOUT)
     client = SimClient('replay_test_client')
     pcoms, episodes = [], []
-    client.node.create_subscription(PointStamped, '/pcom', pcoms.append, 20)
+    own = [client.node.create_subscription(PointStamped, '/pcom', pcoms.append, 20)]
     client.node.create_subscription(Episode, '/push/episode', episodes.append, LATCHED)
     # What the fresh PPE steps on, as the graph sent it: the recording must hold all of it.
     step_inputs = {topic: [] for topic in STEP_INPUTS}
     for topic, kind in STEP_INPUTS.items():
-        client.node.create_subscription(kind, topic, step_inputs[topic].append,
-                                        QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE))
+        own.append(client.node.create_subscription(kind, topic, step_inputs[topic].append,
+                                                   QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE)))
     assert client.wait_ready()
+    # This client's own volatile subscriptions matched to their publishers (perception's,
+    # the sim's, the PPE's) before anything is published: under load one run's client
+    # matched perception only after the pushes and counted none of its messages.
+    assert spin_until(client.node, lambda: all(s.get_publisher_count() > 0 for s in own), 30), \
+        {s.topic_name: s.get_publisher_count() for s in own}
     # Discovery between processes can take seconds: wait until the graph shows the
     # recorder subscribed to every topic the replay needs (volatile ones published
     # before that would be lost).
