@@ -76,7 +76,7 @@ def cpu_isa(cpuinfo: str = None) -> dict:
 
 def cpu_kind(machine_record: dict) -> str:
     """A machine record's CPU as verify compares it: the model name, and where the record
-    has it (since 2026-12-24) family/model/stepping and torch's kernels; '?' where not."""
+    has it (since 2026-12-24) family/model/stepping, torch's kernels and what pins them."""
     isa = machine_record.get('cpu_isa')
     if isa is None:
         return f"{machine_record['cpu_model']} (family/model not recorded)"

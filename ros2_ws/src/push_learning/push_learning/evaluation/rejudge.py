@@ -9,7 +9,7 @@ off the table is not a success. The file's summary is recomputed from its trials
 function that wrote it, and its provenance records the re-judgement (rule, trials, the
 command, the code) beside the runs that made the trials.
 
-    python -m push_learning.evaluation.rejudge docs/results docs/diagnosis [--check]
+    python -m push_learning.evaluation.rejudge docs/results [--check]
 
 Folders are searched for cell files (reproduce's cells/*.json) and robustness level
 files (levels/*.json); other JSON files are left alone. `--check` writes nothing and
