@@ -7,10 +7,9 @@ import sys
 import time
 from pathlib import Path
 
-import rclpy
-from rclpy.action import get_action_server_names_and_types_by_node
 from rclpy.executors import SingleThreadedExecutor
 
+from graph_probe import Endpoints, wait_for_endpoints  # noqa: F401 (the tests import both from here)
 from push_bringup.executables import find_executable
 from push_bringup.launcher import STACK_DUMP_WAIT
 
@@ -76,34 +75,6 @@ class NodeProcess:
         self._log.close()
 
 
-class Endpoints:
-    """A node's name and some of its endpoints, as the graph shows them once discovered."""
-
-    def __init__(self, node, publishers=(), subscriptions=(), services=(), action_servers=()):
-        self.node, self.publishers, self.subscriptions = node, set(publishers), set(subscriptions)
-        self.services, self.action_servers = set(services), set(action_servers)
-
-    def seen_by(self, probe):
-        namespace = '/'
-        if (self.node, namespace) not in probe.get_node_names_and_namespaces():
-            return False
-        try:
-            shown = (
-                (self.publishers, probe.get_publisher_names_and_types_by_node(self.node, namespace)),
-                (self.subscriptions, probe.get_subscriber_names_and_types_by_node(self.node, namespace)),
-                (self.services, probe.get_service_names_and_types_by_node(self.node, namespace)),
-                (self.action_servers, get_action_server_names_and_types_by_node(probe, self.node, namespace)))
-        except Exception:   # the node left the graph between the two queries
-            return False
-        return all(wanted <= {name for name, _ in names} for wanted, names in shown)
-
-    def __str__(self):
-        parts = [f'{kind} {sorted(names)}' for kind, names in (
-            ('publishers', self.publishers), ('subscriptions', self.subscriptions),
-            ('services', self.services), ('action servers', self.action_servers)) if names]
-        return f'/{self.node} with ' + ', '.join(parts)
-
-
 # What says each node executable is up: every node creates these at the end of its
 # constructor, so once they are discovered the node has finished starting.
 UP_WHEN = {
@@ -139,20 +110,6 @@ def over_udp(nodes, names):
     unknown = set(names) - {spec.name for spec in nodes}
     assert not unknown, f'no such nodes: {sorted(unknown)}'
     return [dataclasses.replace(spec, env={**spec.env, **udp}) if spec.name in names else spec for spec in nodes]
-
-
-def wait_for_endpoints(endpoints, timeout, alive=lambda: True):
-    """Watch the graph from a probe node of our own until `endpoints` appear (True), the
-    timeout passes or alive() turns false (False)."""
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    probe = rclpy.create_node(f'graph_probe_{os.getpid()}', context=context)
-    try:
-        spin_until(probe, lambda: endpoints.seen_by(probe) or not alive(), timeout)
-        return endpoints.seen_by(probe) and alive()
-    finally:
-        probe.destroy_node()
-        rclpy.shutdown(context=context)
 
 
 def shared_memory_segments(pid):
