@@ -69,7 +69,10 @@ def test_the_test_split_table_is_the_cells_paired_with_todays_rerun():
                f'{falls(proposed)} -> {falls(edge)} | {stage1_mean(proposed):.2f} -> {stage1_mean(edge):.2f} |')
         assert row in EVALUATION, row
         assert successes(f'{TEST}/full-proposed-n{n}.json') == stored_successes
-    assert 'the reruns give 695, 695 and 681 successes against the stored 694, 689 and 680' in EVALUATION
+    reruns = [successes(f'{RERUN}/full-proposed-n{n}.json') for n in (50, 10, 3)]
+    assert reruns == [695, 695, 680]    # N = 3 681 before the re-judgement of a fall (docs/evaluation.md)
+    assert ('the reruns give 695, 695 and 680 successes (the N = 3 one 681 before a fall was re-judged, below) '
+            'against the stored 694, 689 and 680') in EVALUATION
 
 
 def test_the_randomised_suite_with_the_edge_options_reaches_095_at_every_level():

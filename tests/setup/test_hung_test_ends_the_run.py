@@ -12,7 +12,7 @@ def test_a_hung_test_ends_the_run_with_its_stack(tmp_path):
     hung = tmp_path / 'test_hangs.py'
     # sum() over a range loops in C with the GIL held and never looks at signals.
     hung.write_text('def test_hangs():\n    sum(range(10 ** 18))\n')
-    # The project's ini with a 2 s limit instead of its 10 minutes.
+    # The project's ini with a 2 s limit instead of its 5 minutes.
     run = subprocess.run([sys.executable, '-m', 'pytest', '-c', str(REPO / 'pytest.ini'), '--rootdir', str(tmp_path),
                           '-o', 'faulthandler_timeout=2', str(hung)],
                          capture_output=True, text=True, timeout=120, cwd=tmp_path)
