@@ -16,6 +16,7 @@ import threading
 import time
 
 from push_common.qos import REPLY_LOST_AFTER
+from push_common.signal_stop import stop_on_signals
 
 # Fast DDS's participant announcement period: after it every participant on the
 # machine has announced itself to a newcomer at least once.
@@ -137,21 +138,18 @@ def absolute(name):
 def signal_stopped_node(name, ros_arguments=None):
     """(node, stop) for a long-running command (record, play, the Foxglove bridge): rclpy
     without its own signal handlers, which would shut the context down under the
-    command's feet, and an Event that SIGINT and SIGTERM set, so that the command ends
-    its work cleanly (a bag finalised) on Ctrl-C and `kill` alike."""
+    command's feet, and an Event that SIGINT and SIGTERM set (push_common.signal_stop), so
+    that the command ends its work cleanly (a bag finalised) on Ctrl-C and `kill` alike."""
     import rclpy
     from rclpy.signals import SignalHandlerOptions
-    stop = threading.Event()
     rclpy.init(args=ros_arguments, signal_handler_options=SignalHandlerOptions.NO)
-    previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
-    node = rclpy.create_node(name)
-    try:
-        yield node, stop
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+    with stop_on_signals() as stop:
+        node = rclpy.create_node(name)
+        try:
+            yield node, stop
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
 
 
 def spin_until_set(node, stop):

@@ -19,6 +19,7 @@ import time
 from push_bringup.executables import find_executable
 from push_bringup.graph import graph_nodes
 from push_bringup.native_stacks import native_stacks
+from push_common.signal_stop import stop_on_signals
 
 
 #: [s] how long a node that did not stop is given to print its stacks before the next signal
@@ -214,21 +215,19 @@ def main(argv=None):
     unknown = set(overrides) - {n.name for n in nodes}
     if unknown:
         parser.error(f'--param: unknown node(s) {sorted(unknown)}; nodes are {[n.name for n in nodes]}')
-    stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
-    launcher = Launcher(nodes).start()
-    failed = None
-    try:
-        while not stop.is_set():
-            failed = launcher.failed()
-            if failed:
-                print(f'[launcher] node {failed[0].name} exited with code {failed[1]}; stopping the graph',
-                      file=sys.stderr)
-                break
-            stop.wait(0.2)
-    finally:
-        codes = launcher.stop()
+    with stop_on_signals(restore=False) as stop:   # main ends with it
+        launcher = Launcher(nodes).start()
+        failed = None
+        try:
+            while not stop.is_set():
+                failed = launcher.failed()
+                if failed:
+                    print(f'[launcher] node {failed[0].name} exited with code {failed[1]}; stopping the graph',
+                          file=sys.stderr)
+                    break
+                stop.wait(0.2)
+        finally:
+            codes = launcher.stop()
     print('[launcher] stopped: ' + ', '.join(f'{name} -> {code}' for name, code in codes.items()))
     return 0 if failed is None and all(code == 0 for code in codes.values()) else 1
 

@@ -7,7 +7,8 @@ our own signal handlers, not rclpy's:
   with SIGINT ignored (inherited from `nohup`, a script's background job, some CI
   runners, and then no Python KeyboardInterrupt handler either) was seen to stay in
   `rcl_wait` after SIGINT in about one graph in four, until killed.
-- Here SIGINT and SIGTERM only set an Event; the executor waits at most `POLL_PERIOD`
+- Here SIGINT and SIGTERM only set an Event (push_common.signal_stop, whose handler
+  takes no lock: one that set the Event itself could deadlock); the executor waits at most `POLL_PERIOD`
   at a time, so the node notices within that and leaves the spin loop. Then, in this
   order: the node's `before_shutdown()` (below), the node leaves the executor, the
   context is shut down, the executor is shut down, and the node's entities are
@@ -41,10 +42,10 @@ import gc
 import os
 import signal
 import sys
-import threading
 
 from push_common.dataclass_parameters import ParameterError
 from push_common.dds_profile import apply_graph_profile
+from push_common.signal_stop import stop_on_signals
 
 POLL_PERIOD = 0.1   # [s] longest wait of the spin loop: how late a stop signal is seen
 # [s] the longest a DDS teardown may take before the process exits with code 1 (see
@@ -70,15 +71,17 @@ def run_node(make_node, args=None, make_executor=None):
     """Create `make_node()` (after rclpy.init), spin it on `make_executor()` (a
     SingleThreadedExecutor by default) until SIGINT/SIGTERM or an external shutdown,
     then destroy it and shut rclpy down. Returns normally on every clean stop."""
+    with stop_on_signals(restore=False) as stop:   # main ends with it
+        _spin_until_stopped(make_node, args, make_executor, stop)
+
+
+def _spin_until_stopped(make_node, args, make_executor, stop):
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
     teardown = teardown_timeout()
     faulthandler.register(signal.SIGUSR1, all_threads=True)
-    stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
     apply_graph_profile()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
