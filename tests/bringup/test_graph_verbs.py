@@ -87,7 +87,14 @@ def test_node_list_names_each_node_once(graph):
 
 
 def test_node_info_lists_the_endpoints_by_section(graph):
-    result = ros2('node', 'info', '/planner')       # one process: all its endpoints come at once
+    # A fresh `ros2` lists a node once its name is discovered plus one announcement period.
+    # A participant's readers and writers are announced in separate discovery messages,
+    # and once (loop run 1 at c29e958) the planner's subscriptions had not come by then:
+    # ask again until they are there, as for the helper below.
+    for _ in range(5):
+        result = ros2('node', 'info', '/planner')
+        if '    /pcom: geometry_msgs/msg/PointStamped\n' in result.stdout:
+            break
     assert result.returncode == 0, result.stderr
     text = result.stdout
     sections = re.findall(r'^  (\w[\w ]*):$', text, re.MULTILINE)
