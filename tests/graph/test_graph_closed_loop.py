@@ -154,7 +154,11 @@ def test_a_known_pcom_goal_plans_with_the_sims_pcom(graph):
 
 def test_one_goal_at_a_time_and_a_goal_can_be_cancelled(graph):
     _, client, _ = graph
-    trial = make_trial('object6', 5, Mode.FULL)
+    # A goal that outlives the cancel: a start far from its target takes many greedy
+    # pushes. (Trial 5, a start on its target, 0 + 8 pushes, once reached its goal in the
+    # push the accepted cancel came in; from CANCELING a goal may still succeed.)
+    trial = next(t for t in (make_trial('object6', k, Mode.FULL) for k in range(100))
+                 if math.dist(t.pose[:2], t.target_xy) > 0.3)
     reset_for(client, trial)
     n_feedback = len(client.feedback)
     handle = client.send(pose_goal(trial.target_xy, seed=5))
