@@ -15,7 +15,7 @@ def stand_in(monkeypatch, tmp_path, body):
     """Make wait_for_endpoints start `body` (Python source; it may write its pid with
     `write_pid()`) instead of a real probe; return the file the pid is written to."""
     pid_file = tmp_path / 'probe.pid'
-    source = (f'import os, signal, sys, time\n'
+    source = (f'import os, signal, sys\n'
               f'def write_pid():\n    open({str(pid_file)!r}, "w").write(str(os.getpid()))\n{body}')
     monkeypatch.setattr(graph_probe, 'probe_command', lambda endpoints, timeout: [sys.executable, '-c', source])
     return pid_file
@@ -41,7 +41,7 @@ def test_an_answer_stands_when_the_probe_hangs_in_its_teardown(monkeypatch, tmp_
     # It answers, then ignores SIGTERM and never exits, as a probe spinning in Fast DDS's
     # participant teardown would.
     pid_file = stand_in(monkeypatch, tmp_path, 'write_pid()\nsignal.signal(signal.SIGTERM, signal.SIG_IGN)\n'
-                                               'print("seen", flush=True)\nwhile True:\n    time.sleep(1)\n')
+                                               'print("seen", flush=True)\nwhile True:\n    signal.pause()\n')
     monkeypatch.setattr(graph_probe, 'PROBE_TEARDOWN_WAIT', 0.5)
     assert wait_for_endpoints(SIM, timeout=30)
     assert gone(int(pid_file.read_text()))      # killed and reaped
@@ -55,7 +55,7 @@ def test_a_probe_that_exits_without_an_answer_is_not_seen(monkeypatch, tmp_path)
 def test_the_probe_stops_when_the_watched_process_dies(monkeypatch, tmp_path):
     # It never answers; it leaves on SIGTERM, as the real probe tears down then.
     pid_file = stand_in(monkeypatch, tmp_path, 'signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))\n'
-                                               'write_pid()\nwhile True:\n    time.sleep(1)\n')
+                                               'write_pid()\nsignal.pause()\n')
     started = time.monotonic()
     def alive_until_the_probe_runs():
         return not pid_file.exists()
