@@ -91,7 +91,9 @@ def test_a_run_resumes_where_it_stopped_and_a_cell_reruns_bit_for_bit(quick, cap
     path.write_text(json.dumps(document))
     capsys.readouterr()
     reproduce.main(args + ['--verify', '--cells', 'translate-proposed-n50'])
-    assert 'stored on Another CPU family ' in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert 'stored on Another CPU family ' in printed
+    assert 'identical only on the same CPU kind' not in printed      # they were identical
     for run in document['provenance']['runs']:
         run['machine']['cpu_model'] = record['machine']['cpu_model']
         run['machine']['cpu_isa']['model'] = 'another'
@@ -108,7 +110,10 @@ def test_a_run_resumes_where_it_stopped_and_a_cell_reruns_bit_for_bit(quick, cap
     document = json.loads(path.read_text())
     document['trials'][0]['stage2_steps'] += 1
     path.write_text(json.dumps(document))
+    capsys.readouterr()
     assert reproduce.main(args + ['--verify', '--cells', 'translate-proposed-n50']) == 1
+    assert 'rerun on ' in (printed := capsys.readouterr().out)
+    assert 'trials are identical only on the same CPU kind' in printed    # a difference explained
 
 
 def test_results_of_another_split_are_not_mixed_in(quick, weights_dir):

@@ -4,10 +4,11 @@ import re
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from graph_probe import Endpoints, wait_for_endpoints  # noqa: F401 (the tests import both from here)
 from push_bringup.executables import find_executable
@@ -198,3 +199,17 @@ def spin_until(node, predicate, timeout=10.0):
         return predicate()
     finally:
         executor.remove_node(node)
+
+
+def spin_in_background(executor):
+    """Spin `executor` on a daemon thread until its context is shut down (the caller's
+    rclpy.try_shutdown ends it); return the thread, to join."""
+    def spin():
+        try:
+            executor.spin()
+        except ExternalShutdownException:
+            pass
+
+    spinner = threading.Thread(target=spin, daemon=True)
+    spinner.start()
+    return spinner

@@ -1,15 +1,15 @@
 """ListingActionClient: a goal whose accept reply is lost is taken as accepted once the
 server lists it, and its result is still fetched through the handle made for it."""
-import threading
 import time
 
 import pytest
 import rclpy
 from rclpy.action import ActionServer
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 
 from push_msgs.action import ExecutePush
 from push_planner.listing_action_client import ListingActionClient, NoAcceptReply
+from ros_helpers import spin_in_background
 
 
 class LosingAcceptReplies(ListingActionClient):
@@ -37,14 +37,7 @@ def ros():
     server_executor = SingleThreadedExecutor(context=context)
     server_executor.add_node(server_node)
 
-    def spin():
-        try:
-            server_executor.spin()
-        except ExternalShutdownException:   # the fixture's rclpy.try_shutdown
-            pass
-
-    spinner = threading.Thread(target=spin, daemon=True)
-    spinner.start()
+    spinner = spin_in_background(server_executor)
     client_node = rclpy.create_node('listing_test_client', context=context)
     client_executor = SingleThreadedExecutor(context=context)
     client_executor.add_node(client_node)

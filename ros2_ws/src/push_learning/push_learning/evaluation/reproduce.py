@@ -211,12 +211,15 @@ def verify(out, cells, split, trials, shapes, processes, weights, argv, configur
             failures += not ok
             # Trials are bit-identical on one CPU kind only: another one's floating-point
             # paths (torch's kernels, the physics) send the same trial down another path.
+            # So a difference on another kind is explained, and a match says so plainly.
             stored_on = sorted({cpu_kind(r['machine']) for r in stored['provenance']['runs']})
             rerun_on = cpu_kind(run['machine'])
+            machines = ''
+            if stored_on != [rerun_on]:
+                machines = (f' (stored on {"; ".join(stored_on)}, rerun on {rerun_on}'
+                            + ('' if ok else ': trials are identical only on the same CPU kind') + ')')
             print(f'verify {cell.key}: {same}/{len(stored["trials"])} trials identical, summary '
-                  f'{"identical" if stored["summary"] == rerun["summary"] else "DIFFERS"}'
-                  + (f' (stored on {"; ".join(stored_on)}, rerun on {rerun_on}: trials are '
-                     'identical only on the same CPU kind)' if stored_on != [rerun_on] else ''))
+                  f'{"identical" if stored["summary"] == rerun["summary"] else "DIFFERS"}{machines}')
             outcomes.append({'cell': cell.key, 'trials': len(stored['trials']), 'identical_trials': same,
                              'summary_identical': stored['summary'] == rerun['summary'],
                              'stored_by': [r['code']['commit'] for r in stored['provenance']['runs']],
