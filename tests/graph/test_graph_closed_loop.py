@@ -5,7 +5,6 @@ same decisions as the in-process planner on the same seeds; bad goals are refuse
 a message; killing the PPE node aborts the goal with a message instead of hanging.
 """
 import math
-import os
 import signal
 import sys
 from pathlib import Path

@@ -8,8 +8,9 @@ our own signal handlers, not rclpy's:
   runners, and then no Python KeyboardInterrupt handler either) was seen to stay in
   `rcl_wait` after SIGINT in about one graph in four, until killed.
 - Here SIGINT and SIGTERM only set an Event (push_common.signal_stop, whose handler
-  takes no lock: one that set the Event itself could deadlock); the executor waits at most `POLL_PERIOD`
-  at a time, so the node notices within that and leaves the spin loop. Then, in this
+  takes no lock: one that set the Event itself could deadlock); the executor waits at
+  most `POLL_PERIOD` at a time, so the node notices within that and leaves the spin
+  loop. Then, in this
   order: the node's `before_shutdown()` (below), the node leaves the executor, the
   context is shut down, the executor is shut down, and the node's entities are
   destroyed. `ros2 launch`, the project's launcher and the tests stop nodes with SIGINT
