@@ -8,12 +8,14 @@ import re
 import shutil
 
 import numpy as np
+import pytest
 
 from learning_support import COLLECT_SEED, assert_same_data, stored
 
 from push_perception.crops import polygon_mask
 from push_learning.dataset.card import CARD_FILE, write_dataset_card
 from push_learning.dataset.collect import CollectionConfig, collect, pose_changed
+from push_learning.dataset.collect import main as collect_main
 from push_learning.dataset.format import INDEX_FILE, DatasetReader
 from push_learning.dataset.transitions import camera_from_metadata, rotate
 from push_sim import shapes
@@ -77,6 +79,41 @@ def test_every_push_touches_and_moves_the_object(reader, transitions):
         assert np.all(sequence.travel_before_contact >= 0) and np.all(sequence.travel_before_contact < config.push_length)
         for before, after in zip(sequence.gt_pose[:-1], sequence.gt_pose[1:]):
             assert pose_changed(before, after, config.min_pose_change), (sequence.seed, before, after)
+
+
+def test_long_pushes_are_drawn_from_their_range_and_recorded(tmp_path):
+    """`--long-pushes MIN MAX`: about `long_push_share` of the pushes have a length drawn
+    from the range, the rest the paper's 2.5 cm; the metadata rebuilds the config. A
+    dataset collected without the option records neither field (below)."""
+    config = CollectionConfig(long_push_range=(0.05, 0.09), long_push_share=0.5)
+    out = tmp_path / "long"
+    collect(out, sequences=8, processes=1, config=config, progress=False)
+    reader = DatasetReader(out)
+    recorded = reader.metadata["collection"]
+    assert (recorded["long_push_range"], recorded["long_push_share"]) == ([0.05, 0.09], 0.5)
+    assert CollectionConfig(**recorded).long_push_range == [0.05, 0.09]
+    lengths = np.concatenate([np.hypot(*(s.action[:, 2:] - s.action[:, :2]).T) for s in reader])
+    short = np.isclose(lengths, config.push_length)
+    assert np.all(short | ((lengths >= 0.05 - 1e-9) & (lengths <= 0.09 + 1e-9))), lengths
+    assert 0.2 < short.mean() < 0.8, f"{short.sum()} of {len(lengths)} pushes at 2.5 cm"
+    assert len(np.unique(np.round(lengths[~short], 5))) == (~short).sum(), "long pushes share a length"
+
+
+@pytest.mark.parametrize("arguments, message", [
+    (["--long-pushes", "0.05", "0.2"], "need 0 < MIN <= MAX <= 0.1 m"),
+    (["--long-pushes", "0.09", "0.05"], "need 0 < MIN <= MAX"),
+    (["--long-pushes", "0.05", "0.09", "--long-push-share", "0"], "--long-push-share: need 0 < P <= 1"),
+])
+def test_bad_long_push_arguments_are_refused_before_collecting(tmp_path, capsys, arguments, message):
+    with pytest.raises(SystemExit) as exit_info:
+        collect_main(["--out", str(tmp_path / "never"), "--sequences", "2"] + arguments)
+    assert exit_info.value.code == 2 and message in capsys.readouterr().err
+    assert not (tmp_path / "never").exists()
+
+
+def test_a_dataset_without_long_pushes_does_not_record_them(reader):
+    assert "long_push_range" not in reader.metadata["collection"]
+    assert "long_push_share" not in reader.metadata["collection"]
 
 
 def test_masks_and_vcom_match_the_ground_truth_pose(reader, sequences):

@@ -31,6 +31,7 @@ from push_learning.dataset.randomisation import PRESETS, Randomisation
 from push_learning.evaluation.shifts import believed_camera, image_shifter
 from push_learning.parallel import LocalBackend, add_backend_arguments, backend_from_args
 from push_learning.run_configuration import PerceptionSettings
+from push_common.workspace import MAX_PUSH_LENGTH
 from push_planner.proposals import APPROACH_ANGLE, GAP_RANGE, PUSH_LENGTH, contour_pushes
 from push_learning.dataset.format import MAX_PUSHES, MIN_PUSHES, DatasetReader, DatasetWriter, Sequence
 from push_planner.version import code_version
@@ -46,6 +47,12 @@ class CollectionConfig:
     """How scenes and pushes are drawn. Defaults follow paper §IV where it says."""
 
     push_length: float = PUSH_LENGTH    # m (paper: 2.5 cm)
+    # Long pushes, off by default (the paper collects 2.5 cm pushes only): with a (min, max)
+    # range in m, each push is one of a length drawn uniformly from it with probability
+    # long_push_share, else push_length. Stage 1's greedy pushes are up to 10 cm long, and a
+    # PPE trained on 2.5 cm pushes estimates PCOM worse after them (docs/evaluation.md).
+    long_push_range: tuple | None = None
+    long_push_share: float = 0.5
     shape_set: str = 'train'            # the objects: a shipped set or a JSON file (push_sim.shape_sets)
     scale_range: tuple = (0.8, 1.25)    # random object size
     aspect_range: tuple = (0.75, 1.33)  # random ratio of its dimensions (log-uniform)
@@ -70,6 +77,8 @@ def collection_record(config) -> dict:
     record = json.loads(json.dumps(dataclasses.asdict(config)))     # plain JSON: tuples as lists
     if not config.randomisation.active:
         del record['randomisation']
+    if config.long_push_range is None:
+        del record['long_push_range'], record['long_push_share']
     return record
 
 
@@ -96,9 +105,14 @@ def perceive(perceiver, image):
 
 
 def sample_push(contour, rng, config, table_half):
-    """A random push of `config.push_length` that the perceived contour says will touch
-    (push_planner.proposals.contour_pushes, one at a time), or None."""
-    starts, ends = contour_pushes(contour, 1, rng, config.push_length, config.approach_angle, config.gap_range)
+    """A random push of `config.push_length` (or, with `config.long_push_range`, sometimes
+    longer) that the perceived contour says will touch (push_planner.proposals.
+    contour_pushes, one at a time), or None."""
+    length = config.push_length
+    # Drawn only with the option on, so that a dataset without it keeps its draws.
+    if config.long_push_range is not None and rng.uniform() < config.long_push_share:
+        length = float(rng.uniform(*config.long_push_range))
+    starts, ends = contour_pushes(contour, 1, rng, length, config.approach_angle, config.gap_range)
     start, end = starts[0], ends[0]
     if np.any(np.abs(start) > table_half) or np.any(np.abs(end) > table_half):
         return None
@@ -295,16 +309,31 @@ def main(argv=None):
     parser.add_argument('--randomise', choices=sorted(PRESETS), default='none',
                         help='domain randomisation per sequence (push_learning.dataset.randomisation): '
                              "robustness draws the factors of the robustness suite's ranges; none: the paper's one world")
+    parser.add_argument('--long-pushes', type=float, nargs=2, metavar=('MIN', 'MAX'), default=None,
+                        help='m: also collect pushes of a length drawn uniformly from [MIN, MAX] (an extension '
+                             'for stage 1\'s long greedy pushes; the paper collects 2.5 cm pushes only)')
+    parser.add_argument('--long-push-share', type=float, default=CollectionConfig.long_push_share,
+                        help='with --long-pushes: the fraction of pushes drawn long')
     args = parser.parse_args(argv)
     if args.sequences < 1:
         parser.error('--sequences must be >= 1')
+    if args.long_pushes is not None:
+        low, high = args.long_pushes
+        if not 0 < low <= high <= MAX_PUSH_LENGTH:
+            parser.error(f'--long-pushes: need 0 < MIN <= MAX <= {MAX_PUSH_LENGTH} m (the executor\'s longest '
+                         f'push), got {low:g} {high:g}')
+        if not 0 < args.long_push_share <= 1:
+            parser.error(f'--long-push-share: need 0 < P <= 1, got {args.long_push_share:g}')
     try:
         _shape_set(args.shape_set)
     except ValueError as error:
         parser.error(f'--shape-set: {error}')
     with backend_from_args(parser, args) as backend:
         collect(args.out, args.sequences, seed=args.seed, world_config=WorldConfig(image_size=args.image_size),
-                shard_size=args.shard_size, config=CollectionConfig(shape_set=args.shape_set, randomisation=PRESETS[args.randomise]),
+                shard_size=args.shard_size, config=CollectionConfig(
+                    shape_set=args.shape_set, randomisation=PRESETS[args.randomise],
+                    long_push_range=None if args.long_pushes is None else tuple(args.long_pushes),
+                    long_push_share=args.long_push_share),
                 backend=backend)
     card = write_dataset_card(args.out)
     print(f'dataset card: {card}')
