@@ -52,6 +52,25 @@ def test_cap_then_ppe_then_fde(dataset_dir, reader, transitions, tmp_path):
     assert set(errors) == {"pcom", "vcom"} and errors["pcom"]["position_mm_mean"] > 0
 
 
+def test_ppe_retrained_on_the_encoder_of_a_ppe_checkpoint(dataset_dir, tmp_path):
+    """`--cap PPE.pt`: a PPE retrained on another PPE's frozen encoder (the shipped PPE's
+    is an earlier CAP's), byte for byte; a checkpoint of another kind is refused."""
+    cap_path, first, second = tmp_path / "cap.pt", tmp_path / "first.pt", tmp_path / "second.pt"
+    train_cap.train_cap(dataset_dir, cap_path, TrainConfig(epochs=1, max_steps=2, batch_size=32, progress=False),
+                        val_fraction=0.25, model_config={"encoder": SMALL_ENCODER, "num_components": 2})
+    train_ppe.main(["--data", str(dataset_dir), "--cap", str(cap_path), "--out", str(first), *COMMON])
+    train_ppe.main(["--data", str(dataset_dir), "--cap", str(first), "--out", str(second), *COMMON])
+    source, _, _ = load_model(first)
+    retrained, _, info = load_model(second)
+    assert info["model_config"]["encoder"] == source.config["encoder"]
+    for (name, a), b in zip(source.encoder.state_dict().items(), retrained.encoder.state_dict().values()):
+        assert torch.equal(a, b), name
+    train_fde.main(["--data", str(dataset_dir), "--out", str(tmp_path / "fde.pt"), *COMMON])
+    with pytest.raises(ValueError, match="expected 'cap'"):
+        train_ppe.main(["--data", str(dataset_dir), "--cap", str(tmp_path / "fde.pt"), "--out", str(tmp_path / "x.pt"),
+                        *COMMON])
+
+
 def test_early_stopping_and_argument_errors(dataset_dir, tmp_path):
     # min_delta so large that only the first epoch counts as an improvement: stop after 1 + patience.
     config = TrainConfig(epochs=50, patience=2, batch_size=200, min_delta=1e3, progress=False)

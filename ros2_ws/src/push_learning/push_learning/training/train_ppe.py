@@ -26,13 +26,15 @@ def ppe_loss(model: PhysicalPropertyEstimator, batch):
 
 
 def ppe_with_cap_encoder(cap_path, model_config: dict | None = None) -> PhysicalPropertyEstimator:
-    """A PPE whose (frozen) encoder has the architecture and weights of a CAP checkpoint's."""
-    cap = load_checkpoint(cap_path)
-    if cap["model_kind"] != "cap":
-        raise ValueError(f"--cap {cap_path}: a {cap['model_kind']!r} checkpoint, expected 'cap'")
-    model = PhysicalPropertyEstimator(encoder=cap["model_config"]["encoder"], **(model_config or {}))
+    """A PPE whose (frozen) encoder has the architecture and weights of a CAP checkpoint's,
+    or of a PPE checkpoint's frozen copy (so that a PPE can be retrained on the encoder of
+    one already shipped, after CAP was retrained)."""
+    source = load_checkpoint(cap_path)
+    if source["model_kind"] not in ("cap", "ppe"):
+        raise ValueError(f"--cap {cap_path}: a {source['model_kind']!r} checkpoint, expected 'cap' (or 'ppe')")
+    model = PhysicalPropertyEstimator(encoder=source["model_config"]["encoder"], **(model_config or {}))
     prefix = "encoder."
-    weights = {k[len(prefix):]: v for k, v in cap["model_state_dict"].items() if k.startswith(prefix)}
+    weights = {k[len(prefix):]: v for k, v in source["model_state_dict"].items() if k.startswith(prefix)}
     model.encoder.load_state_dict(weights)
     return model
 
@@ -54,7 +56,8 @@ def train_ppe(data_dir, cap_path, out, config: TrainConfig | None = None, *, val
 
 def main(argv=None) -> TrainResult:
     parser = common_parser("Train the Physical Property Estimator (PPE).", batch_size=64, lr=1e-3)
-    parser.add_argument("--cap", required=True, help="CAP checkpoint whose encoder PPE reuses, frozen")
+    parser.add_argument("--cap", required=True, help="CAP checkpoint whose encoder PPE reuses, frozen (or a PPE "
+                                                     "checkpoint: its frozen copy of the encoder it was trained on)")
     args = parser.parse_args(argv)
     return train_ppe(args.data, args.cap, args.out, config_from_args(args), val_fraction=args.val_fraction)
 
