@@ -1,0 +1,3 @@
+perception:
+  ros__parameters:
+    max_step_rotation_deg: 180.0

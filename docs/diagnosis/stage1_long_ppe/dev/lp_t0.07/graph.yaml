@@ -1,0 +1,3 @@
+planner:
+  ros__parameters:
+    planner.stage1_max_travel: 0.07
