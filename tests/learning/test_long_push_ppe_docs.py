@@ -83,4 +83,26 @@ def test_the_evaluation_summary_of_the_test_split_is_the_cells():
     assert (f'N = 3 {new[3]} against {here[3]}, N = 10 {new[10]} against {here[10]}, '
             f'N = 50 {new[50]} against {here[50]} of 700') in EVALUATION
     pushes = (stage1_mean(TEST / 'cells/full-proposed-n50.json'), stage1_mean(TEST / 'shipped_here/cells/full-proposed-n50.json'))
-    assert f'with {pushes[0]} greedy pushes a trial against {pushes[1]}. Under 6' in EVALUATION
+    totals = (pushes_a_trial(TEST / 'cells/full-proposed-n50.json')[1],
+              pushes_a_trial(TEST / 'shipped_here/cells/full-proposed-n50.json')[1])
+    assert (f'with {pushes[0]} greedy pushes a trial against {pushes[1]} (and {totals[0]} pushes in all '
+            f'against {totals[1]} at N = 50') in EVALUATION
+
+
+def pushes_a_trial(path):
+    trials = cell(path)
+    stage1 = sum(t['stage1_steps'] for t in trials) / len(trials)
+    stage2 = sum(t['stage2_steps'] for t in trials) / len(trials)
+    return f'{stage2:.2f}', f'{stage1 + stage2:.2f}'
+
+
+def test_the_pushes_in_all_are_the_cells():
+    stage2, total = {}, {}
+    for n in (3, 10, 50):
+        new = pushes_a_trial(TEST / f'cells/full-proposed-n{n}.json')
+        here = pushes_a_trial(TEST / f'shipped_here/cells/full-proposed-n{n}.json')
+        stage2[n], total[n] = (new[0], here[0]), (here[1], new[1])
+    assert (f'{stage2[3][0]} against {stage2[3][1]} at N = 3, {stage2[10][0]} against {stage2[10][1]} at N = 10, '
+            f'{stage2[50][0]} against {stage2[50][1]} at N = 50') in TEST_README
+    assert (f'fall from {total[3][0]} to {total[3][1]}, {total[10][0]} to {total[10][1]} and '
+            f'{total[50][0]} to {total[50][1]}') in TEST_README
