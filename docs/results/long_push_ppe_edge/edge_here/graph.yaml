@@ -1,0 +1,7 @@
+# The shipped weights with the planner near the table edge only (variants.EDGE_AWARE), rerun
+# beside ../ on the same machine for the pairing.
+planner:
+  ros__parameters:
+    planner.stage2_edge_clearance: 0.02
+    planner.stage2_edge_max_shift: 0.03
+    planner.stage1_short_push_band: 0.02
