@@ -106,3 +106,32 @@ def test_the_pushes_in_all_are_the_cells():
             f'{stage2[50][0]} against {stage2[50][1]} at N = 50') in TEST_README
     assert (f'fall from {total[3][0]} to {total[3][1]}, {total[10][0]} to {total[10][1]} and '
             f'{total[50][0]} to {total[50][1]}') in TEST_README
+
+
+EDGE = REPO / 'docs/results/long_push_ppe_edge'
+EDGE_README = reflowed(EDGE / 'README.md')
+
+
+def test_the_edge_rows_are_the_cells():
+    counts = {n: [successes(path) for path in (EDGE / f'cells/full-proposed-n{n}.json',
+                                               TEST / f'shipped_here/cells/full-proposed-n{n}.json',
+                                               EDGE / f'edge_here/cells/full-proposed-n{n}.json')]
+              for n in (3, 10, 50)}
+    assert (f'N = 3 {counts[3][0]} against {counts[3][1]} (22 won, 11 lost), N = 10 {counts[10][0]} against '
+            f'{counts[10][1]}, N = 50 {counts[50][0]} against {counts[50][1]} of 700') in EDGE_README
+    assert (f'N = 3 {counts[3][0]}, N = 10 {counts[10][0]}, N = 50 {counts[50][0]} of 700 against the shipped '
+            f"planner's {counts[3][1]}, {counts[10][1]}, {counts[50][1]} on the same machine") in EVALUATION
+    assert f'give {counts[3][2]}, {counts[10][2]}, {counts[50][2]})' in EVALUATION
+    assert all(new >= shipped for new, shipped, _ in counts.values())
+    pushes = stage1_mean(EDGE / 'cells/full-proposed-n50.json'), stage1_mean(EDGE / 'edge_here/cells/full-proposed-n50.json')
+    assert f'with {pushes[0]} greedy pushes a trial' in EVALUATION and float(pushes[0]) < 6
+    assert f'{pushes[0]} greedy pushes a trial against the shipped planner' in EDGE_README
+    assert f'the edge options alone ({pushes[1]} greedy pushes)' in EDGE_README
+    totals = [pushes_a_trial(EDGE / f'cells/full-proposed-n{n}.json')[1] for n in (3, 10, 50)]
+    assert f'{totals[0]}, {totals[1]}, {totals[2]} at N = 3, 10, 50' in EDGE_README
+    dev = DEV / 'dev'
+    dev_counts = [(successes(dev / f'long_edge/full-proposed-n{n}.json'), successes(dev / f'base/full-proposed-n{n}.json'))
+                  for n in (3, 10, 50)]
+    assert (f'{dev_counts[0][0]}, {dev_counts[1][0]}, {dev_counts[2][0]} of 700 at N = 3, 10, 50 with '
+            f'{stage1_mean(dev / "long_edge/full-proposed-n50.json")} greedy pushes, against {dev_counts[0][1]}, '
+            f'{dev_counts[1][1]}, {dev_counts[2][1]}') in EVALUATION

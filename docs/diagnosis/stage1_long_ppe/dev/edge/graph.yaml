@@ -1,0 +1,5 @@
+planner:
+  ros__parameters:
+    planner.stage2_edge_clearance: 0.02
+    planner.stage2_edge_max_shift: 0.03
+    planner.stage1_short_push_band: 0.02
