@@ -122,3 +122,39 @@ def test_push_frame_footprint_fde_trains_and_predicts_like_its_training(dataset_
     bare = build_transitions(reader.load_all(), None)
     with pytest.raises(ValueError, match="footprint"):
         fde_batch(bare, normalizer, model=fde)
+
+
+def test_cosine_schedule_takes_the_rate_to_zero_over_the_run(dataset_dir, tmp_path):
+    """`--lr-schedule cosine`: the rate falls from --lr towards 0 over the run's steps and the
+    history says so; the default keeps the paper's constant rate; a wrong name is refused."""
+    path = tmp_path / "cosine.pt"
+    result = train_fde.main(["--data", str(dataset_dir), "--out", str(path), "--lr", "0.001",
+                             "--lr-schedule", "cosine", "--epochs", "3", "--threads", "1", "--val-fraction", "0.25",
+                             "--no-progress"])
+    rates = [entry["lr"] for entry in result.history]
+    assert rates == sorted(rates, reverse=True) and rates[0] < 1e-3 and rates[-1] == pytest.approx(0.0, abs=1e-12)
+    _, _, info = load_model(path)
+    assert info["metrics"]["train_config"]["lr_schedule"] == "cosine"
+    constant = train_fde.train_fde(dataset_dir, tmp_path / "constant.pt",
+                                   TrainConfig(epochs=2, batch_size=200, lr=1e-3, progress=False), val_fraction=0.25)
+    assert [entry["lr"] for entry in constant.history] == [1e-3, 1e-3]
+    with pytest.raises(ValueError, match="lr_schedule"):
+        TrainConfig(lr_schedule="linear")
+
+
+def test_yaw_weight_weighs_the_orientation_term_of_the_loss(dataset_dir, tmp_path):
+    target = torch.zeros(4, 3)
+    model = torch.nn.Linear(3, 3, bias=True)
+    with torch.no_grad():
+        model.weight.zero_()
+        model.bias.copy_(torch.tensor([0.0, 0.0, 2.0]))     # wrong in yaw only, by 2
+    batch = (torch.zeros(4, 3), target)
+    with torch.no_grad():
+        assert float(train_fde.weighted_fde_loss(1.0)(model, batch)) == pytest.approx(4.0 / 3.0)   # plain MSE
+        assert float(train_fde.weighted_fde_loss(3.0)(model, batch)) == pytest.approx(3.0 * 4.0 / 5.0)
+    path = tmp_path / "yaw.pt"
+    train_fde.main(["--data", str(dataset_dir), "--out", str(path), "--yaw-weight", "2", *COMMON])
+    _, _, info = load_model(path)
+    assert info["extra"]["yaw_weight"] == 2.0
+    with pytest.raises(SystemExit):
+        train_fde.main(["--data", str(dataset_dir), "--out", str(tmp_path / "bad.pt"), "--yaw-weight", "0", *COMMON])

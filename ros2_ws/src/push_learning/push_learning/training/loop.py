@@ -21,6 +21,7 @@ from torch.utils.data import DataLoader, TensorDataset
 from tqdm import tqdm
 
 LossFn = Callable[[nn.Module, Sequence[torch.Tensor]], torch.Tensor]
+LR_SCHEDULES = ("constant", "cosine")
 
 
 @dataclasses.dataclass
@@ -37,6 +38,10 @@ class TrainConfig:
     grad_clip: float | None = 5.0  # guards the MDN against rare huge NLL gradients
     min_delta: float = 0.0       # an improvement must beat the best by more than this
     progress: bool = True        # tqdm bars (the per-epoch summary line is printed either way)
+    # "constant" (the paper's Adam at one rate) or "cosine": the rate falls along half a
+    # cosine from `lr` to 0 over the run's optimiser steps (`epochs` x batches, or
+    # `max_steps`), so the last epochs average out the noise of a constant rate's steps.
+    lr_schedule: str = "constant"
 
     def __post_init__(self):
         for name in ("epochs", "batch_size", "patience", "threads"):
@@ -46,6 +51,8 @@ class TrainConfig:
             raise ValueError(f"TrainConfig.max_steps: {self.max_steps}, must be >= 1 or None")
         if not self.lr > 0:
             raise ValueError(f"TrainConfig.lr: {self.lr}, must be > 0")
+        if self.lr_schedule not in LR_SCHEDULES:
+            raise ValueError(f"TrainConfig.lr_schedule: {self.lr_schedule!r}, must be one of {LR_SCHEDULES}")
 
 
 @dataclasses.dataclass
@@ -99,6 +106,12 @@ def train(model: nn.Module, train_set: TensorDataset, val_set: TensorDataset, lo
     parameters = [p for p in (parameters or model.parameters()) if p.requires_grad]
     optimiser = torch.optim.Adam(parameters, lr=config.lr)
     loader = DataLoader(train_set, batch_size=config.batch_size, shuffle=True, generator=generator)
+    scheduler = None
+    if config.lr_schedule == "cosine":
+        total_steps = config.epochs * len(loader)
+        if config.max_steps is not None:
+            total_steps = min(total_steps, config.max_steps)
+        scheduler = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, T_max=max(total_steps, 1))
     best, best_epoch, bad_epochs, steps, history = math.inf, -1, 0, 0, []
     start, stopped_early = time.monotonic(), False
     for epoch in range(config.epochs):
@@ -114,6 +127,8 @@ def train(model: nn.Module, train_set: TensorDataset, val_set: TensorDataset, lo
             if config.grad_clip is not None:
                 nn.utils.clip_grad_norm_(parameters, config.grad_clip)
             optimiser.step()
+            if scheduler is not None:
+                scheduler.step()
             steps += 1
             running += float(loss.detach()) * len(batch[0])
             seen += len(batch[0])
@@ -121,7 +136,8 @@ def train(model: nn.Module, train_set: TensorDataset, val_set: TensorDataset, lo
             if config.max_steps is not None and steps >= config.max_steps:
                 break
         val_loss = evaluate(model, val_set, loss_fn, config.batch_size)
-        history.append({"epoch": epoch, "train_loss": running / max(seen, 1), "val_loss": val_loss, "steps": steps})
+        history.append({"epoch": epoch, "train_loss": running / max(seen, 1), "val_loss": val_loss, "steps": steps,
+                        "lr": optimiser.param_groups[0]["lr"]})
         tqdm.write(f"{description} epoch {epoch}: train {running / max(seen, 1):.4f}  val {val_loss:.4f}  "
                    f"steps {steps}")
         if val_loss < best - config.min_delta:
@@ -151,6 +167,8 @@ def common_parser(description: str, batch_size: int, lr: float) -> argparse.Argu
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=1, help="torch CPU threads")
     parser.add_argument("--val-fraction", type=float, default=0.1, help="fraction of whole sequences held out")
+    parser.add_argument("--lr-schedule", choices=LR_SCHEDULES, default="constant",
+                        help="constant (paper) or cosine: the rate falls from --lr to 0 over the run")
     parser.add_argument("--no-progress", action="store_true", help="no tqdm bars (logs, CI)")
     return parser
 
@@ -158,7 +176,7 @@ def common_parser(description: str, batch_size: int, lr: float) -> argparse.Argu
 def config_from_args(args: argparse.Namespace) -> TrainConfig:
     return TrainConfig(epochs=args.epochs, batch_size=args.batch_size, lr=args.lr, patience=args.patience,
                        max_steps=args.max_steps, seed=args.seed, threads=args.threads,
-                       progress=not args.no_progress)
+                       progress=not args.no_progress, lr_schedule=args.lr_schedule)
 
 
 def train_and_save(model: nn.Module, normalizer, train_set: TensorDataset, val_set: TensorDataset, loss_fn: LossFn,
