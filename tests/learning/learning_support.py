@@ -6,6 +6,8 @@ conftest.py, and only one module of that name can be imported.
 from __future__ import annotations
 
 import dataclasses
+import json
+import pathlib
 
 import numpy as np
 
@@ -35,3 +37,18 @@ def assert_same_data(a, b):
     assert sorted(a) == sorted(b)
     for name in a:
         np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+
+
+def reflowed(path) -> str:
+    """A prose file's text with every run of whitespace one space, so a typed sentence is
+    found whatever its line breaks."""
+    return ' '.join(pathlib.Path(path).read_text().split())
+
+
+def cell_trials(path) -> list[dict]:
+    """The trials of a result cell file."""
+    return json.loads(pathlib.Path(path).read_text())['trials']
+
+
+def cell_successes(path) -> int:
+    return sum(trial['success'] for trial in cell_trials(path))

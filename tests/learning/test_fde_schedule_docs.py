@@ -6,26 +6,16 @@ from pathlib import Path
 
 import pytest
 
+from learning_support import cell_successes as successes, cell_trials as trials, reflowed
+
 REPO = Path(__file__).resolve().parents[2]
 FOLDER = REPO / 'docs/diagnosis/fde_schedule'
-
-
-def reflowed(path):
-    return ' '.join(path.read_text().split())
 
 
 FOLDER_README = reflowed(FOLDER / 'README.md')
 README = reflowed(REPO / 'README.md')
 EVALUATION = reflowed(REPO / 'docs/evaluation.md')
 SUMMARY = {run['run']: run for run in json.loads((FOLDER / 'summary.json').read_text())['runs']}
-
-
-def trials(path):
-    return json.loads(Path(path).read_text())['trials']
-
-
-def successes(path):
-    return sum(t['success'] for t in trials(path))
 
 
 def fig10(name):

@@ -6,26 +6,15 @@ from pathlib import Path
 
 import pytest
 
+from learning_support import cell_successes as successes, cell_trials as cell, reflowed
+
 REPO = Path(__file__).resolve().parents[2]
 DEV = REPO / 'docs/diagnosis/stage1_long_ppe'
 TEST = REPO / 'docs/results/long_push_ppe'
 
-
-def reflowed(path):
-    return ' '.join(path.read_text().split())
-
-
 EVALUATION = reflowed(REPO / 'docs/evaluation.md')
 DEV_README = reflowed(DEV / 'README.md')
 TEST_README = reflowed(TEST / 'README.md')
-
-
-def cell(path):
-    return json.loads(Path(path).read_text())['trials']
-
-
-def successes(path):
-    return sum(t['success'] for t in cell(path))
 
 
 def stage1_mean(path):
