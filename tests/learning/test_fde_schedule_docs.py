@@ -92,3 +92,31 @@ def test_the_area_and_cost_figures_are_their_files():
     paired = json.loads((FOLDER / 'benchmark_decision.json').read_text())['against']['results']['50']
     assert (f"at N = 50, {paired['median_ms']:.2f} ms against {paired['against_median_ms']:.2f} ms interleaved "
             f"(+{-paired['paired_difference_ms']:.2f} ms)") in FOLDER_README
+
+
+@pytest.mark.parametrize('cell, label, base', [
+    ('full-proposed-n50', 'full task, N = 50', REPO / 'docs/results/long_push_ppe/shipped_here/cells'),
+    ('rotate-proposed-n50', 'rotation', FOLDER / 'test/paper_fde_here/cells'),
+    ('translate-proposed-n50', 'translation', FOLDER / 'test/paper_fde_here/cells')])
+def test_the_test_split_rows_are_the_cells(cell, label, base):
+    old_trials, new_trials = trials(base / f'{cell}.json'), trials(FOLDER / f'test/schedule_fde/cells/{cell}.json')
+    assert [(t['shape'], t['trial']) for t in old_trials] == [(t['shape'], t['trial']) for t in new_trials]
+    won = sum(n['success'] and not o['success'] for o, n in zip(old_trials, new_trials))
+    lost = sum(o['success'] and not n['success'] for o, n in zip(old_trials, new_trials))
+    a, b = (sum(t['success'] for t in ts) for ts in (old_trials, new_trials))
+    plain = FOLDER_README.replace('**', '')
+    assert f'| {label} | {a}/700 = {a / 700:.3f} | {b}/700 = {b / 700:.3f} | {won} / {lost} |' in plain
+    rates = {}
+    for t in new_trials:
+        rates.setdefault(t['shape'], []).append(t['success'])
+    rates = {shape: sum(v) / len(v) for shape, v in rates.items()}
+    if cell == 'rotate-proposed-n50':
+        assert f"rotation {b} against the shipped weights' {a} of 700 on the same machine" in README
+        assert f'rotation {b} against {a} of 700 for the shipped weights on the same machine' in EVALUATION
+        out_of_pushes = sum(t['message'].startswith('not within tolerance after 20') for t in new_trials)
+        assert f'({out_of_pushes} of its {700 - b} rotation failures run out of pushes)' in FOLDER_README
+        assert (f"object2 {rates['object2']:.2f}, object7 {rates['object7']:.2f}, object3 {rates['object3']:.2f}, "
+                f"others {min(r for s, r in rates.items() if s not in ('object2', 'object3', 'object7')):.2f}–1.00"
+                ) in FOLDER_README
+    else:
+        assert f'{min(rates.values()):.2f}–{max(rates.values()):.2f} |' in FOLDER_README
