@@ -88,13 +88,14 @@ def test_node_list_names_each_node_once(graph):
 
 def test_node_info_lists_the_endpoints_by_section(graph):
     # A fresh `ros2` lists a node once its name is discovered plus one announcement period.
-    # A participant's readers and writers are announced in separate discovery messages,
-    # and once (loop run 1 at c29e958) the planner's subscriptions had not come by then:
-    # ask again until they are there, as for the helper below.
-    for _ in range(5):
-        result = ros2('node', 'info', '/planner')
-        if '    /pcom: geometry_msgs/msg/PointStamped\n' in result.stdout:
-            break
+    # A participant's readers and writers are announced in separate discovery messages:
+    # once (loop run 1 at c29e958) the planner's subscriptions had not come by then, once
+    # (a fresh clone at ae550b9) its publishers. Ask again until one of each kind is there.
+    one_of_each = ('    /pcom: geometry_msgs/msg/PointStamped\n',
+                   '    /planner/markers: visualization_msgs/msg/MarkerArray\n',
+                   '    /planner/set_parameters: rcl_interfaces/srv/SetParameters\n',
+                   '    /push_to_pose: push_msgs/action/PushToPose\n')
+    result = ros2_until(lambda out: all(line in out for line in one_of_each), 'node', 'info', '/planner')
     assert result.returncode == 0, result.stderr
     text = result.stdout
     sections = re.findall(r'^  (\w[\w ]*):$', text, re.MULTILINE)
@@ -112,10 +113,7 @@ def test_node_info_lists_the_endpoints_by_section(graph):
     # node once its name is discovered plus one announcement period; the helper's action
     # client can come later on a loaded machine, so ask again until it is there.
     expected = '  Action Servers:\n\n  Action Clients:\n    /execute_push: push_msgs/action/ExecutePush\n'
-    for _ in range(5):
-        helper = ros2('node', 'info', '/planner_push_client').stdout
-        if helper.endswith(expected):
-            break
+    helper = ros2_until(lambda out: out.endswith(expected), 'node', 'info', '/planner_push_client').stdout
     assert helper.endswith(expected), helper
     missing = ros2('node', 'info', '/nobody', '--spin-time', '1')
     assert (missing.returncode, missing.stderr) == (1, "Unable to find node '/nobody'\n")
