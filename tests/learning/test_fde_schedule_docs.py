@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+from push_learning.evaluation.paired import by_trial, won_lost
 from learning_support import cell_successes as successes, cell_trials as trials, reflowed
 
 REPO = Path(__file__).resolve().parents[2]
@@ -70,11 +71,10 @@ def test_the_fig10_rows_are_the_cells():
 def test_the_dev_rows_are_the_cells(cell, label):
     base, new = FOLDER / f'dev/paper_fde/cells/{cell}.json', FOLDER / f'dev/schedule_fde/cells/{cell}.json'
     old_trials, new_trials = trials(base), trials(new)
-    won = sum(n['success'] and not o['success'] for o, n in zip(old_trials, new_trials))
-    lost = sum(o['success'] and not n['success'] for o, n in zip(old_trials, new_trials))
+    won, lost = won_lost(by_trial(old_trials), by_trial(new_trials))
     a, b = successes(base), successes(new)
-    row = f'| {label} | {a}/700 = {a / 700:.3f} |'
-    assert row in FOLDER_README and f'{b}/700 = {b / 700:.3f}' in FOLDER_README and f'| {won} / {lost} |' in FOLDER_README
+    plain = FOLDER_README.replace('**', '')
+    assert f'| {label} | {a}/700 = {a / 700:.3f} | {b}/700 = {b / 700:.3f} | {won} / {lost} |' in plain
     if cell == 'rotate-proposed-n50':
         assert f'({b} against {a} of 700, dev_big_quad' in EVALUATION and f'({b} against {a} of 700, dev_big_quad' in README
         by_shape = [sum(t['success'] for t in ts if t['shape'] == 'dev_big_quad') for ts in (old_trials, new_trials)]
@@ -100,9 +100,7 @@ def test_the_area_and_cost_figures_are_their_files():
     ('translate-proposed-n50', 'translation', FOLDER / 'test/paper_fde_here/cells')])
 def test_the_test_split_rows_are_the_cells(cell, label, base):
     old_trials, new_trials = trials(base / f'{cell}.json'), trials(FOLDER / f'test/schedule_fde/cells/{cell}.json')
-    assert [(t['shape'], t['trial']) for t in old_trials] == [(t['shape'], t['trial']) for t in new_trials]
-    won = sum(n['success'] and not o['success'] for o, n in zip(old_trials, new_trials))
-    lost = sum(o['success'] and not n['success'] for o, n in zip(old_trials, new_trials))
+    won, lost = won_lost(by_trial(old_trials), by_trial(new_trials))   # refuses cells of other trials
     a, b = (sum(t['success'] for t in ts) for ts in (old_trials, new_trials))
     plain = FOLDER_README.replace('**', '')
     assert f'| {label} | {a}/700 = {a / 700:.3f} | {b}/700 = {b / 700:.3f} | {won} / {lost} |' in plain
