@@ -8,6 +8,9 @@ comparison), and `fde.pt` fed VCOM in place of PCOM. Each is stored as its mean 
 its percentiles 0..100, in OUT/cells/fig10-fde.json with its provenance.
 
     python -m push_learning.evaluation.fde_accuracy --out docs/results [--sequences 2000]
+
+`--heldout-seed` draws another stream of scenes: a validation set to choose FDEs on
+without looking at Fig. 10's (any seed but the training data's).
 """
 from __future__ import annotations
 
@@ -29,7 +32,8 @@ from push_planner.models.checkpoint import load_model
 from push_learning.evaluation.provenance import now, run_record
 
 MODULE = 'push_learning.evaluation.fde_accuracy'
-HELDOUT_SEED = 57_001          # the training data used seed 0: another stream of scenes
+TRAINING_SEED = 0              # `collect`'s default, the shipped weights' dataset
+HELDOUT_SEED = 57_001          # another stream of scenes than the training data's
 HELDOUT_SEQUENCES = 2000
 CELL_KEY = 'fig10-fde'
 SERIES = (('fde.pt', 'pcom', 'FDE with PCOM (fde.pt)'),
@@ -44,16 +48,18 @@ def series_stats(values):
 
 
 def run(out, sequences=HELDOUT_SEQUENCES, processes=None, weights=None, argv=(), progress=True, record=None,
-        backend=None):
+        backend=None, heldout_seed=HELDOUT_SEED):
     """Collect (or resume) the held-out set under OUT/heldout_data, evaluate, write the cell file.
     `record`: the run's provenance when the caller took it already (reproduce takes it
     before it writes any result, which would mark the tree dirty); `backend`: where the
-    held-out set is collected (push_learning.parallel; default: a local pool)."""
+    held-out set is collected (push_learning.parallel; default: a local pool);
+    `heldout_seed`: the scenes' stream (Fig. 10's by default). A folder's held-out set
+    is resumed only with the seed it was collected with (the collector refuses another)."""
     out = pathlib.Path(out)
     processes = processes or os.cpu_count() or 1
     started = time.monotonic()
     data = out / 'heldout_data'
-    collect(data, sequences, seed=HELDOUT_SEED, processes=processes, progress=progress, backend=backend)
+    collect(data, sequences, seed=heldout_seed, processes=processes, progress=progress, backend=backend)
     reader = DatasetReader(data)
     # Footprints too, for an FDE that reads them (the extension's; the paper's does not).
     transitions = build_transitions(reader.load_all(), None, footprint_plane=mask_plane(reader.metadata))
@@ -68,12 +74,13 @@ def run(out, sequences=HELDOUT_SEQUENCES, processes=None, weights=None, argv=(),
                        'position_mm': series_stats(position_mm), 'orientation_deg': series_stats(orientation_deg)})
     document = {
         'cell': {'key': CELL_KEY, 'table': 'fig10', 'label': 'FDE pose-change error on a held-out set'},
-        'context': {'heldout_seed': HELDOUT_SEED, 'sequences': sequences,
+        'context': {'heldout_seed': heldout_seed, 'sequences': sequences,
                     'stored_sequences': len(reader), 'pushes': int(len(transitions))},
         'provenance': {'runs': [record or run_record(MODULE if not argv else 'push_learning.evaluation.reproduce',
                                                      list(argv), processes, weights)],
                        'finished': now(), 'seconds': round(time.monotonic() - started, 1),
-                       'reproduce_command': f'python -m {MODULE} --sequences {sequences} --out DIR',
+                       'reproduce_command': f'python -m {MODULE} --sequences {sequences} --out DIR'
+                                            + ('' if heldout_seed == HELDOUT_SEED else f' --heldout-seed {heldout_seed}'),
                        'dataset_code_version': reader.metadata.get('code_version')},
         'series': series,
     }
@@ -91,10 +98,15 @@ def main(argv=None):
     parser.add_argument('--sequences', type=int, default=HELDOUT_SEQUENCES, help='held-out sequences to collect')
     parser.add_argument('--processes', type=int, default=None)
     parser.add_argument('--weights', default=None, help='directory with fde.pt and fde_vcom.pt (default: shipped)')
+    parser.add_argument('--heldout-seed', type=int, default=HELDOUT_SEED,
+                        help="the held-out scenes' seed: Fig. 10's by default; another one is a validation "
+                             f'set to choose on (not {TRAINING_SEED}, the training data\'s)')
     args = parser.parse_args(argv)
     if args.sequences < 1:
         parser.error('--sequences must be >= 1')
-    path = run(args.out, args.sequences, args.processes, args.weights)
+    if args.heldout_seed == TRAINING_SEED:
+        parser.error(f'--heldout-seed {TRAINING_SEED} is the training data\'s seed: its scenes were trained on')
+    path = run(args.out, args.sequences, args.processes, args.weights, heldout_seed=args.heldout_seed)
     for row in json.loads(path.read_text())['series']:
         print(f'{row["label"]}: position {row["position_mm"]["mean"]:.2f} mm, orientation '
               f'{row["orientation_deg"]["mean"]:.2f} deg (mean over {row["count"]} pushes)')
