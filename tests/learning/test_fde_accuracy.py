@@ -36,6 +36,9 @@ def test_another_seed_collects_its_own_stream_and_says_so(validation_run):
     assert metadata["seed"] == VALIDATION_SEED
     assert document["context"]["heldout_seed"] == VALIDATION_SEED
     assert document["provenance"]["reproduce_command"].endswith(f"--heldout-seed {VALIDATION_SEED}")
+    run = document["provenance"]["runs"][0]
+    assert run["argv"][-2:] == ["--heldout-seed", str(VALIDATION_SEED)]     # the command as typed
+    assert run["command"].startswith("python -m push_learning.evaluation.fde_accuracy --out ")
     assert [row["weights"] for row in document["series"]] == ["fde.pt", "fde.pt"]   # PCOM, then fed VCOM
     assert all(row["count"] == document["context"]["pushes"] > 0 for row in document["series"])
 

@@ -50,7 +50,7 @@ def series_stats(values):
 def run(out, sequences=HELDOUT_SEQUENCES, processes=None, weights=None, argv=(), progress=True, record=None,
         backend=None, heldout_seed=HELDOUT_SEED):
     """Collect (or resume) the held-out set under OUT/heldout_data, evaluate, write the cell file.
-    `record`: the run's provenance when the caller took it already (reproduce takes it
+    `argv`: the command line the provenance records (main's); `record`: the run's provenance when the caller took it already (reproduce takes it
     before it writes any result, which would mark the tree dirty); `backend`: where the
     held-out set is collected (push_learning.parallel; default: a local pool);
     `heldout_seed`: the scenes' stream (Fig. 10's by default). A folder's held-out set
@@ -76,8 +76,7 @@ def run(out, sequences=HELDOUT_SEQUENCES, processes=None, weights=None, argv=(),
         'cell': {'key': CELL_KEY, 'table': 'fig10', 'label': 'FDE pose-change error on a held-out set'},
         'context': {'heldout_seed': heldout_seed, 'sequences': sequences,
                     'stored_sequences': len(reader), 'pushes': int(len(transitions))},
-        'provenance': {'runs': [record or run_record(MODULE if not argv else 'push_learning.evaluation.reproduce',
-                                                     list(argv), processes, weights)],
+        'provenance': {'runs': [record or run_record(MODULE, list(argv), processes, weights)],
                        'finished': now(), 'seconds': round(time.monotonic() - started, 1),
                        'reproduce_command': f'python -m {MODULE} --sequences {sequences} --out DIR'
                                             + ('' if heldout_seed == HELDOUT_SEED else f' --heldout-seed {heldout_seed}'),
@@ -106,7 +105,7 @@ def main(argv=None):
         parser.error('--sequences must be >= 1')
     if args.heldout_seed == TRAINING_SEED:
         parser.error(f'--heldout-seed {TRAINING_SEED} is the training data\'s seed: its scenes were trained on')
-    path = run(args.out, args.sequences, args.processes, args.weights, heldout_seed=args.heldout_seed)
+    path = run(args.out, args.sequences, args.processes, args.weights, argv, heldout_seed=args.heldout_seed)
     for row in json.loads(path.read_text())['series']:
         print(f'{row["label"]}: position {row["position_mm"]["mean"]:.2f} mm, orientation '
               f'{row["orientation_deg"]["mean"]:.2f} deg (mean over {row["count"]} pushes)')
