@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 
 import pytest
 
@@ -44,8 +45,34 @@ def test_another_seed_collects_its_own_stream_and_says_so(validation_run):
 
 
 def test_a_folder_is_not_resumed_with_another_seed(validation_run, fde_weights):
-    with pytest.raises(ValueError, match="metadata differs"):
+    with pytest.raises(ValueError, match=f"seed {VALIDATION_SEED}, not {fde_accuracy.HELDOUT_SEED}"):
         fde_accuracy.run(validation_run, SEQUENCES, processes=1, weights=fde_weights, progress=False)
+
+
+def test_the_command_says_why_it_refuses_a_folder(validation_run, capsys):
+    assert fde_accuracy.main(["--out", str(validation_run), "--sequences", str(SEQUENCES), "--processes", "1"]) == 2
+    assert f"the held-out set of seed {VALIDATION_SEED}, not {fde_accuracy.HELDOUT_SEED}" in capsys.readouterr().err
+
+
+def test_a_complete_set_is_read_whatever_commit_collected_it(validation_run, fde_weights, tmp_path):
+    """A later commit measures on the same scenes (the collector itself refuses to resume
+    a dataset another commit began); the cell says which code collected them."""
+    out = tmp_path / "later_commit"
+    shutil.copytree(validation_run / "heldout_data", out / "heldout_data")
+    metadata_file = out / "heldout_data" / "metadata.json"
+    metadata = json.loads(metadata_file.read_text())
+    metadata["code_version"] = "0.1.0+g0000000"
+    metadata_file.write_text(json.dumps(metadata))
+    path = fde_accuracy.run(out, SEQUENCES, processes=1, weights=fde_weights, progress=False,
+                            heldout_seed=VALIDATION_SEED)
+    document = json.loads(path.read_text())
+    assert document["provenance"]["dataset_code_version"] == "0.1.0+g0000000"
+    reference = json.loads((validation_run / "cells" / "fig10-fde.json").read_text())
+    assert [row["orientation_deg"]["mean"] for row in document["series"]] == \
+        [row["orientation_deg"]["mean"] for row in reference["series"]]
+    with pytest.raises(ValueError, match="metadata differs"):    # more slots: the collector refuses
+        fde_accuracy.run(out, SEQUENCES + 1, processes=1, weights=fde_weights, progress=False,
+                         heldout_seed=VALIDATION_SEED)
 
 
 def test_the_training_seed_is_refused(tmp_path, capsys):

@@ -24,7 +24,7 @@ import time
 import numpy as np
 
 from push_learning.dataset.collect import collect
-from push_learning.dataset.format import DatasetReader
+from push_learning.dataset.format import METADATA_FILE, DatasetReader
 from push_learning.dataset.transitions import build_transitions, mask_plane
 from push_learning.metrics import fde_error_arrays
 from push_planner.models.bundle import default_weights_dir
@@ -47,20 +47,34 @@ def series_stats(values):
             'percentiles': [float(v) for v in np.percentile(values, PERCENTILES)]}
 
 
+def heldout_set(data, sequences, seed, processes, progress=True, backend=None) -> DatasetReader:
+    """The held-out set under `data`: collected, or resumed, by this code. One whose slots
+    are all done is read as it is, whatever commit collected it (the cell records its code
+    version), so that a later commit measures on the same scenes; the collector resumes a
+    dataset by the code that began it only."""
+    if (pathlib.Path(data) / METADATA_FILE).is_file():
+        reader = DatasetReader(data)
+        stored_seed = reader.metadata.get('seed')
+        if stored_seed != seed:
+            raise ValueError(f'{data}: the held-out set of seed {stored_seed}, not {seed}: give another --out')
+        if len(reader) and int(reader[len(reader) - 1].seed) + 1 >= sequences:
+            return reader
+    collect(data, sequences, seed=seed, processes=processes, progress=progress, backend=backend)
+    return DatasetReader(data)
+
+
 def run(out, sequences=HELDOUT_SEQUENCES, processes=None, weights=None, argv=(), progress=True, record=None,
         backend=None, heldout_seed=HELDOUT_SEED):
     """Collect (or resume) the held-out set under OUT/heldout_data, evaluate, write the cell file.
-    `argv`: the command line the provenance records (main's); `record`: the run's provenance when the caller took it already (reproduce takes it
-    before it writes any result, which would mark the tree dirty); `backend`: where the
+    `argv`: the command line the provenance records (main's); `record`: the run's
+    provenance when the caller took it already (reproduce takes it before it writes any
+    result, which would mark the tree dirty); `backend`: where the
     held-out set is collected (push_learning.parallel; default: a local pool);
-    `heldout_seed`: the scenes' stream (Fig. 10's by default). A folder's held-out set
-    is resumed only with the seed it was collected with (the collector refuses another)."""
+    `heldout_seed`: the scenes' stream (Fig. 10's by default; a folder holds one seed's)."""
     out = pathlib.Path(out)
     processes = processes or os.cpu_count() or 1
     started = time.monotonic()
-    data = out / 'heldout_data'
-    collect(data, sequences, seed=heldout_seed, processes=processes, progress=progress, backend=backend)
-    reader = DatasetReader(data)
+    reader = heldout_set(out / 'heldout_data', sequences, heldout_seed, processes, progress, backend)
     # Footprints too, for an FDE that reads them (the extension's; the paper's does not).
     transitions = build_transitions(reader.load_all(), None, footprint_plane=mask_plane(reader.metadata))
     weights_dir = pathlib.Path(weights) if weights else default_weights_dir()
@@ -105,7 +119,11 @@ def main(argv=None):
         parser.error('--sequences must be >= 1')
     if args.heldout_seed == TRAINING_SEED:
         parser.error(f'--heldout-seed {TRAINING_SEED} is the training data\'s seed: its scenes were trained on')
-    path = run(args.out, args.sequences, args.processes, args.weights, argv, heldout_seed=args.heldout_seed)
+    try:
+        path = run(args.out, args.sequences, args.processes, args.weights, argv, heldout_seed=args.heldout_seed)
+    except ValueError as error:     # a folder of another seed, or one another commit began
+        print(f'fde_accuracy: {error}', file=sys.stderr)
+        return 2
     for row in json.loads(path.read_text())['series']:
         print(f'{row["label"]}: position {row["position_mm"]["mean"]:.2f} mm, orientation '
               f'{row["orientation_deg"]["mean"]:.2f} deg (mean over {row["count"]} pushes)')
