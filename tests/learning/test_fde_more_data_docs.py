@@ -2,10 +2,13 @@
 docs/evaluation.md's), each checked against the result file it comes from."""
 import hashlib
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
+from push_learning.evaluation.failures import failure_kind
 from push_learning.evaluation.paired import by_trial, won_lost
 from learning_support import cell_successes as successes, cell_trials as trials, reflowed
 
@@ -121,3 +124,38 @@ def test_the_training_record_is_the_checkpoints():
     assert "114,000 sequences, 626,009 pushes" in FOLDER_README
     _, _, options = run['command'].partition('--out ')
     assert options.split(' ', 1)[1].replace(' --no-progress', '') in FOLDER_README     # the options as documented
+
+
+EXECUTED = json.loads((FOLDER / 'executed_pushes.json').read_text())
+EXECUTED_ROWS = [('shipped', "paper's FDE (shipped)", 'paper_fde'), ('F', 'F', 'schedule_fde'),
+                 ('F2', 'F2', 'more_data_fde')]
+
+
+@pytest.mark.parametrize('run, label, folder', EXECUTED_ROWS)
+def test_the_executed_push_rows_are_the_diagnoses(run, label, folder):
+    record = EXECUTED['runs'][run]
+    cell = (FOLDER if folder == 'more_data_fde' else SCHEDULE) / f'dev/{folder}/cells/rotate-proposed-n50.json'
+    assert record['episodes'] == 700 and record['successes'] == successes(cell)     # the cell's trials again
+    assert record['code']['clean'] and record['code']['version'] == '0.1.0+g166589a'
+    pushes, error = record['all'], record['all']['orientation_error_deg']
+    quad = record['by_shape']['dev_big_quad']
+    row = (f"| {label} | {pushes['pushes']:,} | {error['median']:.2f}° | {error['p90']:.2f}° | "
+           f"{100 * error['share_over_15']:.1f} % | {100 * pushes['share_barely_turned']:.1f} % | "
+           f"{100 * quad['share_barely_turned']:.1f} % |")
+    assert row in FOLDER_README, row
+
+
+def test_the_executed_push_file_is_what_its_script_writes_from_the_diagnoses():
+    arguments = EXECUTED['command'].split()[2:]
+    written = subprocess.run([sys.executable, str(FOLDER / 'executed_pushes.py'), *arguments], check=True,
+                             capture_output=True, text=True).stdout
+    assert json.loads(written) == EXECUTED
+    diagnosed = EXECUTED['runs']['F2']['weights_sha256']['fde.pt']
+    assert diagnosed == hashlib.sha256((FOLDER / 'weights/fde.pt').read_bytes()).hexdigest()
+
+
+def test_the_out_of_pushes_count_is_the_cells():
+    f2 = trials(FOLDER / 'dev/more_data_fde/cells/rotate-proposed-n50.json')
+    failed = [t for t in f2 if not t['success']]
+    out_of_pushes = [t for t in failed if failure_kind(t) == 'out_of_pushes']
+    assert f"({len(out_of_pushes)} of F2's {len(failed)} failures run out of pushes)" in FOLDER_README
