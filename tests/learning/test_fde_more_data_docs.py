@@ -127,16 +127,19 @@ def test_the_training_record_is_the_checkpoints():
 
 
 EXECUTED = json.loads((FOLDER / 'executed_pushes.json').read_text())
-EXECUTED_ROWS = [('shipped', "paper's FDE (shipped)", 'paper_fde'), ('F', 'F', 'schedule_fde'),
-                 ('F2', 'F2', 'more_data_fde')]
+EXECUTED_ROWS = [('shipped', "paper's FDE (shipped)", 'paper_fde'), ('footprint', '`../fde_footprint` (256 wide)', None),
+                 ('F', 'F', 'schedule_fde'), ('F2', 'F2', 'more_data_fde')]
+DIAGNOSED_AT = {'footprint': '0.1.0+ga433333'}      # the others at 166589a; the README says which
 
 
 @pytest.mark.parametrize('run, label, folder', EXECUTED_ROWS)
 def test_the_executed_push_rows_are_the_diagnoses(run, label, folder):
     record = EXECUTED['runs'][run]
-    cell = (FOLDER if folder == 'more_data_fde' else SCHEDULE) / f'dev/{folder}/cells/rotate-proposed-n50.json'
-    assert record['episodes'] == 700 and record['successes'] == successes(cell)     # the cell's trials again
-    assert record['code']['clean'] and record['code']['version'] == '0.1.0+g166589a'
+    assert record['episodes'] == 700
+    if folder is not None:                                                        # the cell's trials again
+        cell = (FOLDER if folder == 'more_data_fde' else SCHEDULE) / f'dev/{folder}/cells/rotate-proposed-n50.json'
+        assert record['successes'] == successes(cell)
+    assert record['code']['clean'] and record['code']['version'] == DIAGNOSED_AT.get(run, '0.1.0+g166589a')
     pushes, error = record['all'], record['all']['orientation_error_deg']
     quad = record['by_shape']['dev_big_quad']
     row = (f"| {label} | {pushes['pushes']:,} | {error['median']:.2f}° | {error['p90']:.2f}° | "
@@ -159,3 +162,28 @@ def test_the_out_of_pushes_count_is_the_cells():
     failed = [t for t in f2 if not t['success']]
     out_of_pushes = [t for t in failed if failure_kind(t) == 'out_of_pushes']
     assert f"({len(out_of_pushes)} of F2's {len(failed)} failures run out of pushes)" in FOLDER_README
+
+
+def test_the_footprint_sentence_is_its_diagnosis():
+    footprint = EXECUTED['runs']['footprint']
+    quad = footprint['by_shape']['dev_big_quad']
+    shipped_quad = EXECUTED['runs']['shipped']['by_shape']['dev_big_quad']
+    assert (f"({100 * footprint['all']['orientation_error_deg']['share_over_15']:.1f} %, "
+            f"{100 * footprint['all']['share_barely_turned']:.1f} %) and loses no trial ({footprint['successes']} of 700, "
+            f"as shipped)") in FOLDER_README
+    assert footprint['successes'] == EXECUTED['runs']['shipped']['successes']
+    f_quad = EXECUTED['runs']['F']['by_shape']['dev_big_quad']
+    assert f"barely-turned share is near F's ({100 * quad['share_barely_turned']:.1f} % against " \
+           f"{100 * f_quad['share_barely_turned']:.1f} %) with the shipped weights' {shipped_quad['successes']} " \
+           f"successes" in FOLDER_README
+    assert quad['successes'] == shipped_quad['successes']
+    assert abs(quad['share_barely_turned'] - f_quad['share_barely_turned']) < 0.01      # what "near" says
+
+
+def test_the_ratios_against_the_shipped_fde_are_the_files():
+    runs = EXECUTED['runs']
+    over = [runs[r]['all']['orientation_error_deg']['share_over_15'] / runs['shipped']['all']['orientation_error_deg'][
+        'share_over_15'] for r in ('F2', 'F')]
+    barely = [runs[r]['all']['share_barely_turned'] / runs['shipped']['all']['share_barely_turned'] for r in ('F', 'F2')]
+    assert f"nearly twice as often as the paper's FDE ({min(over):.1f} and {max(over):.1f} times)" in FOLDER_README
+    assert f"and {barely[0]:.1f} and {barely[1]:.1f} times as many of their pushes barely turn" in FOLDER_README
