@@ -68,9 +68,9 @@ def run(out, sequences=HELDOUT_SEQUENCES, processes=None, weights=None, argv=(),
     """Collect (or resume) the held-out set under OUT/heldout_data, evaluate, write the cell file.
     `argv`: the command line the provenance records (main's); `record`: the run's
     provenance when the caller took it already (reproduce takes it before it writes any
-    result, which would mark the tree dirty); `backend`: where the
-    held-out set is collected (push_learning.parallel; default: a local pool);
-    `heldout_seed`: the scenes' stream (Fig. 10's by default; a folder holds one seed's)."""
+    result, which would mark the tree dirty); `backend`: where the held-out set is
+    collected (push_learning.parallel; default: a local pool); `heldout_seed`: the
+    scenes' stream (Fig. 10's by default; a folder holds one seed's)."""
     out = pathlib.Path(out)
     processes = processes or os.cpu_count() or 1
     started = time.monotonic()
