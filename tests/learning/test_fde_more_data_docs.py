@@ -187,3 +187,17 @@ def test_the_ratios_against_the_shipped_fde_are_the_files():
     barely = [runs[r]['all']['share_barely_turned'] / runs['shipped']['all']['share_barely_turned'] for r in ('F', 'F2')]
     assert f"nearly twice as often as the paper's FDE ({min(over):.1f} and {max(over):.1f} times)" in FOLDER_README
     assert f"and {barely[0]:.1f} and {barely[1]:.1f} times as many of their pushes barely turn" in FOLDER_README
+
+
+def test_the_commits_typed_are_the_cells():
+    for name, _ in VALIDATION_ROWS:
+        _, document = series(FOLDER / f'validation/{name}/cells/fig10-fde.json')
+        run = document['provenance']['runs'][-1]
+        assert run['code']['clean'] and run['code']['version'] == '0.1.0+g9b0422d'
+        assert document['provenance']['dataset_code_version'] == '0.1.0+g0ebce0b'
+    assert '(at 9b0422d, clean; the stream collected at 0ebce0b)' in FOLDER_README
+    _, document = series(FOLDER / 'fig10/more_data_fde/cells/fig10-fde.json')
+    assert document['provenance']['runs'][-1]['code']['version'] == '0.1.0+g9b0422d'
+    assert document['provenance']['dataset_code_version'] == '0.1.0+g484fa1d'
+    assert 'at 9b0422d (clean), on the held-out set of `../fde_schedule/fig10`' in FOLDER_README
+    assert 'read as collected at 484fa1d' in FOLDER_README
