@@ -52,3 +52,11 @@ def cell_trials(path) -> list[dict]:
 
 def cell_successes(path) -> int:
     return sum(trial['success'] for trial in cell_trials(path))
+
+
+def successes_by_shape(trials) -> dict:
+    """{shape: successes} of a cell's trials."""
+    counts = {}
+    for trial in trials:
+        counts[trial['shape']] = counts.get(trial['shape'], 0) + trial['success']
+    return counts

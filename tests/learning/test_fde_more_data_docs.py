@@ -10,7 +10,7 @@ import pytest
 
 from push_learning.evaluation.failures import failure_kind
 from push_learning.evaluation.paired import by_trial, won_lost
-from learning_support import cell_successes as successes, cell_trials as trials, reflowed
+from learning_support import cell_successes as successes, cell_trials as trials, reflowed, successes_by_shape
 
 REPO = Path(__file__).resolve().parents[2]
 FOLDER = REPO / 'docs/diagnosis/fde_more_data'
@@ -94,7 +94,7 @@ def test_the_dev_rows_are_the_cells(cell, label):
 
 
 def shape_successes(path, shape):
-    return sum(t['success'] for t in trials(path) if t['shape'] == shape)
+    return successes_by_shape(trials(path))[shape]
 
 
 def test_the_by_shape_counts_and_the_readme_sentences_are_the_cells():
@@ -201,3 +201,26 @@ def test_the_commits_typed_are_the_cells():
     assert document['provenance']['dataset_code_version'] == '0.1.0+g484fa1d'
     assert 'at 9b0422d (clean), on the held-out set of `../fde_schedule/fig10`' in FOLDER_README
     assert 'read as collected at 484fa1d' in FOLDER_README
+
+
+def test_the_stream_agrees_with_fig10_for_the_earlier_fdes():
+    pairs = {'paper_fde': SCHEDULE / 'fig10/paper_fde', 'footprint_fde': SCHEDULE / 'fig10/footprint_fde',
+             'schedule_fde': SCHEDULE / 'fig10/schedule_fde'}
+    stream, held_out = {}, {}
+    for name, folder in pairs.items():
+        stream[name] = mean(series(FOLDER / f'validation/{name}/cells/fig10-fde.json')[0], 'fde.pt', 'pcom',
+                            'orientation_deg')
+        held_out[name] = mean(series(folder / 'cells/fig10-fde.json')[0], 'fde.pt', 'pcom', 'orientation_deg')
+    assert sorted(stream, key=stream.get) == sorted(held_out, key=held_out.get)       # "ranks ... as"
+    assert max(abs(stream[n] - held_out[n]) for n in pairs) <= 0.05 + 1e-9           # "within 0.05°"
+    typed = ', '.join(f'{held_out[n]:.2f}°' for n in pairs)
+    assert f'within 0.05° of their Fig. 10 errors ({typed})' in FOLDER_README
+
+
+def test_the_readme_tail_sentence_is_the_file():
+    runs = EXECUTED['runs']
+    over = [runs[r]['all']['orientation_error_deg']['share_over_15'] / runs['shipped']['all'][
+        'orientation_error_deg']['share_over_15'] for r in ('F', 'F2')]
+    medians = [runs[r]['all']['orientation_error_deg']['median'] for r in ('shipped', 'F', 'F2')]
+    assert 1.5 < min(over) and max(over) < 2 and medians[0] > max(medians[1:])         # "nearly twice", "err less"
+    assert 'the wider FDEs err less on a typical push and nearly twice as often by more than 15°' in README

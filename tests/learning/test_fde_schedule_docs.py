@@ -7,7 +7,8 @@ from pathlib import Path
 import pytest
 
 from push_learning.evaluation.paired import by_trial, won_lost
-from learning_support import cell_successes as successes, cell_trials as trials, reflowed
+from push_learning.evaluation.failures import failure_kind
+from learning_support import cell_successes as successes, cell_trials as trials, reflowed, successes_by_shape
 
 REPO = Path(__file__).resolve().parents[2]
 FOLDER = REPO / 'docs/diagnosis/fde_schedule'
@@ -77,7 +78,7 @@ def test_the_dev_rows_are_the_cells(cell, label):
     assert f'| {label} | {a}/700 = {a / 700:.3f} | {b}/700 = {b / 700:.3f} | {won} / {lost} |' in plain
     if cell == 'rotate-proposed-n50':
         assert f'({b} against {a} of 700, dev_big_quad' in EVALUATION and f'({b} against {a} of 700, dev_big_quad' in README
-        by_shape = [sum(t['success'] for t in ts if t['shape'] == 'dev_big_quad') for ts in (old_trials, new_trials)]
+        by_shape = [successes_by_shape(ts)['dev_big_quad'] for ts in (old_trials, new_trials)]
         assert f'dev_big_quad {by_shape[1]} against {by_shape[0]}' in EVALUATION
         assert f'dev_big_quad {by_shape[0]} → {by_shape[1]} of 100' in FOLDER_README
 
@@ -104,14 +105,12 @@ def test_the_test_split_rows_are_the_cells(cell, label, base):
     a, b = (sum(t['success'] for t in ts) for ts in (old_trials, new_trials))
     plain = FOLDER_README.replace('**', '')
     assert f'| {label} | {a}/700 = {a / 700:.3f} | {b}/700 = {b / 700:.3f} | {won} / {lost} |' in plain
-    rates = {}
-    for t in new_trials:
-        rates.setdefault(t['shape'], []).append(t['success'])
-    rates = {shape: sum(v) / len(v) for shape, v in rates.items()}
+    rates = {shape: count / 100 for shape, count in successes_by_shape(new_trials).items()}   # 100 trials a shape
+    assert all(sum(t['shape'] == shape for t in new_trials) == 100 for shape in rates)
     if cell == 'rotate-proposed-n50':
         assert f"rotation {b} against the shipped weights' {a} of 700 on the same machine" in README
         assert f'rotation {b} against {a} of 700 for the shipped weights on the same machine' in EVALUATION
-        out_of_pushes = sum(t['message'].startswith('not within tolerance after 20') for t in new_trials)
+        out_of_pushes = sum(failure_kind(t) == 'out_of_pushes' for t in new_trials)
         assert f'({out_of_pushes} of its {700 - b} rotation failures run out of pushes)' in FOLDER_README
         assert (f"object2 {rates['object2']:.2f}, object7 {rates['object7']:.2f}, object3 {rates['object3']:.2f}, "
                 f"others {min(r for s, r in rates.items() if s not in ('object2', 'object3', 'object7')):.2f}–1.00"

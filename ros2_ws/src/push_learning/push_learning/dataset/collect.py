@@ -236,9 +236,13 @@ def next_slot(out, writer):
     (`Sequence.seed`), so carry on after the last one stored; failed slots after it are
     redrawn, and fail again, since a slot is deterministic.
     """
-    if writer.num_sequences == 0:
-        return 0
-    return int(DatasetReader(out)[writer.num_sequences - 1].seed) + 1
+    return slots_done(DatasetReader(out)) if writer.num_sequences else 0
+
+
+def slots_done(reader) -> int:
+    """The sequence slots a stored dataset has done: every slot up to its last stored
+    sequence's (`next_slot`, which resumes after them)."""
+    return int(reader[len(reader) - 1].seed) + 1 if len(reader) else 0
 
 
 def collect(out, sequences, seed=0, processes=None, world_config=None, config=CollectionConfig(),

@@ -23,7 +23,7 @@ import time
 
 import numpy as np
 
-from push_learning.dataset.collect import collect
+from push_learning.dataset.collect import collect, slots_done
 from push_learning.dataset.format import METADATA_FILE, DatasetReader
 from push_learning.dataset.transitions import build_transitions, mask_plane
 from push_learning.metrics import fde_error_arrays
@@ -57,7 +57,7 @@ def heldout_set(data, sequences, seed, processes, progress=True, backend=None) -
         stored_seed = reader.metadata.get('seed')
         if stored_seed != seed:
             raise ValueError(f'{data}: the held-out set of seed {stored_seed}, not {seed}: give another --out')
-        if len(reader) and int(reader[len(reader) - 1].seed) + 1 >= sequences:
+        if slots_done(reader) >= sequences:
             return reader
     collect(data, sequences, seed=seed, processes=processes, progress=progress, backend=backend)
     return DatasetReader(data)
