@@ -1,21 +1,25 @@
-"""`reproduce` with the stage-2 choice scored by several FDEs at once (a diagnosis, not
-a planner option): each candidate's score is the mean, over the FDEs, of the squared
+"""`reproduce` or `benchmark_decision` with the stage-2 choice scored by several FDEs at
+once (a diagnosis, not a planner option): each candidate's score is the mean, over the FDEs, of the squared
 scaled error the planner computes with one (push_planner.planner.TwoStagePlanner.
 choose_push), so a push the FDEs disagree on scores worse than its mean prediction alone
 would. The first FDE is the one in --weights (its inputs and its off-table check are the
 planner's as usual); each --member adds one.
 
-    python docs/diagnosis/fde_ensemble_dev/ensemble_reproduce.py --member FDE.pt [--member ...] \
+    python docs/diagnosis/fde_ensemble_dev/fde_ensemble.py --member FDE.pt [--member ...] \
         -- --split dev --trials 100 --cells rotate-proposed-n50 --no-fig10 --processes 1 \
         --weights DIR --out OUT
+    python docs/diagnosis/fde_ensemble_dev/fde_ensemble.py --tool benchmark_decision \
+        --member FDE.pt -- --weights DIR --samples 50 --out OUT.json
 
-It patches the planner module in this process, so the run must be in one process
-(--processes 1: workers from a forkserver would not see the patch), and the PCOM-averaged
-score must be off (the patch uses its hypotheses as the FDEs). The run's record names this
-script's command and each member's path and sha256.
+It patches the planner module in this process, so a reproduce run must be in one process
+(--processes 1: workers from a forkserver would not see the patch), a benchmark cannot
+compare --against another planner (the patch would score that one with the ensemble too),
+and the PCOM-averaged score must be off (the patch uses its hypotheses as the FDEs). The
+run's record names this script's command and each member's path and sha256.
 """
 import argparse
 import hashlib
+import importlib
 import pathlib
 import shlex
 import sys
@@ -23,10 +27,10 @@ import sys
 import numpy as np
 
 import push_planner.planner as planner
-from push_learning.evaluation import reproduce
 from push_planner.models.checkpoint import load_model
 
-SCRIPT = 'docs/diagnosis/fde_ensemble_dev/ensemble_reproduce.py'
+SCRIPT = 'docs/diagnosis/fde_ensemble_dev/fde_ensemble.py'
+TOOLS = ('reproduce', 'benchmark_decision')
 
 
 def sha256(path):
@@ -57,13 +61,17 @@ def install(members):
 def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--tool', choices=TOOLS, default='reproduce', help='what to run (push_learning.evaluation.TOOL)')
     parser.add_argument('--member', action='append', required=True, help='another FDE checkpoint (repeatable)')
-    parser.add_argument('reproduce_args', nargs=argparse.REMAINDER, help='-- then reproduce\'s arguments')
+    parser.add_argument('tool_args', nargs=argparse.REMAINDER, help="-- then the tool's arguments")
     args = parser.parse_args(argv)
-    rest = args.reproduce_args[1:] if args.reproduce_args[:1] == ['--'] else args.reproduce_args
-    processes = rest[rest.index('--processes') + 1] if '--processes' in rest else None
-    if processes != '1':
-        parser.error('pass --processes 1 to reproduce (the patch does not reach worker processes)')
+    rest = args.tool_args[1:] if args.tool_args[:1] == ['--'] else args.tool_args
+    if args.tool == 'reproduce':
+        processes = rest[rest.index('--processes') + 1] if '--processes' in rest else None
+        if processes != '1':
+            parser.error('pass --processes 1 to reproduce (the patch does not reach worker processes)')
+    elif '--against' in rest:
+        parser.error('benchmark_decision --against cannot be used (the patch would change that planner too)')
     members = []
     for path in args.member:
         model, normalizer, info = load_model(path)
@@ -71,7 +79,8 @@ def main(argv=None):
             parser.error(f'{path}: holds a {info["model_kind"]} model, not an FDE')
         members.append((model, normalizer))
     install(members)
-    record_run = reproduce.run_record
+    tool = importlib.import_module(f'push_learning.evaluation.{args.tool}')
+    record_run = tool.run_record
 
     def run_record(*record_args, **record_kwargs):
         record = record_run(*record_args, **record_kwargs)
@@ -79,8 +88,8 @@ def main(argv=None):
         record['fde_ensemble_members'] = [{'path': path, 'sha256': sha256(path)} for path in args.member]
         return record
 
-    reproduce.run_record = run_record
-    return reproduce.main(rest)
+    tool.run_record = run_record
+    return tool.main(rest)
 
 
 if __name__ == '__main__':
