@@ -86,3 +86,9 @@ def test_a_benchmark_cannot_compare_against_another_planner(script, capsys):
     with pytest.raises(SystemExit):
         script.main(['--tool', 'benchmark_decision', '--member', 'x.pt', '--', '--against', 'w'])
     assert 'cannot be used' in capsys.readouterr().err
+
+
+def test_a_missing_member_is_named(script, capsys, tmp_path):
+    with pytest.raises(SystemExit):
+        script.main(['--member', str(tmp_path / 'absent.pt'), '--', '--processes', '1'])
+    assert 'absent.pt: no such FDE checkpoint' in capsys.readouterr().err

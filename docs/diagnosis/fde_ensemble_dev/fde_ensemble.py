@@ -46,7 +46,7 @@ def install(members):
 
     def hypotheses(pcom_rel, radius, _count):
         if radius is not None:
-            raise SystemExit('ensemble_reproduce: the PCOM-averaged score (score_pcom_radius) must be off')
+            raise SystemExit('fde_ensemble: the PCOM-averaged score (score_pcom_radius) must be off')
         return np.repeat(np.asarray(pcom_rel, dtype=float).reshape(1, 2), count, axis=0)
 
     def ensemble_predict(model, normalizer, **values):
@@ -74,6 +74,8 @@ def main(argv=None):
         parser.error('benchmark_decision --against cannot be used (the patch would change that planner too)')
     members = []
     for path in args.member:
+        if not pathlib.Path(path).is_file():
+            parser.error(f'{path}: no such FDE checkpoint')
         model, normalizer, info = load_model(path)
         if info['model_kind'] != 'fde':
             parser.error(f'{path}: holds a {info["model_kind"]} model, not an FDE')
