@@ -130,3 +130,9 @@ def test_stage1_row():
 
 def test_the_why_paragraph_quotes_the_extension_row():
     assert f"(3.5 cm pushes, an extension row, give {total('translate-proposed-n50-push35mm')} of 700)" in EVALUATION
+
+
+def test_the_readme_points_at_the_table():
+    title = "Issue 10's goals on the test split, where they stand"
+    assert f'## {title}' in (REPO / 'docs/evaluation.md').read_text()
+    assert f'table "{title}" in docs/evaluation.md' in reflowed(REPO / 'README.md')
