@@ -1,12 +1,12 @@
 """The typed numbers of docs/diagnosis/fde_ensemble_dev (its README, the README's sentence
 and docs/evaluation.md's), each checked against the result file it comes from."""
-import hashlib
 import json
 from pathlib import Path
 
 import pytest
 
 from push_learning.evaluation.paired import by_trial, won_lost
+from push_learning.evaluation.provenance import sha256 as file_sha256
 from learning_support import cell_successes as successes, cell_trials as trials, reflowed, successes_by_shape
 
 REPO = Path(__file__).resolve().parents[2]
@@ -33,7 +33,7 @@ def cell(run, name):
 
 
 def sha256(relative):
-    return hashlib.sha256((REPO / relative).read_bytes()).hexdigest()
+    return file_sha256(REPO / relative)
 
 
 @pytest.mark.parametrize('name', CELLS)

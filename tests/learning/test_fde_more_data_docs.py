@@ -1,6 +1,5 @@
 """The typed numbers of docs/diagnosis/fde_more_data (its README, the README's paragraph and
 docs/evaluation.md's), each checked against the result file it comes from."""
-import hashlib
 import json
 import subprocess
 import sys
@@ -10,6 +9,7 @@ import pytest
 
 from push_learning.evaluation.failures import failure_kind
 from push_learning.evaluation.paired import by_trial, won_lost
+from push_learning.evaluation.provenance import sha256
 from learning_support import cell_successes as successes, cell_trials as trials, reflowed, successes_by_shape
 
 REPO = Path(__file__).resolve().parents[2]
@@ -56,8 +56,8 @@ def test_the_choice_is_the_lowest_validation_error_and_the_committed_weights():
     assert f"stream of its own seed, {f2} against F's {f})" in EVALUATION
     _, document = series(FOLDER / 'fig10/more_data_fde/cells/fig10-fde.json')
     hashes = document['provenance']['runs'][-1]['weights_sha256']
-    assert hashes['fde.pt'] == hashlib.sha256((FOLDER / 'weights/fde.pt').read_bytes()).hexdigest()
-    assert hashes['fde_vcom.pt'] == hashlib.sha256((SCHEDULE / 'weights/fde_vcom.pt').read_bytes()).hexdigest()
+    assert hashes['fde.pt'] == sha256(FOLDER / 'weights/fde.pt')
+    assert hashes['fde_vcom.pt'] == sha256(SCHEDULE / 'weights/fde_vcom.pt')
 
 
 def test_the_fig10_rows_are_the_cells_and_within_the_paper():
@@ -154,7 +154,7 @@ def test_the_executed_push_file_is_what_its_script_writes_from_the_diagnoses():
                              capture_output=True, text=True).stdout
     assert json.loads(written) == EXECUTED
     diagnosed = EXECUTED['runs']['F2']['weights_sha256']['fde.pt']
-    assert diagnosed == hashlib.sha256((FOLDER / 'weights/fde.pt').read_bytes()).hexdigest()
+    assert diagnosed == sha256(FOLDER / 'weights/fde.pt')
 
 
 def test_the_out_of_pushes_count_is_the_cells():

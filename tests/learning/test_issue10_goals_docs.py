@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from push_learning.evaluation.paper_results import TABLE1
-from learning_support import cell_trials, reflowed
+from push_learning.evaluation.report import wilson_interval
+from learning_support import cell_successes, cell_trials, reflowed, successes_by_shape
 
 REPO = Path(__file__).resolve().parents[2]
 RESULTS = REPO / 'docs/results'
@@ -20,14 +21,14 @@ def trials(name):
 
 
 def total(name):
-    return sum(t['success'] for t in trials(name))
+    return cell_successes(RESULTS / 'cells' / f'{name}.json')
 
 
 def rates(name):
-    by_shape = {}
-    for t in trials(name):
-        by_shape.setdefault(t['shape'], []).append(t['success'])
-    return {shape: float(np.mean(values)) for shape, values in sorted(by_shape.items())}
+    """{shape: success rate}, 100 trials a shape."""
+    cell = trials(name)
+    assert all(sum(t['shape'] == shape for t in cell) == 100 for shape in {t['shape'] for t in cell})
+    return {shape: count / 100 for shape, count in sorted(successes_by_shape(cell).items())}
 
 
 def span(values):
@@ -128,8 +129,16 @@ def test_stage1_row():
         'missed: met at N = 50 only')
 
 
-def test_the_why_paragraph_quotes_the_extension_row():
+def test_the_why_paragraph_quotes_its_files():
     assert f"(3.5 cm pushes, an extension row, give {total('translate-proposed-n50-push35mm')} of 700)" in EVALUATION
+    low, high = wilson_interval(97, 100)
+    assert f'(95 % Wilson intervals {low:.2f}–{high:.2f} for 97 of 100)' in EVALUATION
+    # the stage-2 row of the translation diagnosis with the shipped 4 mm gap: object moved, turned (medians)
+    stage2 = next(line.split() for line in (REPO / 'docs/diagnosis/translate_gap0.004.txt').read_text().splitlines()
+                  if line.split()[:1] == ['2'])
+    moved, turned = float(stage2[4]), float(stage2[7])
+    assert round(moved) == 18 and round(turned, 1) == 6.5
+    assert 'moves the object about 18 mm and turns it about 6.5°' in EVALUATION
 
 
 def test_the_readme_points_at_the_table():

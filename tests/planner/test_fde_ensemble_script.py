@@ -66,12 +66,16 @@ def test_each_fde_predicts_its_own_block_of_rows(script, bundle):
     assert not np.allclose(predicted[rows:], original(bundle.fde.model, bundle.fde.normalizer, **second))
 
 
-def test_a_member_that_disagrees_changes_the_score(script, bundle, planner, scene):
+def test_the_decision_reports_the_first_fdes_prediction(script, bundle, planner, scene):
     alone = decide(planner, scene)
     script.install([shifted_copy(bundle.fde, [0.0, 0.0, 3.0])])
-    # the primary's own prediction is still what the decision reports
     np.testing.assert_array_equal(decide(planner, scene).predicted, alone.predicted)
-    assert planner_module.pcom_hypotheses(np.zeros(2), None, 7).shape == (2, 2)
+
+
+def test_one_estimate_per_fde_and_no_pcom_radius(script, bundle):
+    script.install([(bundle.fde.model, bundle.fde.normalizer)] * 2)
+    np.testing.assert_array_equal(planner_module.pcom_hypotheses(np.array([0.001, -0.002]), None, 7),
+                                  np.tile([0.001, -0.002], (3, 1)))
     with pytest.raises(SystemExit, match='score_pcom_radius'):
         planner_module.pcom_hypotheses(np.zeros(2), 0.006, 7)
 

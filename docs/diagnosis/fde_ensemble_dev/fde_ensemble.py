@@ -18,7 +18,6 @@ and the PCOM-averaged score must be off (the patch uses its hypotheses as the FD
 run's record names this script's command and each member's path and sha256.
 """
 import argparse
-import hashlib
 import importlib
 import pathlib
 import shlex
@@ -27,14 +26,11 @@ import sys
 import numpy as np
 
 import push_planner.planner as planner
+from push_learning.evaluation.provenance import sha256
 from push_planner.models.checkpoint import load_model
 
 SCRIPT = 'docs/diagnosis/fde_ensemble_dev/fde_ensemble.py'
 TOOLS = ('reproduce', 'benchmark_decision')
-
-
-def sha256(path):
-    return hashlib.sha256(pathlib.Path(path).read_bytes()).hexdigest()
 
 
 def install(members):
